@@ -1,0 +1,606 @@
+//! A DMP: one canonical system shared by D transformation systems, each with its own
+//! forcing term (SPEC §1, Figure 6). [`DiscreteDmp`] is eqs. 2.1–2.4, [`RhythmicDmp`]
+//! eqs. 2.1, 2.5–2.7.
+
+use alloc::string::String;
+use alloc::vec;
+use alloc::vec::Vec;
+use serde::{Deserialize, Serialize};
+
+use crate::canonical::{CanonicalSystem, ExponentialDecay, PhaseOscillator};
+use crate::error::{positive, Error, Result};
+use crate::integrate::Integrator;
+use crate::kernels::{Basis, GaussianBasis, VonMisesBasis, Window};
+use crate::learn::FitStats;
+use crate::trajectory::Trajectory;
+use crate::transformation::Transformation;
+
+/// What multiplies the normalized kernel sum in the forcing term.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForcingScale {
+    /// `(g − y0)` of eq. 2.3 (discrete): spatial invariance under a new goal.
+    GoalOffset,
+    /// The amplitude `r` of eq. 2.6 (rhythmic), one per DOF.
+    Amplitude,
+}
+
+/// Discrete (point-attractor) DMP, eqs. 2.1–2.4.
+pub type DiscreteDmp = Dmp<ExponentialDecay, GaussianBasis>;
+/// Rhythmic (limit-cycle) DMP, eqs. 2.1, 2.5–2.7.
+pub type RhythmicDmp = Dmp<PhaseOscillator, VonMisesBasis>;
+
+/// A dynamical movement primitive with `D` degrees of freedom.
+///
+/// The model is immutable while it runs; everything that changes during a movement lives
+/// in a [`State`] (so one model can drive many robots).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dmp<C, B> {
+    pub(crate) canonical: C,
+    pub(crate) basis: B,
+    pub(crate) transformation: Transformation,
+    pub(crate) scale: ForcingScale,
+    pub(crate) integrator: Integrator,
+    /// `D × N`, row-major by DOF.
+    pub(crate) weights: Vec<f64>,
+    pub(crate) y0: Vec<f64>,
+    pub(crate) goal: Vec<f64>,
+    pub(crate) amplitude: Vec<f64>,
+    pub(crate) tau: f64,
+    pub(crate) dt: f64,
+    pub(crate) names: Vec<String>,
+    pub(crate) stats: Option<FitStats>,
+}
+
+/// Coupling inputs of one step: `C_t` per DOF (eq. 3.1; empty for none) and `C_c` (eq. 3.5/3.6).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Coupling<'a> {
+    /// Spatial coupling `C_t`, one value per DOF, or empty.
+    pub ct: &'a [f64],
+    /// Temporal coupling `C_c` into the canonical system.
+    pub cc: f64,
+}
+
+/// The running state of a DMP. Everything here may be changed between steps
+/// (goal, start, amplitude, τ, position, …); sizes must stay as created.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time since the start, s.
+    pub t: f64,
+    /// Temporal scaling `τ` (discrete: the movement duration; rhythmic: period / 2π).
+    pub tau: f64,
+    /// Canonical-system state (`[x, 0]` or `[φ, 0]`).
+    pub phase: [f64; 2],
+    /// Position `y` per DOF.
+    pub y: Vec<f64>,
+    /// Scaled velocity `z = τ ẏ` per DOF (the integrated state of eq. 2.1).
+    pub z: Vec<f64>,
+    /// Velocity `ẏ = z / τ`, refreshed after each step.
+    pub yd: Vec<f64>,
+    /// Acceleration `ÿ` at the start of the last step (the one the step applied).
+    pub ydd: Vec<f64>,
+    /// Goal `g` (discrete) or anchor (rhythmic) per DOF.
+    pub goal: Vec<f64>,
+    /// Start `y0` per DOF (discrete forcing-term scaling `g − y0`).
+    pub start: Vec<f64>,
+    /// Amplitude `r` per DOF (rhythmic forcing-term scaling).
+    pub amplitude: Vec<f64>,
+    psi: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl State {
+    /// Number of DOFs.
+    pub fn dims(&self) -> usize {
+        self.y.len()
+    }
+}
+
+/// Options of [`Dmp::rollout`]; `None` means the model's value.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RolloutOptions {
+    /// Step, s (default: the model's learning step).
+    pub dt: Option<f64>,
+    /// Duration, s (default: τ for discrete, two periods for rhythmic).
+    pub duration: Option<f64>,
+    /// Start position (default `y0`).
+    pub start: Option<Vec<f64>>,
+    /// Goal or anchor (default: the learned one).
+    pub goal: Option<Vec<f64>>,
+    /// Temporal scaling τ, s.
+    pub tau: Option<f64>,
+    /// Rhythmic amplitude `r` per DOF (default 1).
+    pub amplitude: Option<Vec<f64>>,
+    /// Integrator (default: the model's).
+    pub integrator: Option<Integrator>,
+}
+
+/// Largest number of samples × DOFs a rollout may produce (guards against absurd durations).
+pub const MAX_ROLLOUT_VALUES: usize = 200_000_000;
+
+#[inline]
+fn dot_window(psi: &[f64], w: &[f64], win: Window) -> f64 {
+    let n = psi.len().min(w.len());
+    let end = win.start + win.len;
+    let mut acc = 0.0;
+    if end <= n {
+        for (p, wi) in psi[win.start..end].iter().zip(&w[win.start..end]) {
+            acc += p * wi;
+        }
+    } else {
+        for i in win.indices(n) {
+            acc += psi[i] * w[i];
+        }
+    }
+    acc
+}
+
+impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
+    /// Assembles a model from its parts; validates sizes and values.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_parts(
+        canonical: C,
+        basis: B,
+        transformation: Transformation,
+        scale: ForcingScale,
+        weights: Vec<Vec<f64>>,
+        y0: Vec<f64>,
+        goal: Vec<f64>,
+        tau: f64,
+    ) -> Result<Self> {
+        let d = goal.len();
+        if d == 0 {
+            return Err(Error::Model("a DMP needs at least one DOF".into()));
+        }
+        let n = basis.len();
+        if weights.len() != d {
+            return Err(Error::dim("weight rows (one per DOF)", d, weights.len()));
+        }
+        if y0.len() != d {
+            return Err(Error::dim("start y0 (one per DOF)", d, y0.len()));
+        }
+        let mut flat = Vec::with_capacity(d * n);
+        for row in &weights {
+            if row.len() != n {
+                return Err(Error::dim("weights per DOF (one per kernel)", n, row.len()));
+            }
+            flat.extend_from_slice(row);
+        }
+        crate::error::finite_all("weight", &flat)?;
+        crate::error::finite_all("y0", &y0)?;
+        crate::error::finite_all("goal", &goal)?;
+        positive("alpha_z", transformation.alpha_z)?;
+        positive("beta_z", transformation.beta_z)?;
+        positive("tau", tau)?;
+        let names = (0..d).map(|i| alloc::format!("y{}", i + 1)).collect();
+        Ok(Dmp {
+            canonical,
+            basis,
+            transformation,
+            scale,
+            integrator: Integrator::Euler,
+            weights: flat,
+            y0,
+            goal,
+            amplitude: vec![1.0; d],
+            tau,
+            dt: 0.001,
+            names,
+            stats: None,
+        })
+    }
+
+    /// Number of DOFs `D`.
+    pub fn dims(&self) -> usize {
+        self.goal.len()
+    }
+    /// Number of kernels `N` per DOF.
+    pub fn n_basis(&self) -> usize {
+        self.basis.len()
+    }
+    /// Weights of DOF `dof` (one per kernel), or `None` if `dof ≥ D`.
+    pub fn weights(&self, dof: usize) -> Option<&[f64]> {
+        let n = self.basis.len();
+        self.weights.get(dof * n..(dof + 1) * n)
+    }
+    /// All weights, row-major `D × N`.
+    pub fn weights_flat(&self) -> &[f64] {
+        &self.weights
+    }
+    /// Replaces all weights (row-major `D × N`).
+    pub fn set_weights(&mut self, w: &[f64]) -> Result<()> {
+        if w.len() != self.weights.len() {
+            return Err(Error::dim("weights (D × N)", self.weights.len(), w.len()));
+        }
+        crate::error::finite_all("weight", w)?;
+        self.weights.copy_from_slice(w);
+        Ok(())
+    }
+    /// The kernels.
+    pub fn basis(&self) -> &B {
+        &self.basis
+    }
+    /// The canonical system.
+    pub fn canonical(&self) -> &C {
+        &self.canonical
+    }
+    /// Gains of the transformation system.
+    pub fn transformation(&self) -> Transformation {
+        self.transformation
+    }
+    /// Forcing-term scaling.
+    pub fn scale(&self) -> ForcingScale {
+        self.scale
+    }
+    /// Learned start `y0`.
+    pub fn y0(&self) -> &[f64] {
+        &self.y0
+    }
+    /// Learned goal (discrete) or anchor (rhythmic).
+    pub fn goal(&self) -> &[f64] {
+        &self.goal
+    }
+    /// Learned τ, s.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
+    /// Integration step the model was learned with, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// Integrator used by default.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+    /// Sets the default integrator.
+    pub fn set_integrator(&mut self, i: Integrator) {
+        self.integrator = i;
+    }
+    /// DOF names (CSV column names).
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+    /// Renames the DOFs.
+    pub fn set_names(&mut self, names: Vec<String>) -> Result<()> {
+        if names.len() != self.dims() {
+            return Err(Error::dim("DOF names", self.dims(), names.len()));
+        }
+        self.names = names;
+        Ok(())
+    }
+    /// Per-kernel regression statistics of the last batch fit (confidence intervals).
+    pub fn fit_stats(&self) -> Option<&FitStats> {
+        self.stats.as_ref()
+    }
+
+    /// A state at rest at `y0`, with the learned goal, τ and unit amplitude. This is the
+    /// only allocation of a run; [`Dmp::step`] allocates nothing.
+    pub fn start(&self) -> State {
+        let d = self.dims();
+        State {
+            t: 0.0,
+            tau: self.tau,
+            phase: self.canonical.initial_state(),
+            y: self.y0.clone(),
+            z: vec![0.0; d],
+            yd: vec![0.0; d],
+            ydd: vec![0.0; d],
+            goal: self.goal.clone(),
+            start: self.y0.clone(),
+            amplitude: self.amplitude.clone(),
+            psi: vec![0.0; self.basis.len()],
+            scratch: vec![0.0; 10 * d],
+        }
+    }
+
+    /// The forcing term `f` of every DOF at canonical state `s` (eq. 2.3 / 2.6), written
+    /// into `out`; needs a kernel buffer `psi` of length `N`.
+    pub fn forcing(&self, s: [f64; 2], st: &State, psi: &mut [f64], out: &mut [f64]) {
+        let n = self.basis.len();
+        let (win, sum) = self.basis.normalized(self.canonical.phase(s), psi);
+        let gate = if sum > 0.0 {
+            self.canonical.gate(s) / sum
+        } else {
+            0.0
+        };
+        for (d, o) in out.iter_mut().enumerate() {
+            let w = self.weights.get(d * n..(d + 1) * n).unwrap_or(&[]);
+            *o = dot_window(psi, w, win) * gate * self.amp(st, d);
+        }
+    }
+
+    #[inline]
+    fn amp(&self, st: &State, d: usize) -> f64 {
+        let get = |v: &[f64]| v.get(d).copied().unwrap_or(0.0);
+        match self.scale {
+            ForcingScale::GoalOffset => get(&st.goal) - get(&st.start),
+            ForcingScale::Amplitude => get(&st.amplitude),
+        }
+    }
+
+    /// Rates of the whole system at `(s, y, z)`: writes `ẏ` into `dy`, `ż` into `dz`,
+    /// returns `ṡ`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn rates(
+        &self,
+        s: [f64; 2],
+        y: &[f64],
+        z: &[f64],
+        st: &StateView<'_>,
+        c: &Coupling<'_>,
+        psi: &mut [f64],
+        dy: &mut [f64],
+        dz: &mut [f64],
+    ) -> [f64; 2] {
+        let n = self.basis.len();
+        let (win, sum) = self.basis.normalized(self.canonical.phase(s), psi);
+        let gate = if sum > 0.0 {
+            self.canonical.gate(s) / sum
+        } else {
+            0.0
+        };
+        let inv_tau = 1.0 / st.tau;
+        let tr = self.transformation;
+        for d in 0..y.len() {
+            let w = &self.weights[d * n..(d + 1) * n];
+            let amp = match self.scale {
+                ForcingScale::GoalOffset => st.goal[d] - st.start[d],
+                ForcingScale::Amplitude => st.amplitude[d],
+            };
+            let f = dot_window(psi, w, win) * gate * amp;
+            let ct = c.ct.get(d).copied().unwrap_or(0.0);
+            dy[d] = z[d] * inv_tau;
+            dz[d] = tr.rate(y[d], z[d], st.goal[d], f, ct) * inv_tau;
+        }
+        let r = self.canonical.rate(s, c.cc);
+        [r[0] * inv_tau, r[1] * inv_tau]
+    }
+
+    fn check(&self, st: &State, dt: f64, c: &Coupling<'_>) -> Result<()> {
+        let d = self.dims();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::param("dt", dt, "must be finite and > 0"));
+        }
+        if !(st.tau.is_finite() && st.tau > 0.0) {
+            return Err(Error::param("tau", st.tau, "must be finite and > 0"));
+        }
+        if dt * self.transformation.alpha_z > 2.0 * st.tau {
+            return Err(Error::param(
+                "dt",
+                dt,
+                "too large for stable integration (need dt ≤ 2τ/α_z)",
+            ));
+        }
+        for (what, len) in [
+            ("state y", st.y.len()),
+            ("state z", st.z.len()),
+            ("state yd", st.yd.len()),
+            ("state ydd", st.ydd.len()),
+            ("state goal", st.goal.len()),
+            ("state start", st.start.len()),
+            ("state amplitude", st.amplitude.len()),
+        ] {
+            if len != d {
+                return Err(Error::dim(what, d, len));
+            }
+        }
+        if st.psi.len() != self.basis.len() || st.scratch.len() != 10 * d {
+            return Err(Error::Model(
+                "state was created by another model (use Dmp::start)".into(),
+            ));
+        }
+        if !c.ct.is_empty() && c.ct.len() != d {
+            return Err(Error::dim("coupling C_t (one per DOF)", d, c.ct.len()));
+        }
+        Ok(())
+    }
+
+    /// Advances the state by one step of `dt` seconds with the model's integrator.
+    ///
+    /// Allocates nothing and never panics: bad sizes or parameters return an error and
+    /// leave the state unchanged. After the call `y`, `z`, `yd`, `phase`, `t` belong to
+    /// `t + dt` and `ydd` holds the acceleration at the start of the step.
+    pub fn step(&self, st: &mut State, dt: f64, c: &Coupling<'_>) -> Result<()> {
+        self.step_with(st, dt, c, self.integrator)
+    }
+
+    /// [`Dmp::step`] with an explicit integrator.
+    pub fn step_with(
+        &self,
+        st: &mut State,
+        dt: f64,
+        c: &Coupling<'_>,
+        integrator: Integrator,
+    ) -> Result<()> {
+        self.check(st, dt, c)?;
+        let State {
+            t,
+            tau,
+            phase,
+            y,
+            z,
+            yd,
+            ydd,
+            goal,
+            start,
+            amplitude,
+            psi,
+            scratch,
+        } = st;
+        let view = StateView {
+            tau: *tau,
+            goal,
+            start,
+            amplitude,
+        };
+        let d = y.len();
+        match integrator {
+            Integrator::Euler => {
+                let ds = self.rates(*phase, y, z, &view, c, psi, yd, ydd);
+                for i in 0..d {
+                    y[i] += dt * yd[i];
+                    z[i] += dt * ydd[i];
+                    ydd[i] /= *tau;
+                    yd[i] = z[i] / *tau;
+                }
+                phase[0] += dt * ds[0];
+                phase[1] += dt * ds[1];
+            }
+            Integrator::Rk4 => {
+                let (k, rest) = scratch.split_at_mut(8 * d);
+                let (yt, zt) = rest.split_at_mut(d);
+                let (ky1, k) = k.split_at_mut(d);
+                let (kz1, k) = k.split_at_mut(d);
+                let (ky2, k) = k.split_at_mut(d);
+                let (kz2, k) = k.split_at_mut(d);
+                let (ky3, k) = k.split_at_mut(d);
+                let (kz3, k) = k.split_at_mut(d);
+                let (ky4, kz4) = k.split_at_mut(d);
+                let s0 = *phase;
+                let adv = |s: [f64; 2], r: [f64; 2], h: f64| [s[0] + h * r[0], s[1] + h * r[1]];
+                let s1 = self.rates(s0, y, z, &view, c, psi, ky1, kz1);
+                for i in 0..d {
+                    yt[i] = y[i] + 0.5 * dt * ky1[i];
+                    zt[i] = z[i] + 0.5 * dt * kz1[i];
+                }
+                let s2 = self.rates(adv(s0, s1, 0.5 * dt), yt, zt, &view, c, psi, ky2, kz2);
+                for i in 0..d {
+                    yt[i] = y[i] + 0.5 * dt * ky2[i];
+                    zt[i] = z[i] + 0.5 * dt * kz2[i];
+                }
+                let s3 = self.rates(adv(s0, s2, 0.5 * dt), yt, zt, &view, c, psi, ky3, kz3);
+                for i in 0..d {
+                    yt[i] = y[i] + dt * ky3[i];
+                    zt[i] = z[i] + dt * kz3[i];
+                }
+                let s4 = self.rates(adv(s0, s3, dt), yt, zt, &view, c, psi, ky4, kz4);
+                let h6 = dt / 6.0;
+                for i in 0..d {
+                    y[i] += h6 * (ky1[i] + 2.0 * ky2[i] + 2.0 * ky3[i] + ky4[i]);
+                    z[i] += h6 * (kz1[i] + 2.0 * kz2[i] + 2.0 * kz3[i] + kz4[i]);
+                    ydd[i] = kz1[i] / *tau;
+                    yd[i] = z[i] / *tau;
+                }
+                for j in 0..2 {
+                    phase[j] += h6 * (s1[j] + 2.0 * s2[j] + 2.0 * s3[j] + s4[j]);
+                }
+            }
+        }
+        self.canonical.wrap(phase);
+        *t += dt;
+        Ok(())
+    }
+
+    /// Refreshes `yd` and `ydd` at the current state without advancing (used for the last
+    /// sample of a rollout).
+    pub fn evaluate(&self, st: &mut State, c: &Coupling<'_>) -> Result<()> {
+        self.check(st, 1e-300, c)?;
+        let State {
+            tau,
+            phase,
+            y,
+            z,
+            yd,
+            ydd,
+            goal,
+            start,
+            amplitude,
+            psi,
+            ..
+        } = st;
+        let view = StateView {
+            tau: *tau,
+            goal,
+            start,
+            amplitude,
+        };
+        self.rates(*phase, y, z, &view, c, psi, yd, ydd);
+        for v in ydd.iter_mut() {
+            *v /= *tau;
+        }
+        Ok(())
+    }
+
+    /// Integrates a whole movement and returns positions, velocities and accelerations on
+    /// the time grid `0, dt, …, duration`.
+    pub fn rollout(&self, o: &RolloutOptions) -> Result<Trajectory> {
+        let d = self.dims();
+        let mut st = self.start();
+        if let Some(s) = &o.start {
+            if s.len() != d {
+                return Err(Error::dim("start (one value per DOF)", d, s.len()));
+            }
+            crate::error::finite_all("start", s)?;
+            st.y.copy_from_slice(s);
+            st.start.copy_from_slice(s);
+        }
+        if let Some(g) = &o.goal {
+            if g.len() != d {
+                return Err(Error::dim("goal (one value per DOF)", d, g.len()));
+            }
+            crate::error::finite_all("goal", g)?;
+            st.goal.copy_from_slice(g);
+        }
+        if let Some(a) = &o.amplitude {
+            if a.len() != d {
+                return Err(Error::dim("amplitude (one value per DOF)", d, a.len()));
+            }
+            crate::error::finite_all("amplitude", a)?;
+            st.amplitude.copy_from_slice(a);
+        }
+        if let Some(tau) = o.tau {
+            st.tau = positive("tau", tau)?;
+        }
+        let dt = positive("dt", o.dt.unwrap_or(self.dt))?;
+        let duration = match o.duration {
+            Some(v) => positive("duration", v)?,
+            None => self.canonical.default_duration(st.tau),
+        };
+        let steps = libm::round(duration / dt);
+        if !(steps.is_finite() && steps >= 1.0 && (steps + 1.0) * (d as f64) < MAX_ROLLOUT_VALUES as f64)
+        {
+            return Err(Error::param(
+                "duration",
+                duration,
+                "gives no step or more samples than a rollout may hold (2·10⁸ values)",
+            ));
+        }
+        let steps = steps as usize;
+        let integrator = o.integrator.unwrap_or(self.integrator);
+        let rows = steps + 1;
+        let mut t = Vec::with_capacity(rows);
+        let mut y = Vec::with_capacity(rows * d);
+        let mut yd = Vec::with_capacity(rows * d);
+        let mut ydd = Vec::with_capacity(rows * d);
+        let c = Coupling::default();
+        for k in 0..rows {
+            t.push(k as f64 * dt);
+            y.extend_from_slice(&st.y);
+            for zi in &st.z {
+                yd.push(zi / st.tau);
+            }
+            if k < steps {
+                self.step_with(&mut st, dt, &c, integrator)?;
+            } else {
+                self.evaluate(&mut st, &c)?;
+            }
+            ydd.extend_from_slice(&st.ydd);
+        }
+        Ok(Trajectory {
+            names: self.names.clone(),
+            t,
+            y,
+            yd: Some(yd),
+            ydd: Some(ydd),
+        })
+    }
+}
+
+/// Read-only part of the state used while computing rates.
+struct StateView<'a> {
+    tau: f64,
+    goal: &'a [f64],
+    start: &'a [f64],
+    amplitude: &'a [f64],
+}

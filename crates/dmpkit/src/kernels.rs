@@ -1,0 +1,539 @@
+//! The function approximator: normalized kernels driven by the phase (eqs. 2.3, 2.4, 2.6, 2.7).
+//!
+//! [`Basis`] is the paper's "any other choice is possible" point for the kernels; the two
+//! implementations are Gaussian kernels in `x` ([`GaussianBasis`], eq. 2.4) and von Mises
+//! kernels on the circle ([`VonMisesBasis`], eq. 2.7).
+//!
+//! Kernels far from the current phase are skipped *exactly*: every kernel whose
+//! log-activation is provably more than [`CUTOFF`] below the largest one (or below
+//! `CUTOFF` in absolute terms, for the unnormalized sums of learning) is left out.
+//! `e^-50 ≈ 2·10⁻²²` is a million times smaller than double-precision epsilon, so the
+//! result is the full sum to rounding. Activations are computed relative to the largest
+//! one, so `Σ Ψ_i` never underflows to 0 and the forcing term is never NaN.
+
+use alloc::vec::Vec;
+use core::f64::consts::TAU as TWO_PI;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Log-activations more than this below the reference are skipped (see module docs).
+pub const CUTOFF: f64 = -50.0;
+
+/// Overlap factor of the width rule `h_i = 1 / (0.55 Δc_i)²` (Schaal's reference code).
+pub const WIDTH_FACTOR: f64 = 0.55;
+
+/// Indices `start, start+1, … (mod n)` of the kernels that contribute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Window {
+    /// First index.
+    pub start: usize,
+    /// Number of indices (wrapping modulo the kernel count for circular bases).
+    pub len: usize,
+}
+
+impl Window {
+    /// Iterates over the kernel indices of the window.
+    #[inline]
+    pub fn indices(self, n: usize) -> impl Iterator<Item = usize> {
+        (0..self.len).map(move |k| {
+            let i = self.start + k;
+            if i >= n {
+                i - n
+            } else {
+                i
+            }
+        })
+    }
+}
+
+/// A set of kernels `Ψ_i(phase)` with centres `c_i` and widths `h_i`.
+pub trait Basis {
+    /// Number of kernels.
+    fn len(&self) -> usize;
+    /// True when there are no kernels.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Centres `c_i`.
+    fn centers(&self) -> &[f64];
+    /// Widths `h_i`.
+    fn widths(&self) -> &[f64];
+    /// `ln Ψ_i(phase)`; `i < len()`.
+    fn log_activation(&self, i: usize, phase: f64) -> f64;
+    /// Index of a kernel whose centre is nearest to `phase`.
+    fn nearest(&self, phase: f64) -> usize;
+    /// Upper bound of `ln Ψ_k(phase)` for `k = i, i+dir, i+2dir, …` (walking away from
+    /// `nearest`); `+∞` when no bound is known. `dir` is `+1` or `-1`.
+    fn bound_beyond(&self, i: usize, dir: isize, phase: f64) -> f64;
+    /// Whether indices wrap around (periodic basis).
+    fn circular(&self) -> bool;
+
+    /// Writes `Ψ_i / max_k Ψ_k` for the active kernels into `out[i]` and returns the
+    /// window and `Σ_i Ψ_i / max_k Ψ_k` (≥ 1 whenever the basis is non-empty).
+    /// `out.len()` must be `len()`; otherwise an empty window is returned.
+    fn normalized(&self, phase: f64, out: &mut [f64]) -> (Window, f64) {
+        let (w, m) = scan(self, phase, true, out);
+        let mut sum = 0.0;
+        for i in w.indices(out.len()) {
+            if let Some(o) = out.get_mut(i) {
+                *o = libm::exp(*o - m);
+                sum += *o;
+            }
+        }
+        (w, sum)
+    }
+
+    /// Writes the unnormalized `Ψ_i(phase)` of the kernels above `e^CUTOFF` into `out`.
+    fn activations(&self, phase: f64, out: &mut [f64]) -> Window {
+        let (w, _) = scan(self, phase, false, out);
+        for i in w.indices(out.len()) {
+            if let Some(o) = out.get_mut(i) {
+                *o = libm::exp(*o);
+            }
+        }
+        w
+    }
+}
+
+/// Finds the window of kernels that matter and writes their log-activations into `out`.
+/// Returns the window and the largest log-activation.
+fn scan<B: Basis + ?Sized>(b: &B, phase: f64, relative: bool, out: &mut [f64]) -> (Window, f64) {
+    let n = b.len();
+    if n == 0 || out.len() != n || !phase.is_finite() {
+        return (Window::default(), 0.0);
+    }
+    let j = b.nearest(phase).min(n - 1);
+    let mut m = b.log_activation(j, phase);
+    out[j] = m;
+    let thr = |m: f64| if relative { m + CUTOFF } else { CUTOFF };
+    let circ = b.circular();
+    let mut count = 1;
+    // walk up
+    let mut up = 0;
+    while count < n {
+        let i = j + up + 1;
+        let i = if i >= n {
+            if !circ {
+                break;
+            }
+            i - n
+        } else {
+            i
+        };
+        if b.bound_beyond(i, 1, phase) < thr(m) {
+            break;
+        }
+        let a = b.log_activation(i, phase);
+        out[i] = a;
+        m = m.max(a);
+        up += 1;
+        count += 1;
+    }
+    // walk down
+    let mut down = 0;
+    while count < n {
+        let i = if j > down {
+            j - down - 1
+        } else if circ {
+            j + n - down - 1
+        } else {
+            break;
+        };
+        if b.bound_beyond(i, -1, phase) < thr(m) {
+            break;
+        }
+        let a = b.log_activation(i, phase);
+        out[i] = a;
+        m = m.max(a);
+        down += 1;
+        count += 1;
+    }
+    let start = if j >= down { j - down } else { j + n - down };
+    let w = Window { start, len: count };
+    if !relative {
+        // drop kernels that fell below the absolute cut-off inside the window
+        for i in w.indices(n) {
+            if out[i] < CUTOFF {
+                out[i] = f64::NEG_INFINITY;
+            }
+        }
+    }
+    (w, m)
+}
+
+fn check_kernels(centers: &[f64], widths: &[f64]) -> Result<()> {
+    if centers.is_empty() {
+        return Err(Error::Model("a basis needs at least one kernel".into()));
+    }
+    if centers.len() != widths.len() {
+        return Err(Error::dim("kernel widths", centers.len(), widths.len()));
+    }
+    crate::error::finite_all("kernel centre", centers)?;
+    for &h in widths {
+        crate::error::positive("kernel width", h)?;
+    }
+    Ok(())
+}
+
+/// Gaussian kernels `Ψ_i(x) = exp(−h_i (x − c_i)²)` (eq. 2.4) with strictly monotone
+/// centres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "KernelSpec", into = "KernelSpec")]
+pub struct GaussianBasis {
+    centers: Vec<f64>,
+    widths: Vec<f64>,
+    /// `min h_k` for `k ≥ i` and for `k ≤ i` (exact skipping bounds).
+    min_up: Vec<f64>,
+    min_down: Vec<f64>,
+    decreasing: bool,
+}
+
+/// Serialized form of a basis: centres and widths.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KernelSpec {
+    /// Centres `c_i`.
+    pub centers: Vec<f64>,
+    /// Widths `h_i`.
+    pub widths: Vec<f64>,
+}
+
+impl GaussianBasis {
+    /// Kernels with the given centres (strictly monotone) and widths (positive).
+    pub fn new(centers: Vec<f64>, widths: Vec<f64>) -> Result<Self> {
+        check_kernels(&centers, &widths)?;
+        let decreasing = centers.len() < 2 || centers[1] < centers[0];
+        let monotone = centers
+            .windows(2)
+            .all(|p| if decreasing { p[1] < p[0] } else { p[1] > p[0] });
+        if !monotone {
+            return Err(Error::Model(
+                "Gaussian kernel centres must be strictly monotone".into(),
+            ));
+        }
+        let n = widths.len();
+        let mut min_up = widths.clone();
+        for i in (0..n.saturating_sub(1)).rev() {
+            min_up[i] = min_up[i].min(min_up[i + 1]);
+        }
+        let mut min_down = widths.clone();
+        for i in 1..n {
+            min_down[i] = min_down[i].min(min_down[i - 1]);
+        }
+        Ok(GaussianBasis {
+            centers,
+            widths,
+            min_up,
+            min_down,
+            decreasing,
+        })
+    }
+
+    /// `n` kernels equally spaced in time over `t/τ ∈ [0, 1]`, i.e. `c_i = exp(−α_x i/(n−1))`
+    /// (exponentially spaced in `x`), widths `h_i = 1/(0.55 (c_{i+1} − c_i))²` with the last
+    /// width repeated (SPEC §2).
+    pub fn equally_spaced_in_time(n: usize, alpha_x: f64) -> Result<Self> {
+        let alpha_x = crate::error::positive("alpha_x", alpha_x)?;
+        check_count(n)?;
+        let centers: Vec<f64> = (0..n)
+            .map(|i| {
+                let s = if n == 1 {
+                    0.5
+                } else {
+                    i as f64 / (n - 1) as f64
+                };
+                libm::exp(-alpha_x * s)
+            })
+            .collect();
+        let mut widths = Vec::with_capacity(n);
+        for i in 0..n {
+            let d = if n == 1 {
+                1.0
+            } else if i + 1 < n {
+                centers[i + 1] - centers[i]
+            } else {
+                centers[i] - centers[i - 1]
+            };
+            widths.push(1.0 / (WIDTH_FACTOR * d) / (WIDTH_FACTOR * d));
+        }
+        Self::new(centers, widths)
+    }
+}
+
+/// Kernel counts above this are rejected (they cannot be meant and would exhaust memory).
+pub const MAX_KERNELS: usize = 100_000;
+
+pub(crate) fn check_count(n: usize) -> Result<()> {
+    if n == 0 || n > MAX_KERNELS {
+        return Err(Error::param(
+            "number of kernels",
+            n as f64,
+            "must be between 1 and 100000",
+        ));
+    }
+    Ok(())
+}
+
+impl TryFrom<KernelSpec> for GaussianBasis {
+    type Error = Error;
+    fn try_from(s: KernelSpec) -> Result<Self> {
+        Self::new(s.centers, s.widths)
+    }
+}
+impl From<GaussianBasis> for KernelSpec {
+    fn from(b: GaussianBasis) -> Self {
+        KernelSpec {
+            centers: b.centers,
+            widths: b.widths,
+        }
+    }
+}
+
+impl Basis for GaussianBasis {
+    fn len(&self) -> usize {
+        self.centers.len()
+    }
+    fn centers(&self) -> &[f64] {
+        &self.centers
+    }
+    fn widths(&self) -> &[f64] {
+        &self.widths
+    }
+    #[inline]
+    fn log_activation(&self, i: usize, x: f64) -> f64 {
+        let d = x - self.centers[i];
+        -self.widths[i] * d * d
+    }
+    #[inline]
+    fn nearest(&self, x: f64) -> usize {
+        let c = &self.centers;
+        let n = c.len();
+        // first index whose centre is on the far side of x
+        let p = if self.decreasing {
+            c.partition_point(|&ci| ci > x)
+        } else {
+            c.partition_point(|&ci| ci < x)
+        };
+        if p == 0 {
+            0
+        } else if p >= n {
+            n - 1
+        } else if libm::fabs(c[p] - x) < libm::fabs(c[p - 1] - x) {
+            p
+        } else {
+            p - 1
+        }
+    }
+    #[inline]
+    fn bound_beyond(&self, i: usize, dir: isize, x: f64) -> f64 {
+        let d = x - self.centers[i];
+        let h = if dir > 0 {
+            self.min_up[i]
+        } else {
+            self.min_down[i]
+        };
+        -h * d * d
+    }
+    fn circular(&self) -> bool {
+        false
+    }
+}
+
+/// Von Mises kernels `Ψ_i(φ) = exp(h_i (cos(φ − c_i) − 1))` (eq. 2.7), centres sorted on
+/// `[0, 2π)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "KernelSpec", into = "KernelSpec")]
+pub struct VonMisesBasis {
+    centers: Vec<f64>,
+    widths: Vec<f64>,
+    min_width: f64,
+}
+
+impl VonMisesBasis {
+    /// Kernels with centres sorted ascending in `[0, 2π)` and positive widths.
+    pub fn new(centers: Vec<f64>, widths: Vec<f64>) -> Result<Self> {
+        check_kernels(&centers, &widths)?;
+        let ok = centers.iter().all(|c| (0.0..TWO_PI).contains(c))
+            && centers.windows(2).all(|p| p[1] > p[0]);
+        if !ok {
+            return Err(Error::Model(
+                "von Mises centres must be strictly increasing in [0, 2π)".into(),
+            ));
+        }
+        let min_width = widths.iter().copied().fold(f64::INFINITY, f64::min);
+        Ok(VonMisesBasis {
+            centers,
+            widths,
+            min_width,
+        })
+    }
+
+    /// `n` kernels equally spaced on `[0, 2π)`, `c_i = 2π i / n`, with the width that
+    /// matches the Gaussian rule near the centre: `h = 2 / (0.55 · 2π/n)²`.
+    pub fn equally_spaced(n: usize) -> Result<Self> {
+        check_count(n)?;
+        let d = TWO_PI / n as f64;
+        let h = 2.0 / (WIDTH_FACTOR * d) / (WIDTH_FACTOR * d);
+        let centers = (0..n).map(|i| i as f64 * d).collect();
+        Self::new(centers, alloc::vec![h; n])
+    }
+}
+
+impl TryFrom<KernelSpec> for VonMisesBasis {
+    type Error = Error;
+    fn try_from(s: KernelSpec) -> Result<Self> {
+        Self::new(s.centers, s.widths)
+    }
+}
+impl From<VonMisesBasis> for KernelSpec {
+    fn from(b: VonMisesBasis) -> Self {
+        KernelSpec {
+            centers: b.centers,
+            widths: b.widths,
+        }
+    }
+}
+
+/// Angular distance walking from `from` to `to` in direction `dir`, in `[0, 2π)`.
+#[inline]
+fn directed_angle(from: f64, to: f64, dir: isize) -> f64 {
+    let d = if dir > 0 { to - from } else { from - to };
+    crate::canonical::wrap_angle(d)
+}
+
+impl Basis for VonMisesBasis {
+    fn len(&self) -> usize {
+        self.centers.len()
+    }
+    fn centers(&self) -> &[f64] {
+        &self.centers
+    }
+    fn widths(&self) -> &[f64] {
+        &self.widths
+    }
+    #[inline]
+    fn log_activation(&self, i: usize, phi: f64) -> f64 {
+        self.widths[i] * (libm::cos(phi - self.centers[i]) - 1.0)
+    }
+    #[inline]
+    fn nearest(&self, phi: f64) -> usize {
+        let c = &self.centers;
+        let n = c.len();
+        let phi = crate::canonical::wrap_angle(phi);
+        let p = c.partition_point(|&ci| ci < phi);
+        let hi = if p >= n { 0 } else { p };
+        let lo = if p == 0 { n - 1 } else { p - 1 };
+        let dist = |i: usize| {
+            let d = libm::fabs(phi - c[i]);
+            d.min(TWO_PI - d)
+        };
+        if dist(hi) < dist(lo) {
+            hi
+        } else {
+            lo
+        }
+    }
+    #[inline]
+    fn bound_beyond(&self, i: usize, dir: isize, phi: f64) -> f64 {
+        let phi = crate::canonical::wrap_angle(phi);
+        let theta = directed_angle(phi, self.centers[i], dir);
+        if theta <= core::f64::consts::PI {
+            self.min_width * (libm::cos(theta) - 1.0)
+        } else {
+            f64::INFINITY
+        }
+    }
+    fn circular(&self) -> bool {
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+
+    fn full_normalized<B: Basis>(b: &B, p: f64) -> Vec<f64> {
+        let a: Vec<f64> = (0..b.len()).map(|i| b.log_activation(i, p)).collect();
+        let m = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let e: Vec<f64> = a.iter().map(|v| libm::exp(v - m)).collect();
+        let s: f64 = e.iter().sum();
+        e.iter().map(|v| v / s).collect()
+    }
+
+    fn windowed<B: Basis>(b: &B, p: f64) -> Vec<f64> {
+        let mut out = vec![0.0; b.len()];
+        let (w, s) = b.normalized(p, &mut out);
+        let mut r = vec![0.0; b.len()];
+        for i in w.indices(b.len()) {
+            r[i] = out[i] / s;
+        }
+        r
+    }
+
+    #[test]
+    fn gaussian_window_equals_full_sum() {
+        let b = GaussianBasis::equally_spaced_in_time(50, 25.0 / 3.0).unwrap();
+        for k in 0..=2000 {
+            let x = 1.2 * k as f64 / 2000.0 - 0.1;
+            let (f, w) = (full_normalized(&b, x), windowed(&b, x));
+            for i in 0..50 {
+                assert!((f[i] - w[i]).abs() < 1e-15, "x={x} i={i} {} {}", f[i], w[i]);
+            }
+        }
+        let mut out = vec![0.0; 50];
+        let (w, _) = b.normalized(0.5, &mut out);
+        assert!(w.len < 20, "window of {} kernels", w.len);
+    }
+
+    #[test]
+    fn von_mises_window_equals_full_sum() {
+        for n in [1, 2, 3, 7, 20, 64] {
+            let b = VonMisesBasis::equally_spaced(n).unwrap();
+            for k in 0..=1000 {
+                let p = -7.0 + 20.0 * k as f64 / 1000.0;
+                let (f, w) = (full_normalized(&b, p), windowed(&b, p));
+                for i in 0..n {
+                    assert!((f[i] - w[i]).abs() < 1e-15, "n={n} p={p} i={i}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn far_phase_never_gives_zero_sum() {
+        let b = GaussianBasis::equally_spaced_in_time(20, 8.0).unwrap();
+        let mut out = vec![0.0; 20];
+        for x in [0.0, 1e-300, -5.0, 40.0] {
+            let (w, s) = b.normalized(x, &mut out);
+            assert!(w.len >= 1 && s >= 1.0 && s.is_finite());
+        }
+    }
+
+    #[test]
+    fn unnormalized_activations_match() {
+        let b = GaussianBasis::equally_spaced_in_time(30, 8.0).unwrap();
+        let mut out = vec![0.0; 30];
+        for k in 0..=500 {
+            let x = k as f64 / 500.0;
+            let w = b.activations(x, &mut out);
+            let mut got = vec![0.0; 30];
+            for i in w.indices(30) {
+                got[i] = out[i];
+            }
+            for i in 0..30 {
+                let full = libm::exp(b.log_activation(i, x));
+                assert!((full - got[i]).abs() <= 1e-21, "x={x} i={i}");
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_bad_kernels() {
+        assert!(GaussianBasis::new(vec![1.0, 1.0], vec![1.0, 1.0]).is_err());
+        assert!(GaussianBasis::new(vec![1.0, 0.5], vec![1.0, -1.0]).is_err());
+        assert!(GaussianBasis::new(vec![], vec![]).is_err());
+        assert!(VonMisesBasis::new(vec![0.0, 7.0], vec![1.0, 1.0]).is_err());
+        assert!(GaussianBasis::equally_spaced_in_time(1_000_000_000_000, 8.0).is_err());
+    }
+}

@@ -1,0 +1,507 @@
+//! Learning from demonstrations (SPEC §4, eqs. 2.12–2.14): high-level parameters, the
+//! forcing-term target, batch locally weighted regression with per-kernel confidence
+//! intervals, and incremental recursive least squares with forgetting.
+
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::TAU as TWO_PI;
+
+use crate::canonical::{CanonicalSystem, ExponentialDecay, PhaseOscillator};
+use crate::dmp::{DiscreteDmp, Dmp, ForcingScale, RhythmicDmp};
+use crate::error::{positive, Error, Result};
+use crate::integrate::Integrator;
+use crate::kernels::{Basis, GaussianBasis, VonMisesBasis};
+use crate::trajectory::Trajectory;
+use crate::transformation::Transformation;
+
+/// Settings of learning. Defaults are the paper's: 20 kernels, `α_z = 25`,
+/// `β_z = α_z/4`, `α_x = α_z/3`, Euler at `dt = 0.001 s`, no trimming.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnOptions {
+    /// Kernels per DOF `N`.
+    pub n_basis: usize,
+    /// `α_z`.
+    pub alpha_z: f64,
+    /// `β_z`; `None` = `α_z / 4` (critical damping).
+    pub beta_z: Option<f64>,
+    /// `α_x` (discrete); `None` = `α_z / 3`.
+    pub alpha_x: Option<f64>,
+    /// Integration step, s; demonstrations are resampled to it.
+    pub dt: f64,
+    /// Integrator the model will run with (the phase used in learning follows it).
+    pub integrator: Integrator,
+    /// Discrete only: detect onset and end at 2 % of peak speed and use
+    /// `τ = 1.05 ×` the trimmed duration (SPEC §4).
+    pub trim: bool,
+}
+
+impl Default for LearnOptions {
+    fn default() -> Self {
+        LearnOptions {
+            n_basis: 20,
+            alpha_z: 25.0,
+            beta_z: None,
+            alpha_x: None,
+            dt: 0.001,
+            integrator: Integrator::Euler,
+            trim: false,
+        }
+    }
+}
+
+impl LearnOptions {
+    /// Default options with `n` kernels.
+    pub fn with_basis(n: usize) -> Self {
+        LearnOptions {
+            n_basis: n,
+            ..Self::default()
+        }
+    }
+    fn transformation(&self) -> Result<Transformation> {
+        let alpha_z = positive("alpha_z", self.alpha_z)?;
+        let beta_z = positive("beta_z", self.beta_z.unwrap_or(alpha_z / 4.0))?;
+        Ok(Transformation { alpha_z, beta_z })
+    }
+}
+
+/// Per-kernel statistics of a batch fit, `D × N` row-major like the weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitStats {
+    /// Number of kernels per DOF.
+    pub n_basis: usize,
+    /// Standard error of each weight (∞ where the kernel saw no data).
+    pub std_err: Vec<f64>,
+    /// Weighted residual standard deviation of `f_target` around the kernel's local model.
+    pub residual_std: Vec<f64>,
+    /// Effective number of samples `(ΣΨ)² / ΣΨ²` under each kernel (shared by DOFs).
+    pub support: Vec<f64>,
+}
+
+impl FitStats {
+    /// Confidence interval `w ± z·se` of weight `kernel` of DOF `dof` (`z = 1.96` for 95 %).
+    pub fn interval(&self, weights: &[f64], dof: usize, kernel: usize, z: f64) -> Option<(f64, f64)> {
+        let i = dof * self.n_basis + kernel;
+        let (w, se) = (*weights.get(i)?, *self.std_err.get(i)?);
+        se.is_finite().then_some((w - z * se, w + z * se))
+    }
+}
+
+/// A demonstration ready for regression: uniform grid at `dt`, derivatives present,
+/// high-level parameters chosen.
+#[derive(Debug, Clone)]
+pub(crate) struct Prepared {
+    pub y: Vec<f64>,
+    pub yd: Vec<f64>,
+    pub ydd: Vec<f64>,
+    pub tau: f64,
+    pub goal: Vec<f64>,
+    pub start: Vec<f64>,
+    pub amp: Vec<f64>,
+}
+
+fn uniform(demo: &Trajectory, dt: f64) -> Result<Trajectory> {
+    demo.validate()?;
+    let mut tr = if demo.is_uniform(dt) {
+        demo.clone()
+    } else {
+        demo.resample(dt)?
+    };
+    tr.differentiate(dt);
+    Ok(tr)
+}
+
+fn check_dims(demos: &[Trajectory]) -> Result<usize> {
+    let first = demos
+        .first()
+        .ok_or_else(|| Error::Data("no demonstration given".into()))?;
+    let d = first.dims();
+    for (i, demo) in demos.iter().enumerate() {
+        if demo.dims() != d {
+            return Err(Error::demo(
+                i,
+                alloc::format!("has {} DOFs, the first has {d}", demo.dims()),
+            ));
+        }
+    }
+    Ok(d)
+}
+
+fn tagged<T>(i: usize, r: Result<T>) -> Result<T> {
+    r.map_err(|e| match e {
+        Error::Data(m) => Error::demo(i, m),
+        other => other,
+    })
+}
+
+/// Accumulates the LWR sums of eq. 2.14 over demonstrations and returns weights and stats.
+pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
+    canonical: &C,
+    basis: &B,
+    tr: &Transformation,
+    integrator: Integrator,
+    dt: f64,
+    demos: &[Prepared],
+    d: usize,
+) -> (Vec<f64>, FitStats) {
+    let n = basis.len();
+    let mut num = vec![0.0; d * n]; // Σ Ψ ξ f
+    let mut den = vec![0.0; d * n]; // Σ Ψ ξ²
+    let mut ff = vec![0.0; d * n]; // Σ Ψ f²
+    let mut p2x2 = vec![0.0; d * n]; // Σ Ψ² ξ²
+    let mut sp = vec![0.0; n]; // Σ Ψ
+    let mut sp2 = vec![0.0; n]; // Σ Ψ²
+    let mut psi = vec![0.0; n];
+    let mut ft = vec![0.0; d];
+    for demo in demos {
+        let mut s = canonical.initial_state();
+        let p = demo.y.len() / d;
+        for k in 0..p {
+            let win = basis.activations(canonical.phase(s), &mut psi);
+            let gate = canonical.gate(s);
+            for j in 0..d {
+                let i = k * d + j;
+                ft[j] = tr.forcing_target(demo.y[i], demo.yd[i], demo.ydd[i], demo.goal[j], demo.tau);
+            }
+            for i in win.indices(n) {
+                let ps = psi[i];
+                if ps == 0.0 {
+                    continue;
+                }
+                sp[i] += ps;
+                sp2[i] += ps * ps;
+                for j in 0..d {
+                    let xi = gate * demo.amp[j];
+                    let f = ft[j];
+                    let o = j * n + i;
+                    num[o] += ps * xi * f;
+                    den[o] += ps * xi * xi;
+                    ff[o] += ps * f * f;
+                    p2x2[o] += ps * ps * xi * xi;
+                }
+            }
+            s = advance_phase(canonical, s, dt, demo.tau, integrator);
+        }
+    }
+    let mut w = vec![0.0; d * n];
+    let mut std_err = vec![f64::INFINITY; d * n];
+    let mut residual_std = vec![f64::INFINITY; d * n];
+    for j in 0..d {
+        for i in 0..n {
+            let o = j * n + i;
+            if den[o] > 1e-300 {
+                w[o] = num[o] / den[o];
+                let rss = (ff[o] - 2.0 * w[o] * num[o] + w[o] * w[o] * den[o]).max(0.0);
+                let dof = sp[i] - sp2[i] / sp[i];
+                if dof > 0.0 {
+                    let var = rss / dof;
+                    residual_std[o] = libm::sqrt(var);
+                    std_err[o] = libm::sqrt(var * p2x2[o]) / den[o];
+                }
+            }
+        }
+    }
+    let support = (0..n)
+        .map(|i| if sp2[i] > 0.0 { sp[i] * sp[i] / sp2[i] } else { 0.0 })
+        .collect();
+    (
+        w,
+        FitStats {
+            n_basis: n,
+            std_err,
+            residual_std,
+            support,
+        },
+    )
+}
+
+/// One step of the canonical system alone, exactly as [`Dmp::step`] takes it.
+pub(crate) fn advance_phase<C: CanonicalSystem>(
+    c: &C,
+    s: [f64; 2],
+    dt: f64,
+    tau: f64,
+    integrator: Integrator,
+) -> [f64; 2] {
+    let h = dt / tau;
+    let mut out = match integrator {
+        Integrator::Euler => {
+            let r = c.rate(s, 0.0);
+            [s[0] + h * r[0], s[1] + h * r[1]]
+        }
+        Integrator::Rk4 => {
+            let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
+            let k1 = c.rate(s, 0.0);
+            let k2 = c.rate(add(s, k1, 0.5 * h), 0.0);
+            let k3 = c.rate(add(s, k2, 0.5 * h), 0.0);
+            let k4 = c.rate(add(s, k3, h), 0.0);
+            [
+                s[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+                s[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            ]
+        }
+    };
+    c.wrap(&mut out);
+    out
+}
+
+/// Relative size under which `g − y0` counts as zero for eq. 2.3.
+const ZERO_OFFSET: f64 = 1e-9;
+
+impl DiscreteDmp {
+    /// Learns a discrete DMP from one or several demonstrations of the same movement
+    /// (SPEC §4). Each demonstration gets its own `y0 = y(first)`, `g = y(last)` and
+    /// `τ` = its duration (or 1.05 × the trimmed duration); all are pooled in the sums
+    /// of eq. 2.14. The model keeps the first demonstration's `y0`, `g`, `τ`.
+    ///
+    /// ```
+    /// use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions, Trajectory};
+    /// let demo = Trajectory::from_fn(1, 0.001, 1.0, |t, y| {
+    ///     y[0] = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t); // minimum jerk 0 → 1
+    /// })?;
+    /// let dmp = DiscreteDmp::learn(&[demo], &LearnOptions::default())?;
+    /// let out = dmp.rollout(&RolloutOptions { goal: Some(vec![2.0]), ..Default::default() })?;
+    /// assert!((out.y.last().unwrap() - 2.0).abs() < 0.01);
+    /// # Ok::<(), dmpkit::Error>(())
+    /// ```
+    pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
+        let d = check_dims(demos)?;
+        let tr = o.transformation()?;
+        let dt = positive("dt", o.dt)?;
+        let alpha_x = positive("alpha_x", o.alpha_x.unwrap_or(tr.alpha_z / 3.0))?;
+        let canonical = ExponentialDecay { alpha_x };
+        let basis = GaussianBasis::equally_spaced_in_time(o.n_basis, alpha_x)?;
+        let mut prepared = Vec::with_capacity(demos.len());
+        for (i, demo) in demos.iter().enumerate() {
+            let mut u = tagged(i, uniform(demo, dt))?;
+            let mut tau = u.duration();
+            if o.trim {
+                let (cut, t) = tagged(i, u.trim(0.02))?;
+                u = cut;
+                tau = t;
+            }
+            let p = u.len();
+            let start = u.position(0).to_vec();
+            let goal = u.position(p - 1).to_vec();
+            let range = |j: usize| {
+                let c = Trajectory::column(&u.y, d, j);
+                let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                hi - lo
+            };
+            for j in 0..d {
+                let off = goal[j] - start[j];
+                if libm::fabs(off) <= ZERO_OFFSET * (1.0 + range(j)) && range(j) > 0.0 {
+                    return Err(Error::demo(
+                        i,
+                        alloc::format!(
+                            "DOF '{}' ends where it starts (g − y0 = {off:e}): eq. 2.3 scales the \
+                             forcing term by g − y0 and cannot represent it",
+                            u.names[j]
+                        ),
+                    ));
+                }
+            }
+            let amp = (0..d).map(|j| goal[j] - start[j]).collect();
+            prepared.push(Prepared {
+                yd: u.yd.take().unwrap_or_default(),
+                ydd: u.ydd.take().unwrap_or_default(),
+                y: u.y,
+                tau,
+                goal,
+                start,
+                amp,
+            });
+        }
+        let (w, stats) = regress(&canonical, &basis, &tr, o.integrator, dt, &prepared, d);
+        let first = &prepared[0];
+        let n = basis.len();
+        let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
+        let mut dmp = Dmp::from_parts(
+            canonical,
+            basis,
+            tr,
+            ForcingScale::GoalOffset,
+            weights,
+            first.start.clone(),
+            first.goal.clone(),
+            first.tau,
+        )?;
+        dmp.names = demos[0].names.clone();
+        dmp.integrator = o.integrator;
+        dmp.dt = dt;
+        dmp.stats = Some(stats);
+        Ok(dmp)
+    }
+}
+
+impl RhythmicDmp {
+    /// Learns a rhythmic DMP (SPEC §4): anchor `g = ½(min y + max y)`, `τ = period / 2π`
+    /// with the period found by Fourier analysis, `r = 1`, phase 0 at the first sample.
+    /// Several demonstrations are pooled, each with its own `g` and `τ`.
+    pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
+        let d = check_dims(demos)?;
+        let tr = o.transformation()?;
+        let dt = positive("dt", o.dt)?;
+        let canonical = PhaseOscillator;
+        let basis = VonMisesBasis::equally_spaced(o.n_basis)?;
+        let mut prepared = Vec::with_capacity(demos.len());
+        for (i, demo) in demos.iter().enumerate() {
+            let mut u = tagged(i, uniform(demo, dt))?;
+            let period = tagged(i, u.dominant_period(dt))?;
+            let goal = (0..d)
+                .map(|j| {
+                    let c = Trajectory::column(&u.y, d, j);
+                    let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    0.5 * (lo + hi)
+                })
+                .collect();
+            prepared.push(Prepared {
+                yd: u.yd.take().unwrap_or_default(),
+                ydd: u.ydd.take().unwrap_or_default(),
+                start: u.position(0).to_vec(),
+                y: u.y,
+                tau: period / TWO_PI,
+                goal,
+                amp: vec![1.0; d],
+            });
+        }
+        let (w, stats) = regress(&canonical, &basis, &tr, o.integrator, dt, &prepared, d);
+        let first = &prepared[0];
+        let n = basis.len();
+        let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
+        let mut dmp = Dmp::from_parts(
+            canonical,
+            basis,
+            tr,
+            ForcingScale::Amplitude,
+            weights,
+            first.start.clone(),
+            first.goal.clone(),
+            first.tau,
+        )?;
+        dmp.names = demos[0].names.clone();
+        dmp.integrator = o.integrator;
+        dmp.dt = dt;
+        dmp.stats = Some(stats);
+        Ok(dmp)
+    }
+
+    /// Period of the learned limit cycle, s (`2πτ`).
+    pub fn period(&self) -> f64 {
+        TWO_PI * self.tau
+    }
+}
+
+/// Incremental learning: recursive least squares per kernel with forgetting factor `λ`
+/// (Schaal & Atkeson 1998). Each kernel solves the same weighted scalar regression as
+/// eq. 2.14; with `λ = 1` the result equals batch LWR on the same data. Forgetting is
+/// weighted by the activation, `λ_eff = 1 − (1 − λ) Ψ_i`, so kernels far from the data
+/// keep what they know.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rls {
+    lambda: f64,
+    n: usize,
+    d: usize,
+    w: Vec<f64>,
+    /// Inverse weighted sums `P = 1 / S`; ∞ while a kernel has seen no data.
+    p: Vec<f64>,
+    psi: Vec<f64>,
+}
+
+impl Rls {
+    /// A learner for the weights of `dmp` (starting from no data).
+    pub fn new<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>, lambda: f64) -> Result<Self> {
+        if !(lambda > 0.0 && lambda <= 1.0) {
+            return Err(Error::param("lambda", lambda, "must be in (0, 1]"));
+        }
+        let (d, n) = (dmp.dims(), dmp.n_basis());
+        Ok(Rls {
+            lambda,
+            n,
+            d,
+            w: dmp.weights.clone(),
+            p: vec![f64::INFINITY; d * n],
+            psi: vec![0.0; n],
+        })
+    }
+
+    /// Current weights, row-major `D × N`.
+    pub fn weights(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// One sample: canonical state `s`, the demonstration's `y, ẏ, ÿ` and its `g`, `ξ`
+    /// scale (`g − y0` or `r`) and `τ`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn observe<C: CanonicalSystem, B: Basis>(
+        &mut self,
+        dmp: &Dmp<C, B>,
+        s: [f64; 2],
+        y: &[f64],
+        yd: &[f64],
+        ydd: &[f64],
+        goal: &[f64],
+        amp: &[f64],
+        tau: f64,
+    ) -> Result<()> {
+        let d = self.d;
+        for (what, v) in [("y", y), ("yd", yd), ("ydd", ydd), ("goal", goal), ("amp", amp)] {
+            if v.len() != d {
+                return Err(Error::dim(what, d, v.len()));
+            }
+        }
+        let win = dmp.basis.activations(dmp.canonical.phase(s), &mut self.psi);
+        let gate = dmp.canonical.gate(s);
+        for j in 0..d {
+            let f = dmp.transformation.forcing_target(y[j], yd[j], ydd[j], goal[j], tau);
+            let xi = gate * amp[j];
+            for i in win.indices(self.n) {
+                let ps = self.psi[i];
+                let q = ps * xi * xi;
+                if q <= 0.0 || !q.is_finite() {
+                    continue;
+                }
+                let o = j * self.n + i;
+                let lam = 1.0 - (1.0 - self.lambda) * ps;
+                let p = self.p[o];
+                if p.is_infinite() {
+                    self.p[o] = 1.0 / q;
+                    self.w[o] = f / xi;
+                } else {
+                    let pn = p / (lam + q * p);
+                    self.p[o] = pn;
+                    self.w[o] += pn * ps * xi * (f - self.w[o] * xi);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Feeds a whole discrete demonstration (its own `y0`, `g`, `τ` as in batch learning).
+    pub fn observe_demo(&mut self, dmp: &DiscreteDmp, demo: &Trajectory) -> Result<()> {
+        if demo.dims() != self.d {
+            return Err(Error::dim("demonstration DOFs", self.d, demo.dims()));
+        }
+        let u = uniform(demo, dmp.dt)?;
+        let d = self.d;
+        let p = u.len();
+        let start = u.position(0).to_vec();
+        let goal = u.position(p - 1).to_vec();
+        let amp: Vec<f64> = (0..d).map(|j| goal[j] - start[j]).collect();
+        let tau = u.duration();
+        let (yd, ydd) = (u.yd.as_deref().unwrap_or(&[]), u.ydd.as_deref().unwrap_or(&[]));
+        let mut s = dmp.canonical.initial_state();
+        for k in 0..p {
+            let r = k * d..(k + 1) * d;
+            self.observe(dmp, s, &u.y[r.clone()], &yd[r.clone()], &ydd[r], &goal, &amp, tau)?;
+            s = advance_phase(&dmp.canonical, s, dmp.dt, tau, dmp.integrator);
+        }
+        Ok(())
+    }
+
+    /// Copies the learned weights into `dmp`.
+    pub fn apply<C: CanonicalSystem, B: Basis>(&self, dmp: &mut Dmp<C, B>) -> Result<()> {
+        dmp.set_weights(&self.w)
+    }
+}

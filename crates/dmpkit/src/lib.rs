@@ -1,0 +1,60 @@
+//! # dmpkit — Dynamical Movement Primitives
+//!
+//! An implementation of Ijspeert, Nakanishi, Hoffmann, Pastor & Schaal, *Dynamical
+//! Movement Primitives: Learning Attractor Models for Motor Behaviors* (Neural
+//! Computation 25, 2013). The modules follow the paper's design principle (section 2.1.7):
+//!
+//! | idea | module |
+//! |---|---|
+//! | canonical system (eqs. 2.2, 2.5) | [`canonical`] |
+//! | function approximator (eqs. 2.3, 2.4, 2.6, 2.7) | [`kernels`] |
+//! | transformation system (eqs. 2.1, 2.12) | [`transformation`] |
+//! | the composed discrete and rhythmic DMPs, `step` and rollout | [`dmp`] |
+//! | numerical integration | [`integrate`] |
+//! | learning: LWR (2.14), RLS, confidence intervals | [`learn`] |
+//! | demonstrations and rollouts, preprocessing | [`trajectory`] |
+//! | model files | [`model`] |
+//! | CSV files (`std`) | [`io`] |
+//!
+//! The numeric core builds without `std` (`default-features = false`, needs `alloc`).
+//!
+//! ```
+//! use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions, Trajectory};
+//! // A minimum-jerk reach with a dip, 1 s at 1 kHz.
+//! let demo = Trajectory::from_fn(1, 0.001, 1.0, |t, y| {
+//!     y[0] = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+//!         - 0.3 * (-(t - 0.5) * (t - 0.5) / (2.0 * 0.08 * 0.08)).exp();
+//! })?;
+//! let dmp = DiscreteDmp::learn(&[demo.clone()], &LearnOptions::with_basis(30))?;
+//! let replay = dmp.rollout(&RolloutOptions::default())?;
+//! let rmse = (demo.y.iter().zip(&replay.y).map(|(a, b)| (a - b).powi(2)).sum::<f64>()
+//!     / demo.y.len() as f64).sqrt();
+//! assert!(rmse < 0.01);
+//! # Ok::<(), dmpkit::Error>(())
+//! ```
+#![cfg_attr(not(feature = "std"), no_std)]
+#![warn(missing_docs)]
+
+extern crate alloc;
+
+pub mod canonical;
+pub mod dmp;
+pub mod error;
+pub mod integrate;
+#[cfg(feature = "std")]
+pub mod io;
+pub mod kernels;
+pub mod learn;
+pub mod model;
+pub mod trajectory;
+pub mod transformation;
+
+pub use canonical::{CanonicalSystem, ExponentialDecay, PhaseOscillator};
+pub use dmp::{Coupling, DiscreteDmp, Dmp, ForcingScale, RhythmicDmp, RolloutOptions, State};
+pub use error::{Error, Result};
+pub use integrate::Integrator;
+pub use kernels::{Basis, GaussianBasis, VonMisesBasis};
+pub use learn::{FitStats, LearnOptions, Rls};
+pub use model::{Kind, Model, ModelFile};
+pub use trajectory::Trajectory;
+pub use transformation::Transformation;

@@ -1,0 +1,681 @@
+//! Trajectories: demonstrations and rollouts on a time grid, and the preprocessing that
+//! learning needs (SPEC §4): numerical differentiation, resampling to the integration
+//! step (footnote 6), onset/end detection and period estimation.
+
+use alloc::format;
+use alloc::string::String;
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+use crate::error::{Error, Result};
+
+/// Positions (and optionally velocities and accelerations) of `D` DOFs at `P` times.
+/// Values are stored sample-major: `y[k * D + d]`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    /// DOF names (CSV column names).
+    pub names: Vec<String>,
+    /// Sample times, s, strictly increasing.
+    pub t: Vec<f64>,
+    /// Positions, `P × D`.
+    pub y: Vec<f64>,
+    /// Velocities, `P × D`, if known.
+    pub yd: Option<Vec<f64>>,
+    /// Accelerations, `P × D`, if known.
+    pub ydd: Option<Vec<f64>>,
+}
+
+/// Fewest samples a demonstration may have.
+pub const MIN_SAMPLES: usize = 3;
+
+impl Trajectory {
+    /// Positions `y` (`P × D`, sample-major) at times `t`; names default to `y1, y2, …`.
+    pub fn new(t: Vec<f64>, y: Vec<f64>, dims: usize) -> Result<Self> {
+        let names = (0..dims).map(|i| format!("y{}", i + 1)).collect();
+        let tr = Trajectory {
+            names,
+            t,
+            y,
+            yd: None,
+            ydd: None,
+        };
+        tr.validate()?;
+        Ok(tr)
+    }
+
+    /// Samples `f(t)` (one value per DOF written into the slice) on `0, dt, …, duration`.
+    pub fn from_fn(dims: usize, dt: f64, duration: f64, mut f: impl FnMut(f64, &mut [f64])) -> Result<Self> {
+        let dt = crate::error::positive("dt", dt)?;
+        let duration = crate::error::positive("duration", duration)?;
+        let n = libm::round(duration / dt) as usize + 1;
+        let mut t = Vec::with_capacity(n);
+        let mut y = vec![0.0; n * dims];
+        for k in 0..n {
+            let tk = k as f64 * dt;
+            t.push(tk);
+            f(tk, &mut y[k * dims..(k + 1) * dims]);
+        }
+        Self::new(t, y, dims)
+    }
+
+    /// Number of DOFs.
+    pub fn dims(&self) -> usize {
+        self.names.len()
+    }
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    /// Duration `t_last − t_first`, s.
+    pub fn duration(&self) -> f64 {
+        match (self.t.first(), self.t.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
+    }
+    /// Positions of sample `k`.
+    pub fn position(&self, k: usize) -> &[f64] {
+        let d = self.dims();
+        self.y.get(k * d..(k + 1) * d).unwrap_or(&[])
+    }
+    /// Column `d` of a sample-major matrix.
+    pub fn column(values: &[f64], dims: usize, d: usize) -> Vec<f64> {
+        values.iter().skip(d).step_by(dims.max(1)).copied().collect()
+    }
+
+    /// Checks sizes, finiteness, strictly increasing time and at least [`MIN_SAMPLES`].
+    pub fn validate(&self) -> Result<()> {
+        let d = self.dims();
+        let p = self.t.len();
+        if d == 0 {
+            return Err(Error::Data("no DOF columns".into()));
+        }
+        if p < MIN_SAMPLES {
+            return Err(Error::Data(format!(
+                "{p} samples; at least {MIN_SAMPLES} are needed"
+            )));
+        }
+        let check = |what: &str, v: &[f64]| -> Result<()> {
+            if v.len() != p * d {
+                return Err(Error::Data(format!(
+                    "{what} has {} values, expected {p} samples × {d} DOFs",
+                    v.len()
+                )));
+            }
+            if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+                return Err(Error::Data(format!(
+                    "{what} of DOF '{}' at sample {} is {}",
+                    self.names[k % d],
+                    k / d + 1,
+                    v[k]
+                )));
+            }
+            Ok(())
+        };
+        if let Some(k) = self.t.iter().position(|x| !x.is_finite()) {
+            return Err(Error::Data(format!("time at sample {} is {}", k + 1, self.t[k])));
+        }
+        if let Some(k) = self.t.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(Error::Data(format!(
+                "time is not strictly increasing at sample {} ({} after {})",
+                k + 2,
+                self.t[k + 1],
+                self.t[k]
+            )));
+        }
+        check("position", &self.y)?;
+        if let Some(v) = &self.yd {
+            check("velocity", v)?;
+        }
+        if let Some(v) = &self.ydd {
+            check("acceleration", v)?;
+        }
+        Ok(())
+    }
+
+    /// Whether samples are spaced by `dt` (to 10⁻⁶ relative).
+    pub fn is_uniform(&self, dt: f64) -> bool {
+        self.t
+            .windows(2)
+            .all(|w| libm::fabs(w[1] - w[0] - dt) <= 1e-6 * dt)
+    }
+
+    /// The trajectory on the grid `t0, t0 + dt, …` (the last sample clamped to `t_last`),
+    /// each column interpolated by a not-a-knot cubic spline (which keeps end-point
+    /// curvature, unlike a natural spline).
+    pub fn resample(&self, dt: f64) -> Result<Self> {
+        self.validate()?;
+        let dt = crate::error::positive("dt", dt)?;
+        let (t0, t1) = (self.t[0], self.t[self.t.len() - 1]);
+        let steps = libm::round((t1 - t0) / dt);
+        if !(steps >= 2.0 && steps < 5e8) {
+            return Err(Error::Data(format!(
+                "duration {} s at dt = {dt} s gives {steps} steps (need 2 … 5·10⁸)",
+                t1 - t0
+            )));
+        }
+        let rows = steps as usize + 1;
+        let grid: Vec<f64> = (0..rows).map(|k| (t0 + k as f64 * dt).min(t1)).collect();
+        let d = self.dims();
+        let interp = |v: &[f64]| -> Vec<f64> {
+            let mut out = vec![0.0; rows * d];
+            for j in 0..d {
+                let col = Self::column(v, d, j);
+                let s = Spline::new(&self.t, &col);
+                for (k, &q) in grid.iter().enumerate() {
+                    out[k * d + j] = s.eval(q);
+                }
+            }
+            out
+        };
+        Ok(Trajectory {
+            names: self.names.clone(),
+            y: interp(&self.y),
+            yd: self.yd.as_deref().map(interp),
+            ydd: self.ydd.as_deref().map(interp),
+            t: grid,
+        })
+    }
+
+    /// Fills in missing velocities and accelerations by finite differences on a uniform
+    /// grid of step `h`: second-order central differences inside, second-order one-sided
+    /// differences at both ends (so a movement that starts at rest keeps `ẏ(0) ≈ 0` and
+    /// its true end-point acceleration).
+    pub fn differentiate(&mut self, h: f64) {
+        let d = self.dims();
+        if self.yd.is_none() {
+            self.yd = Some(diff1(&self.y, d, h));
+        }
+        if self.ydd.is_none() {
+            self.ydd = Some(diff2(&self.y, d, h));
+        }
+    }
+
+    /// Onset and end detection (SPEC §4): the first and last samples whose speed reaches
+    /// `fraction` (the paper: 2 %) of the peak speed. Returns the trimmed piece (time
+    /// shifted to start at 0) and τ = 1.05 × its duration. Needs velocities.
+    pub fn trim(&self, fraction: f64) -> Result<(Self, f64)> {
+        let d = self.dims();
+        let yd = self
+            .yd
+            .as_ref()
+            .ok_or_else(|| Error::Data("trimming needs velocities".into()))?;
+        let speed: Vec<f64> = yd
+            .chunks(d)
+            .map(|v| libm::sqrt(v.iter().map(|x| x * x).sum()))
+            .collect();
+        let peak = speed.iter().copied().fold(0.0, f64::max);
+        if peak <= 0.0 {
+            return Err(Error::Data("the demonstration does not move".into()));
+        }
+        let thr = fraction * peak;
+        let first = speed.iter().position(|&s| s >= thr).unwrap_or(0);
+        let last = speed.iter().rposition(|&s| s >= thr).unwrap_or(speed.len() - 1);
+        if last < first + MIN_SAMPLES - 1 {
+            return Err(Error::Data(format!(
+                "after trimming at {:.0} % of peak speed only {} samples remain",
+                fraction * 100.0,
+                last + 1 - first
+            )));
+        }
+        let t0 = self.t[first];
+        let cut = |v: &[f64]| v[first * d..(last + 1) * d].to_vec();
+        let tr = Trajectory {
+            names: self.names.clone(),
+            t: self.t[first..=last].iter().map(|t| t - t0).collect(),
+            y: cut(&self.y),
+            yd: self.yd.as_deref().map(cut),
+            ydd: self.ydd.as_deref().map(cut),
+        };
+        let tau = 1.05 * tr.duration();
+        Ok((tr, tau))
+    }
+
+    /// Period of a rhythmic demonstration on a uniform grid of step `dt`, by Fourier
+    /// analysis (SPEC §4): the strongest spectral peak of the Hann-windowed, mean-removed
+    /// signal (power summed over DOFs), moved to its lowest sub-harmonic that still carries
+    /// at least 5 % of the peak power, then refined by maximizing the power of the first
+    /// five harmonics. Needs at least one full period in the demonstration.
+    pub fn dominant_period(&self, dt: f64) -> Result<f64> {
+        let d = self.dims();
+        let p = self.len();
+        let cols: Vec<Vec<f64>> = (0..d)
+            .map(|j| {
+                let c = Self::column(&self.y, d, j);
+                let mean = c.iter().sum::<f64>() / p as f64;
+                c.iter()
+                    .enumerate()
+                    .map(|(k, v)| (v - mean) * hann(k, p))
+                    .collect()
+            })
+            .collect();
+        let m = (4 * p).next_power_of_two();
+        let mut power = vec![0.0; m / 2];
+        for c in &cols {
+            let mut re = vec![0.0; m];
+            let mut im = vec![0.0; m];
+            re[..p].copy_from_slice(c);
+            fft(&mut re, &mut im);
+            for k in 0..m / 2 {
+                power[k] += re[k] * re[k] + im[k] * im[k];
+            }
+        }
+        let k_min = (m as f64 / p as f64).ceil() as usize;
+        let (kp, &pp) = power
+            .iter()
+            .enumerate()
+            .skip(k_min.max(1))
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .ok_or_else(|| Error::Data("too short to find a period".into()))?;
+        if pp <= 1e-300 {
+            return Err(Error::Data(
+                "the demonstration is constant: no period to find".into(),
+            ));
+        }
+        let bin = 1.0 / (m as f64 * dt);
+        let score = |f: f64, harmonics: usize| -> f64 {
+            (1..=harmonics)
+                .map(|h| dtft_power(&cols, h as f64 * f, dt))
+                .sum()
+        };
+        let fp = golden_max(|f| score(f, 1), (kp as f64 - 1.0) * bin, (kp as f64 + 1.0) * bin);
+        let raw: Vec<Vec<f64>> = (0..d).map(|j| Self::column(&self.y, d, j)).collect();
+        let total: f64 = raw
+            .iter()
+            .map(|c| {
+                let mean = c.iter().sum::<f64>() / p as f64;
+                c.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>()
+            })
+            .sum();
+        let rss_h = |f: f64, h: usize| -> f64 { raw.iter().map(|c| harmonic_rss(c, f, dt, h)).sum() };
+        let f_lowest = 1.0 / (p as f64 * dt);
+        // The strongest peak may be a harmonic. Candidates fp/m (m = 1…4) are compared by
+        // the residual of their Fourier series up to 2·fp; the highest candidate within 2 %
+        // of the total variance of the best one is the fundamental.
+        let cands: Vec<(f64, f64)> = (1..=4usize)
+            .map(|m| {
+                let c = fp / m as f64;
+                let h = 2 * m;
+                let f = golden_max(|f| -rss_h(f, h), c - bin / m as f64, c + bin / m as f64);
+                (f, rss_h(f, h))
+            })
+            .filter(|(f, _)| *f >= f_lowest * 0.999)
+            .collect();
+        let best = cands.iter().map(|c| c.1).fold(f64::INFINITY, f64::min);
+        let f0 = cands
+            .iter()
+            .find(|c| c.1 <= best + 0.02 * total)
+            .map_or(fp, |c| c.0);
+        // refine: harmonic least squares (no window leakage), grid then golden section
+        let nyquist = 0.5 / dt;
+        let harmonics = ((0.8 * nyquist / f0) as usize).clamp(1, 8);
+        let rss = |f: f64| rss_h(f, harmonics);
+        let (lo, hi) = ((f0 - 2.0 * bin).max(0.5 * f_lowest), f0 + 2.0 * bin);
+        let steps = 20;
+        let h = (hi - lo) / steps as f64;
+        let best = (0..=steps)
+            .map(|k| lo + k as f64 * h)
+            .min_by(|a, b| rss(*a).total_cmp(&rss(*b)))
+            .unwrap_or(f0);
+        let f = golden_max(|f| -rss(f), best - h, best + h);
+        if !(f.is_finite() && f > 0.0) {
+            return Err(Error::Data("could not find a period".into()));
+        }
+        Ok(1.0 / f)
+    }
+}
+
+fn hann(k: usize, p: usize) -> f64 {
+    0.5 - 0.5 * libm::cos(2.0 * PI * k as f64 / (p - 1).max(1) as f64)
+}
+
+fn dtft_power(cols: &[Vec<f64>], f: f64, dt: f64) -> f64 {
+    let w = 2.0 * PI * f * dt;
+    let (c1, s1) = (libm::cos(w), libm::sin(w));
+    let mut total = 0.0;
+    for col in cols {
+        // rotate a unit phasor instead of calling sin/cos per sample
+        let (mut c, mut s) = (1.0, 0.0);
+        let (mut re, mut im) = (0.0, 0.0);
+        for (k, v) in col.iter().enumerate() {
+            re += v * c;
+            im -= v * s;
+            let nc = c * c1 - s * s1;
+            s = s * c1 + c * s1;
+            c = nc;
+            if k % 1024 == 1023 {
+                let r = libm::sqrt(c * c + s * s);
+                c /= r;
+                s /= r;
+            }
+        }
+        total += re * re + im * im;
+    }
+    total
+}
+
+/// Residual sum of squares of the least-squares fit of `a0 + Σ_h a_h cos(2πhft) + b_h sin(2πhft)`.
+fn harmonic_rss(y: &[f64], f: f64, dt: f64, harmonics: usize) -> f64 {
+    const MAXB: usize = 17;
+    let nb = (2 * harmonics + 1).min(MAXB);
+    let mut a = [[0.0f64; MAXB]; MAXB];
+    let mut b = [0.0f64; MAXB];
+    let mut yy = 0.0;
+    let w = 2.0 * PI * f * dt;
+    let (c1, s1) = (libm::cos(w), libm::sin(w));
+    let (mut c, mut s) = (1.0f64, 0.0f64);
+    let mut phi = [0.0f64; MAXB];
+    for (k, &v) in y.iter().enumerate() {
+        if k % 256 == 0 {
+            let ang = w * k as f64;
+            c = libm::cos(ang);
+            s = libm::sin(ang);
+        }
+        phi[0] = 1.0;
+        // cos(hθ), sin(hθ) by the angle-addition recurrence from (c, s)
+        let (mut ch, mut sh) = (c, s);
+        for h in 0..(nb - 1) / 2 {
+            phi[1 + 2 * h] = ch;
+            phi[2 + 2 * h] = sh;
+            let nc = ch * c - sh * s;
+            sh = sh * c + ch * s;
+            ch = nc;
+        }
+        for i in 0..nb {
+            b[i] += phi[i] * v;
+            for j in 0..=i {
+                a[i][j] += phi[i] * phi[j];
+            }
+        }
+        yy += v * v;
+        let nc = c * c1 - s * s1;
+        s = s * c1 + c * s1;
+        c = nc;
+    }
+    // Cholesky solve of A x = b, RSS = yᵀy − bᵀx
+    let ridge = 1e-12 * (0..nb).map(|i| a[i][i]).sum::<f64>();
+    let mut l = [[0.0f64; MAXB]; MAXB];
+    for i in 0..nb {
+        for j in 0..=i {
+            let mut sum = a[i][j] + if i == j { ridge } else { 0.0 };
+            for k in 0..j {
+                sum -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                l[i][i] = libm::sqrt(sum.max(1e-300));
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    }
+    let mut z = [0.0f64; MAXB];
+    for i in 0..nb {
+        let mut sum = b[i];
+        for k in 0..i {
+            sum -= l[i][k] * z[k];
+        }
+        z[i] = sum / l[i][i];
+    }
+    // bᵀ A⁻¹ b = |L⁻¹ b|²
+    yy - z[..nb].iter().map(|v| v * v).sum::<f64>()
+}
+
+fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    a = a.max(1e-12);
+    if b <= a {
+        return a;
+    }
+    let g = 0.5 * (libm::sqrt(5.0) - 1.0);
+    let mut x1 = b - g * (b - a);
+    let mut x2 = a + g * (b - a);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..32 {
+        if f1 < f2 {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + g * (b - a);
+            f2 = f(x2);
+        } else {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - g * (b - a);
+            f1 = f(x1);
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// In-place iterative radix-2 FFT; lengths must be powers of two.
+fn fft(re: &mut [f64], im: &mut [f64]) {
+    let n = re.len();
+    let mut j = 0;
+    for i in 1..n {
+        let mut bit = n >> 1;
+        while j & bit != 0 {
+            j ^= bit;
+            bit >>= 1;
+        }
+        j |= bit;
+        if i < j {
+            re.swap(i, j);
+            im.swap(i, j);
+        }
+    }
+    let mut len = 2;
+    while len <= n {
+        let ang = -2.0 * PI / len as f64;
+        let (wr, wi) = (libm::cos(ang), libm::sin(ang));
+        for start in (0..n).step_by(len) {
+            let (mut cr, mut ci) = (1.0, 0.0);
+            for k in 0..len / 2 {
+                let (a, b) = (start + k, start + k + len / 2);
+                let tr = re[b] * cr - im[b] * ci;
+                let ti = re[b] * ci + im[b] * cr;
+                re[b] = re[a] - tr;
+                im[b] = im[a] - ti;
+                re[a] += tr;
+                im[a] += ti;
+                let ncr = cr * wr - ci * wi;
+                ci = cr * wi + ci * wr;
+                cr = ncr;
+            }
+        }
+        len <<= 1;
+    }
+}
+
+/// First derivative, second order everywhere (see [`Trajectory::differentiate`]).
+pub(crate) fn diff1(y: &[f64], d: usize, h: f64) -> Vec<f64> {
+    let p = y.len() / d.max(1);
+    let mut out = vec![0.0; y.len()];
+    if p < 3 {
+        return out;
+    }
+    let at = |k: usize, j: usize| y[k * d + j];
+    for j in 0..d {
+        out[j] = (-3.0 * at(0, j) + 4.0 * at(1, j) - at(2, j)) / (2.0 * h);
+        for k in 1..p - 1 {
+            out[k * d + j] = (at(k + 1, j) - at(k - 1, j)) / (2.0 * h);
+        }
+        let l = p - 1;
+        out[l * d + j] = (3.0 * at(l, j) - 4.0 * at(l - 1, j) + at(l - 2, j)) / (2.0 * h);
+    }
+    out
+}
+
+/// Second derivative, second order everywhere (needs 4 samples at the ends; with 3 the
+/// interior value is repeated).
+pub(crate) fn diff2(y: &[f64], d: usize, h: f64) -> Vec<f64> {
+    let p = y.len() / d.max(1);
+    let mut out = vec![0.0; y.len()];
+    if p < 3 {
+        return out;
+    }
+    let h2 = h * h;
+    let at = |k: usize, j: usize| y[k * d + j];
+    for j in 0..d {
+        for k in 1..p - 1 {
+            out[k * d + j] = (at(k + 1, j) - 2.0 * at(k, j) + at(k - 1, j)) / h2;
+        }
+        let l = p - 1;
+        if p >= 4 {
+            out[j] = (2.0 * at(0, j) - 5.0 * at(1, j) + 4.0 * at(2, j) - at(3, j)) / h2;
+            out[l * d + j] =
+                (2.0 * at(l, j) - 5.0 * at(l - 1, j) + 4.0 * at(l - 2, j) - at(l - 3, j)) / h2;
+        } else {
+            out[j] = out[d + j];
+            out[l * d + j] = out[d + j];
+        }
+    }
+    out
+}
+
+/// Cubic spline with not-a-knot end conditions (quadratic for 3 points).
+struct Spline<'a> {
+    t: &'a [f64],
+    y: Vec<f64>,
+    m: Vec<f64>,
+}
+
+impl<'a> Spline<'a> {
+    fn new(t: &'a [f64], y: &[f64]) -> Self {
+        let n = t.len();
+        let mut m = vec![0.0; n];
+        let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        let delta: Vec<f64> = (0..n - 1).map(|i| (y[i + 1] - y[i]) / h[i]).collect();
+        if n == 3 {
+            let c = 2.0 * (delta[1] - delta[0]) / (h[0] + h[1]);
+            m.iter_mut().for_each(|v| *v = c);
+        } else if n >= 4 {
+            // unknowns M1..M_{n-2}; tridiagonal a (sub), b (diag), c (super), r (rhs)
+            let k = n - 2;
+            let mut a = vec![0.0; k];
+            let mut b = vec![0.0; k];
+            let mut c = vec![0.0; k];
+            let mut r = vec![0.0; k];
+            for e in 0..k {
+                let i = e + 1;
+                a[e] = h[i - 1];
+                b[e] = 2.0 * (h[i - 1] + h[i]);
+                c[e] = h[i];
+                r[e] = 6.0 * (delta[i] - delta[i - 1]);
+            }
+            // not-a-knot: M0 = ((h0+h1) M1 − h0 M2)/h1, and mirrored at the end
+            b[0] += h[0] * (h[0] + h[1]) / h[1];
+            c[0] -= h[0] * h[0] / h[1];
+            let (hl, hp) = (h[n - 2], h[n - 3]);
+            b[k - 1] += hl * (hl + hp) / hp;
+            a[k - 1] -= hl * hl / hp;
+            // Thomas algorithm
+            for e in 1..k {
+                let w = a[e] / b[e - 1];
+                b[e] -= w * c[e - 1];
+                r[e] -= w * r[e - 1];
+            }
+            let mut sol = vec![0.0; k];
+            sol[k - 1] = r[k - 1] / b[k - 1];
+            for e in (0..k - 1).rev() {
+                sol[e] = (r[e] - c[e] * sol[e + 1]) / b[e];
+            }
+            m[1..n - 1].copy_from_slice(&sol);
+            m[0] = ((h[0] + h[1]) * m[1] - h[0] * m[2]) / h[1];
+            m[n - 1] = ((hl + hp) * m[n - 2] - hl * m[n - 3]) / hp;
+        }
+        Spline {
+            t,
+            y: y.to_vec(),
+            m,
+        }
+    }
+
+    fn eval(&self, q: f64) -> f64 {
+        let t = self.t;
+        let n = t.len();
+        let i = t.partition_point(|&x| x <= q).clamp(1, n - 1) - 1;
+        let h = t[i + 1] - t[i];
+        let (a, b) = (t[i + 1] - q, q - t[i]);
+        let (mi, mj) = (self.m[i], self.m[i + 1]);
+        mi * a * a * a / (6.0 * h)
+            + mj * b * b * b / (6.0 * h)
+            + (self.y[i] / h - mi * h / 6.0) * a
+            + (self.y[i + 1] / h - mj * h / 6.0) * b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spline_reproduces_cubics_exactly() {
+        // not-a-knot reproduces any cubic, on a non-uniform grid
+        let t: Vec<f64> = [0.0, 0.1, 0.25, 0.3, 0.55, 0.7, 1.0].to_vec();
+        let f = |x: f64| 1.0 - 2.0 * x + 3.0 * x * x - 4.0 * x * x * x;
+        let y: Vec<f64> = t.iter().map(|&x| f(x)).collect();
+        let s = Spline::new(&t, &y);
+        for k in 0..=100 {
+            let q = k as f64 / 100.0;
+            assert!((s.eval(q) - f(q)).abs() < 1e-12, "q={q}");
+        }
+    }
+
+    #[test]
+    fn derivatives_are_exact_for_quadratics_at_the_ends() {
+        let h = 0.01;
+        let y: Vec<f64> = (0..20).map(|k| {
+            let t = k as f64 * h;
+            2.0 + 3.0 * t - 5.0 * t * t
+        }).collect();
+        let v = diff1(&y, 1, h);
+        let a = diff2(&y, 1, h);
+        for k in 0..20 {
+            let t = k as f64 * h;
+            assert!((v[k] - (3.0 - 10.0 * t)).abs() < 1e-9);
+            assert!((a[k] + 10.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn period_of_figure_3_signal() {
+        let dt = 0.001;
+        for dur in [1.5, 2.0, 3.0, 3.3, 5.0] {
+            let tr = Trajectory::from_fn(1, dt, dur, |t, y| {
+                y[0] = libm::sin(2.0 * PI * t)
+                    + 0.25 * libm::cos(4.0 * PI * t + 0.77)
+                    + 0.1 * libm::sin(6.0 * PI * t + 3.0);
+            })
+            .unwrap();
+            let p = tr.dominant_period(dt).unwrap();
+            assert!((p - 1.0).abs() < 0.005 * 1.0, "duration {dur}: period {p}");
+        }
+    }
+
+    #[test]
+    fn period_prefers_the_fundamental_over_a_strong_harmonic() {
+        let dt = 0.002;
+        let tr = Trajectory::from_fn(2, dt, 6.0, |t, y| {
+            y[0] = 0.3 * libm::sin(2.0 * PI * 0.5 * t) + libm::sin(2.0 * PI * 1.0 * t);
+            y[1] = 0.5 * libm::cos(2.0 * PI * 1.5 * t);
+        })
+        .unwrap();
+        let p = tr.dominant_period(dt).unwrap();
+        assert!((p - 2.0).abs() < 0.01, "period {p}");
+    }
+
+    #[test]
+    fn validation_names_the_problem() {
+        let e = Trajectory::new(vec![0.0, 1.0, 1.0], vec![0.0; 3], 1).unwrap_err();
+        assert!(e.to_string().contains("strictly increasing at sample 3"), "{e}");
+        let e = Trajectory::new(vec![0.0, 1.0], vec![0.0; 2], 1).unwrap_err();
+        assert!(e.to_string().contains("at least 3"), "{e}");
+        let e = Trajectory::new(vec![0.0, 1.0, 2.0], vec![0.0, f64::NAN, 0.0], 1).unwrap_err();
+        assert!(e.to_string().contains("sample 2"), "{e}");
+    }
+}

@@ -1,0 +1,40 @@
+#![allow(dead_code)]
+//! Demonstrations shared by the tests: the paper's Figure 1 and Figure 3 signals.
+use dmpkit::Trajectory;
+use std::f64::consts::PI;
+
+/// Figure 1: fifth-order (minimum-jerk) polynomial 0 → 1 in 1 s plus a negative bump.
+pub fn fig1(t: f64) -> (f64, f64, f64) {
+    let s = t;
+    let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+    let pd = 30.0 * s * s * (1.0 - s) * (1.0 - s);
+    let pdd = 60.0 * s * (1.0 - 3.0 * s + 2.0 * s * s);
+    let (c, w) = (0.5, 0.08);
+    let e = (-(t - c) * (t - c) / (2.0 * w * w)).exp();
+    let b = -0.3 * e;
+    let bd = b * (-(t - c) / (w * w));
+    let bdd = b * (((t - c) / (w * w)).powi(2) - 1.0 / (w * w));
+    (p + b, pd + bd, pdd + bdd)
+}
+
+pub fn fig1_demo(dt: f64) -> Trajectory {
+    Trajectory::from_fn(1, dt, 1.0, |t, y| y[0] = fig1(t).0).unwrap()
+}
+
+/// Figure 3: `sin(2πt) + 0.25 cos(4πt + 0.77) + 0.1 sin(6πt + 3)`.
+pub fn fig3(t: f64) -> (f64, f64, f64) {
+    let w = 2.0 * PI;
+    let y = (w * t).sin() + 0.25 * (2.0 * w * t + 0.77).cos() + 0.1 * (3.0 * w * t + 3.0).sin();
+    let yd = w * (w * t).cos() - 0.5 * w * (2.0 * w * t + 0.77).sin() + 0.3 * w * (3.0 * w * t + 3.0).cos();
+    let ydd = -w * w * (w * t).sin() - w * w * (2.0 * w * t + 0.77).cos() - 0.9 * w * w * (3.0 * w * t + 3.0).sin();
+    (y, yd, ydd)
+}
+
+pub fn fig3_demo(dt: f64, periods: f64) -> Trajectory {
+    Trajectory::from_fn(1, dt, periods, |t, y| y[0] = fig3(t).0).unwrap()
+}
+
+pub fn rmse(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / n as f64).sqrt()
+}
