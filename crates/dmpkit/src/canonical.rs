@@ -93,7 +93,7 @@ pub fn wrap_angle(a: f64) -> f64 {
         return a;
     }
     let r = a - TWO_PI * libm::floor(a / TWO_PI);
-    if r >= TWO_PI || r < 0.0 {
+    if !(0.0..TWO_PI).contains(&r) {
         0.0
     } else {
         r

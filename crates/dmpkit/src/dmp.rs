@@ -558,7 +558,9 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             None => self.canonical.default_duration(st.tau),
         };
         let steps = libm::round(duration / dt);
-        if !(steps.is_finite() && steps >= 1.0 && (steps + 1.0) * (d as f64) < MAX_ROLLOUT_VALUES as f64)
+        if !(steps.is_finite()
+            && steps >= 1.0
+            && (steps + 1.0) * (d as f64) < MAX_ROLLOUT_VALUES as f64)
         {
             return Err(Error::param(
                 "duration",

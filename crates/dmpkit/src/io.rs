@@ -19,8 +19,12 @@ fn err(file: &str, msg: String) -> Error {
 pub fn read_csv(path: &Path) -> Result<Trajectory> {
     let name = path.display().to_string();
     let bytes = fs::read(path).map_err(|e| err(&name, format!("cannot read: {e}")))?;
-    let text = String::from_utf8(bytes)
-        .map_err(|e| err(&name, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        err(
+            &name,
+            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        )
+    })?;
     parse_csv(&name, &text)
 }
 
@@ -32,9 +36,12 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
         .map(|l| l.strip_suffix('\r').unwrap_or(l))
         .enumerate()
         .map(|(i, l)| (i + 1, l));
-    let (_, header) = lines
-        .find(|(_, l)| !l.trim().is_empty())
-        .ok_or_else(|| err(file, "empty file (expected a header row with a column 't')".into()))?;
+    let (_, header) = lines.find(|(_, l)| !l.trim().is_empty()).ok_or_else(|| {
+        err(
+            file,
+            "empty file (expected a header row with a column 't')".into(),
+        )
+    })?;
     let cols: Vec<&str> = header.split(',').map(str::trim).collect();
     if cols.len() == 1 {
         for delim in [';', '\t', ' '] {
@@ -48,12 +55,19 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
     }
     for (c, name) in cols.iter().enumerate() {
         if name.is_empty() {
-            return Err(err(file, format!("row 1, column {}: empty column name", c + 1)));
+            return Err(err(
+                file,
+                format!("row 1, column {}: empty column name", c + 1),
+            ));
         }
         if let Some(prev) = cols[..c].iter().position(|p| p == name) {
             return Err(err(
                 file,
-                format!("row 1, column {}: duplicate column name '{name}' (also column {})", c + 1, prev + 1),
+                format!(
+                    "row 1, column {}: duplicate column name '{name}' (also column {})",
+                    c + 1,
+                    prev + 1
+                ),
             ));
         }
     }
@@ -110,14 +124,23 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
                     if cell.is_empty() {
                         format!("row {row}, column {} ('{}'): missing value", c + 1, cols[c])
                     } else {
-                        format!("row {row}, column {} ('{}'): '{}' is not a number", c + 1, cols[c], clip(cell))
+                        format!(
+                            "row {row}, column {} ('{}'): '{}' is not a number",
+                            c + 1,
+                            cols[c],
+                            clip(cell)
+                        )
                     },
                 )
             })?;
             if !v.is_finite() {
                 return Err(err(
                     file,
-                    format!("row {row}, column {} ('{}'): {cell} is not a finite number", c + 1, cols[c]),
+                    format!(
+                        "row {row}, column {} ('{}'): {cell} is not a finite number",
+                        c + 1,
+                        cols[c]
+                    ),
                 ));
             }
             fields[c] = v;
@@ -125,7 +148,10 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
         if n != cols.len() {
             return Err(err(
                 file,
-                format!("row {row}: {n} fields, but the header has {} columns", cols.len()),
+                format!(
+                    "row {row}: {n} fields, but the header has {} columns",
+                    cols.len()
+                ),
             ));
         }
         let tv = fields[t_col];
@@ -133,7 +159,10 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
             if tv <= prev {
                 return Err(err(
                     file,
-                    format!("row {row}, column {} ('t'): time {tv} is not after the previous {prev}", t_col + 1),
+                    format!(
+                        "row {row}, column {} ('t'): time {tv} is not after the previous {prev}",
+                        t_col + 1
+                    ),
                 ));
             }
         }
@@ -196,7 +225,10 @@ pub fn to_csv(tr: &Trajectory) -> String {
     use std::fmt::Write;
     for k in 0..tr.len() {
         let _ = write!(s, "{}", tr.t[k]);
-        for v in [Some(&tr.y), tr.yd.as_ref(), tr.ydd.as_ref()].into_iter().flatten() {
+        for v in [Some(&tr.y), tr.yd.as_ref(), tr.ydd.as_ref()]
+            .into_iter()
+            .flatten()
+        {
             for x in &v[k * d..(k + 1) * d] {
                 let _ = write!(s, ",{x}");
             }
@@ -208,7 +240,8 @@ pub fn to_csv(tr: &Trajectory) -> String {
 
 /// Writes [`to_csv`] to `path`.
 pub fn write_csv(path: &Path, tr: &Trajectory) -> Result<()> {
-    fs::write(path, to_csv(tr)).map_err(|e| err(&path.display().to_string(), format!("cannot write: {e}")))
+    fs::write(path, to_csv(tr))
+        .map_err(|e| err(&path.display().to_string(), format!("cannot write: {e}")))
 }
 
 #[cfg(test)]
@@ -229,12 +262,27 @@ mod tests {
         let cases = [
             ("", "empty file"),
             ("t,x\n0,1\n1,2\n", "2 data rows"),
-            ("t,x\n0,1\n1,abc\n2,3\n", "row 3, column 2 ('x'): 'abc' is not a number"),
-            ("t,x\n0,1\n1,\n2,3\n", "row 3, column 2 ('x'): missing value"),
-            ("t,x\n0,1\n1,NaN\n2,3\n", "row 3, column 2 ('x'): NaN is not a finite number"),
+            (
+                "t,x\n0,1\n1,abc\n2,3\n",
+                "row 3, column 2 ('x'): 'abc' is not a number",
+            ),
+            (
+                "t,x\n0,1\n1,\n2,3\n",
+                "row 3, column 2 ('x'): missing value",
+            ),
+            (
+                "t,x\n0,1\n1,NaN\n2,3\n",
+                "row 3, column 2 ('x'): NaN is not a finite number",
+            ),
             ("t,x\n0,1\n1,inf\n2,3\n", "not a finite number"),
-            ("t,x\n0,1\n1,2,3\n2,3\n", "row 3: 3 fields, but the header has 2"),
-            ("t,x\n0,1\n0,2\n2,3\n", "row 3, column 1 ('t'): time 0 is not after the previous 0"),
+            (
+                "t,x\n0,1\n1,2,3\n2,3\n",
+                "row 3: 3 fields, but the header has 2",
+            ),
+            (
+                "t,x\n0,1\n0,2\n2,3\n",
+                "row 3, column 1 ('t'): time 0 is not after the previous 0",
+            ),
             ("x,y\n0,1\n", "no column named 't'"),
             ("t;x\n0;1\n", "not comma-separated"),
             ("t,x,x\n0,1,1\n", "duplicate column name 'x'"),

@@ -33,6 +33,25 @@ pub struct LearnOptions {
     /// Discrete only: detect onset and end at 2 % of peak speed and use
     /// `τ = 1.05 ×` the trimmed duration (SPEC §4).
     pub trim: bool,
+    /// How the weights are fitted to `f_target`.
+    pub regression: Regression,
+}
+
+/// Fitting method for the weights.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Regression {
+    /// Locally weighted regression, one scalar fit per kernel (eq. 2.14) — the paper's
+    /// method; gives per-kernel confidence intervals ([`FitStats`]). Its result is a kernel
+    /// smoother, whose bias shrinks with the kernel spacing squared.
+    #[default]
+    Lwr,
+    /// Global least squares on the normalized kernels exactly as the forcing term uses
+    /// them (2.3/2.6), with a ridge `ridge × mean(diag)` added to the normal matrix.
+    /// Smaller reproduction error for the same N; at most 2000 kernels.
+    LeastSquares {
+        /// Relative ridge (e.g. `1e-9`).
+        ridge: f64,
+    },
 }
 
 impl Default for LearnOptions {
@@ -45,6 +64,7 @@ impl Default for LearnOptions {
             dt: 0.001,
             integrator: Integrator::Euler,
             trim: false,
+            regression: Regression::Lwr,
         }
     }
 }
@@ -79,7 +99,13 @@ pub struct FitStats {
 
 impl FitStats {
     /// Confidence interval `w ± z·se` of weight `kernel` of DOF `dof` (`z = 1.96` for 95 %).
-    pub fn interval(&self, weights: &[f64], dof: usize, kernel: usize, z: f64) -> Option<(f64, f64)> {
+    pub fn interval(
+        &self,
+        weights: &[f64],
+        dof: usize,
+        kernel: usize,
+        z: f64,
+    ) -> Option<(f64, f64)> {
         let i = dof * self.n_basis + kernel;
         let (w, se) = (*weights.get(i)?, *self.std_err.get(i)?);
         se.is_finite().then_some((w - z * se, w + z * se))
@@ -134,6 +160,7 @@ fn tagged<T>(i: usize, r: Result<T>) -> Result<T> {
 }
 
 /// Accumulates the LWR sums of eq. 2.14 over demonstrations and returns weights and stats.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     canonical: &C,
     basis: &B,
@@ -160,7 +187,8 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
             let gate = canonical.gate(s);
             for j in 0..d {
                 let i = k * d + j;
-                ft[j] = tr.forcing_target(demo.y[i], demo.yd[i], demo.ydd[i], demo.goal[j], demo.tau);
+                ft[j] =
+                    tr.forcing_target(demo.y[i], demo.yd[i], demo.ydd[i], demo.goal[j], demo.tau);
             }
             for i in win.indices(n) {
                 let ps = psi[i];
@@ -201,7 +229,13 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
         }
     }
     let support = (0..n)
-        .map(|i| if sp2[i] > 0.0 { sp[i] * sp[i] / sp2[i] } else { 0.0 })
+        .map(|i| {
+            if sp2[i] > 0.0 {
+                sp[i] * sp[i] / sp2[i]
+            } else {
+                0.0
+            }
+        })
         .collect();
     (
         w,
@@ -212,6 +246,135 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
             support,
         },
     )
+}
+
+/// Global least squares of eq. 2.3/2.6 on the normalized kernels (see [`Regression`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn least_squares<C: CanonicalSystem, B: Basis>(
+    canonical: &C,
+    basis: &B,
+    tr: &Transformation,
+    integrator: Integrator,
+    dt: f64,
+    demos: &[Prepared],
+    d: usize,
+    ridge: f64,
+) -> Result<Vec<f64>> {
+    let n = basis.len();
+    if n > 2000 {
+        return Err(Error::param(
+            "number of kernels",
+            n as f64,
+            "least-squares fitting supports at most 2000 kernels (use LWR)",
+        ));
+    }
+    if !(ridge.is_finite() && ridge >= 0.0) {
+        return Err(Error::param("ridge", ridge, "must be finite and ≥ 0"));
+    }
+    let mut a = vec![0.0; d * n * n];
+    let mut b = vec![0.0; d * n];
+    let mut psi = vec![0.0; n];
+    for demo in demos {
+        let mut s = canonical.initial_state();
+        let p = demo.y.len() / d;
+        for k in 0..p {
+            let (win, sum) = basis.normalized(canonical.phase(s), &mut psi);
+            let gate = canonical.gate(s) / sum;
+            let idx: Vec<usize> = win.indices(n).collect();
+            for j in 0..d {
+                let i0 = k * d + j;
+                let f = tr.forcing_target(
+                    demo.y[i0],
+                    demo.yd[i0],
+                    demo.ydd[i0],
+                    demo.goal[j],
+                    demo.tau,
+                );
+                let xi = gate * demo.amp[j];
+                let (aj, bj) = (
+                    &mut a[j * n * n..(j + 1) * n * n],
+                    &mut b[j * n..(j + 1) * n],
+                );
+                for &r in &idx {
+                    let pr = psi[r] * xi;
+                    bj[r] += pr * f;
+                    for &c in &idx {
+                        aj[r * n + c] += pr * psi[c] * xi;
+                    }
+                }
+            }
+            s = advance_phase(canonical, s, dt, demo.tau, integrator);
+        }
+    }
+    let mut w = vec![0.0; d * n];
+    for j in 0..d {
+        let aj = &mut a[j * n * n..(j + 1) * n * n];
+        let mean_diag = (0..n).map(|i| aj[i * n + i]).sum::<f64>() / n as f64;
+        if mean_diag <= 0.0 {
+            continue; // a DOF that does not move: zero weights
+        }
+        let lam = ridge.max(1e-14) * mean_diag;
+        for i in 0..n {
+            aj[i * n + i] += lam;
+        }
+        cholesky_solve(aj, &b[j * n..(j + 1) * n], n, &mut w[j * n..(j + 1) * n])?;
+    }
+    Ok(w)
+}
+
+fn cholesky_solve(a: &mut [f64], b: &[f64], n: usize, x: &mut [f64]) -> Result<()> {
+    for i in 0..n {
+        for j in 0..=i {
+            let mut sum = a[i * n + j];
+            for k in 0..j {
+                sum -= a[i * n + k] * a[j * n + k];
+            }
+            if i == j {
+                if sum <= 0.0 || !sum.is_finite() {
+                    return Err(Error::Model("least-squares system is singular".into()));
+                }
+                a[i * n + i] = libm::sqrt(sum);
+            } else {
+                a[i * n + j] = sum / a[j * n + j];
+            }
+        }
+    }
+    for i in 0..n {
+        let mut sum = b[i];
+        for k in 0..i {
+            sum -= a[i * n + k] * x[k];
+        }
+        x[i] = sum / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut sum = x[i];
+        for k in i + 1..n {
+            sum -= a[k * n + i] * x[k];
+        }
+        x[i] = sum / a[i * n + i];
+    }
+    Ok(())
+}
+
+fn fit<C: CanonicalSystem, B: Basis>(
+    canonical: &C,
+    basis: &B,
+    tr: &Transformation,
+    o: &LearnOptions,
+    dt: f64,
+    demos: &[Prepared],
+    d: usize,
+) -> Result<(Vec<f64>, Option<FitStats>)> {
+    match o.regression {
+        Regression::Lwr => {
+            let (w, s) = regress(canonical, basis, tr, o.integrator, dt, demos, d);
+            Ok((w, Some(s)))
+        }
+        Regression::LeastSquares { ridge } => Ok((
+            least_squares(canonical, basis, tr, o.integrator, dt, demos, d, ridge)?,
+            None,
+        )),
+    }
 }
 
 /// One step of the canonical system alone, exactly as [`Dmp::step`] takes it.
@@ -312,7 +475,7 @@ impl DiscreteDmp {
                 amp,
             });
         }
-        let (w, stats) = regress(&canonical, &basis, &tr, o.integrator, dt, &prepared, d);
+        let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         let first = &prepared[0];
         let n = basis.len();
         let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
@@ -329,7 +492,7 @@ impl DiscreteDmp {
         dmp.names = demos[0].names.clone();
         dmp.integrator = o.integrator;
         dmp.dt = dt;
-        dmp.stats = Some(stats);
+        dmp.stats = stats;
         Ok(dmp)
     }
 }
@@ -366,7 +529,7 @@ impl RhythmicDmp {
                 amp: vec![1.0; d],
             });
         }
-        let (w, stats) = regress(&canonical, &basis, &tr, o.integrator, dt, &prepared, d);
+        let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         let first = &prepared[0];
         let n = basis.len();
         let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
@@ -383,7 +546,7 @@ impl RhythmicDmp {
         dmp.names = demos[0].names.clone();
         dmp.integrator = o.integrator;
         dmp.dt = dt;
-        dmp.stats = Some(stats);
+        dmp.stats = stats;
         Ok(dmp)
     }
 
@@ -446,7 +609,13 @@ impl Rls {
         tau: f64,
     ) -> Result<()> {
         let d = self.d;
-        for (what, v) in [("y", y), ("yd", yd), ("ydd", ydd), ("goal", goal), ("amp", amp)] {
+        for (what, v) in [
+            ("y", y),
+            ("yd", yd),
+            ("ydd", ydd),
+            ("goal", goal),
+            ("amp", amp),
+        ] {
             if v.len() != d {
                 return Err(Error::dim(what, d, v.len()));
             }
@@ -454,7 +623,9 @@ impl Rls {
         let win = dmp.basis.activations(dmp.canonical.phase(s), &mut self.psi);
         let gate = dmp.canonical.gate(s);
         for j in 0..d {
-            let f = dmp.transformation.forcing_target(y[j], yd[j], ydd[j], goal[j], tau);
+            let f = dmp
+                .transformation
+                .forcing_target(y[j], yd[j], ydd[j], goal[j], tau);
             let xi = gate * amp[j];
             for i in win.indices(self.n) {
                 let ps = self.psi[i];
@@ -490,11 +661,23 @@ impl Rls {
         let goal = u.position(p - 1).to_vec();
         let amp: Vec<f64> = (0..d).map(|j| goal[j] - start[j]).collect();
         let tau = u.duration();
-        let (yd, ydd) = (u.yd.as_deref().unwrap_or(&[]), u.ydd.as_deref().unwrap_or(&[]));
+        let (yd, ydd) = (
+            u.yd.as_deref().unwrap_or(&[]),
+            u.ydd.as_deref().unwrap_or(&[]),
+        );
         let mut s = dmp.canonical.initial_state();
         for k in 0..p {
             let r = k * d..(k + 1) * d;
-            self.observe(dmp, s, &u.y[r.clone()], &yd[r.clone()], &ydd[r], &goal, &amp, tau)?;
+            self.observe(
+                dmp,
+                s,
+                &u.y[r.clone()],
+                &yd[r.clone()],
+                &ydd[r],
+                &goal,
+                &amp,
+                tau,
+            )?;
             s = advance_phase(&dmp.canonical, s, dmp.dt, tau, dmp.integrator);
         }
         Ok(())

@@ -34,6 +34,8 @@
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
+// Numeric kernels index several arrays in lock-step; ranges read clearer than zips there.
+#![allow(clippy::needless_range_loop)]
 
 extern crate alloc;
 
@@ -54,7 +56,7 @@ pub use dmp::{Coupling, DiscreteDmp, Dmp, ForcingScale, RhythmicDmp, RolloutOpti
 pub use error::{Error, Result};
 pub use integrate::Integrator;
 pub use kernels::{Basis, GaussianBasis, VonMisesBasis};
-pub use learn::{FitStats, LearnOptions, Rls};
+pub use learn::{FitStats, LearnOptions, Regression, Rls};
 pub use model::{Kind, Model, ModelFile};
 pub use trajectory::Trajectory;
 pub use transformation::Transformation;

@@ -100,7 +100,11 @@ fn to_file<C, B: Basis>(dmp: &Dmp<C, B>, kind: Kind, alpha_x: Option<f64>) -> Mo
             centers: dmp.basis.centers().to_vec(),
             widths: dmp.basis.widths().to_vec(),
         },
-        weights: dmp.weights.chunks(dmp.basis.len().max(1)).map(|c| c.to_vec()).collect(),
+        weights: dmp
+            .weights
+            .chunks(dmp.basis.len().max(1))
+            .map(|c| c.to_vec())
+            .collect(),
     }
 }
 
@@ -150,10 +154,9 @@ impl ModelFile {
         }
         match self.kind {
             Kind::Discrete => {
-                let ax = self
-                    .constants
-                    .alpha_x
-                    .ok_or_else(|| Error::Model("discrete model without constants.alpha_x".into()))?;
+                let ax = self.constants.alpha_x.ok_or_else(|| {
+                    Error::Model("discrete model without constants.alpha_x".into())
+                })?;
                 let canonical = ExponentialDecay {
                     alpha_x: positive("alpha_x", ax)?,
                 };

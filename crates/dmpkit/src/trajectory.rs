@@ -45,7 +45,12 @@ impl Trajectory {
     }
 
     /// Samples `f(t)` (one value per DOF written into the slice) on `0, dt, …, duration`.
-    pub fn from_fn(dims: usize, dt: f64, duration: f64, mut f: impl FnMut(f64, &mut [f64])) -> Result<Self> {
+    pub fn from_fn(
+        dims: usize,
+        dt: f64,
+        duration: f64,
+        mut f: impl FnMut(f64, &mut [f64]),
+    ) -> Result<Self> {
         let dt = crate::error::positive("dt", dt)?;
         let duration = crate::error::positive("duration", duration)?;
         let n = libm::round(duration / dt) as usize + 1;
@@ -85,7 +90,12 @@ impl Trajectory {
     }
     /// Column `d` of a sample-major matrix.
     pub fn column(values: &[f64], dims: usize, d: usize) -> Vec<f64> {
-        values.iter().skip(d).step_by(dims.max(1)).copied().collect()
+        values
+            .iter()
+            .skip(d)
+            .step_by(dims.max(1))
+            .copied()
+            .collect()
     }
 
     /// Checks sizes, finiteness, strictly increasing time and at least [`MIN_SAMPLES`].
@@ -118,7 +128,11 @@ impl Trajectory {
             Ok(())
         };
         if let Some(k) = self.t.iter().position(|x| !x.is_finite()) {
-            return Err(Error::Data(format!("time at sample {} is {}", k + 1, self.t[k])));
+            return Err(Error::Data(format!(
+                "time at sample {} is {}",
+                k + 1,
+                self.t[k]
+            )));
         }
         if let Some(k) = self.t.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::Data(format!(
@@ -153,7 +167,7 @@ impl Trajectory {
         let dt = crate::error::positive("dt", dt)?;
         let (t0, t1) = (self.t[0], self.t[self.t.len() - 1]);
         let steps = libm::round((t1 - t0) / dt);
-        if !(steps >= 2.0 && steps < 5e8) {
+        if !(2.0..5e8).contains(&steps) {
             return Err(Error::Data(format!(
                 "duration {} s at dt = {dt} s gives {steps} steps (need 2 … 5·10⁸)",
                 t1 - t0
@@ -215,7 +229,10 @@ impl Trajectory {
         }
         let thr = fraction * peak;
         let first = speed.iter().position(|&s| s >= thr).unwrap_or(0);
-        let last = speed.iter().rposition(|&s| s >= thr).unwrap_or(speed.len() - 1);
+        let last = speed
+            .iter()
+            .rposition(|&s| s >= thr)
+            .unwrap_or(speed.len() - 1);
         if last < first + MIN_SAMPLES - 1 {
             return Err(Error::Data(format!(
                 "after trimming at {:.0} % of peak speed only {} samples remain",
@@ -265,7 +282,7 @@ impl Trajectory {
                 power[k] += re[k] * re[k] + im[k] * im[k];
             }
         }
-        let k_min = (m as f64 / p as f64).ceil() as usize;
+        let k_min = libm::ceil(m as f64 / p as f64) as usize;
         let (kp, &pp) = power
             .iter()
             .enumerate()
@@ -283,7 +300,11 @@ impl Trajectory {
                 .map(|h| dtft_power(&cols, h as f64 * f, dt))
                 .sum()
         };
-        let fp = golden_max(|f| score(f, 1), (kp as f64 - 1.0) * bin, (kp as f64 + 1.0) * bin);
+        let fp = golden_max(
+            |f| score(f, 1),
+            (kp as f64 - 1.0) * bin,
+            (kp as f64 + 1.0) * bin,
+        );
         let raw: Vec<Vec<f64>> = (0..d).map(|j| Self::column(&self.y, d, j)).collect();
         let total: f64 = raw
             .iter()
@@ -292,7 +313,8 @@ impl Trajectory {
                 c.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>()
             })
             .sum();
-        let rss_h = |f: f64, h: usize| -> f64 { raw.iter().map(|c| harmonic_rss(c, f, dt, h)).sum() };
+        let rss_h =
+            |f: f64, h: usize| -> f64 { raw.iter().map(|c| harmonic_rss(c, f, dt, h)).sum() };
         let f_lowest = 1.0 / (p as f64 * dt);
         // The strongest peak may be a harmonic. Candidates fp/m (m = 1…4) are compared by
         // the residual of their Fourier series up to 2·fp; the highest candidate within 2 %
@@ -629,10 +651,12 @@ mod tests {
     #[test]
     fn derivatives_are_exact_for_quadratics_at_the_ends() {
         let h = 0.01;
-        let y: Vec<f64> = (0..20).map(|k| {
-            let t = k as f64 * h;
-            2.0 + 3.0 * t - 5.0 * t * t
-        }).collect();
+        let y: Vec<f64> = (0..20)
+            .map(|k| {
+                let t = k as f64 * h;
+                2.0 + 3.0 * t - 5.0 * t * t
+            })
+            .collect();
         let v = diff1(&y, 1, h);
         let a = diff2(&y, 1, h);
         for k in 0..20 {
@@ -672,7 +696,10 @@ mod tests {
     #[test]
     fn validation_names_the_problem() {
         let e = Trajectory::new(vec![0.0, 1.0, 1.0], vec![0.0; 3], 1).unwrap_err();
-        assert!(e.to_string().contains("strictly increasing at sample 3"), "{e}");
+        assert!(
+            e.to_string().contains("strictly increasing at sample 3"),
+            "{e}"
+        );
         let e = Trajectory::new(vec![0.0, 1.0], vec![0.0; 2], 1).unwrap_err();
         assert!(e.to_string().contains("at least 3"), "{e}");
         let e = Trajectory::new(vec![0.0, 1.0, 2.0], vec![0.0, f64::NAN, 0.0], 1).unwrap_err();

@@ -25,8 +25,11 @@ pub fn fig1_demo(dt: f64) -> Trajectory {
 pub fn fig3(t: f64) -> (f64, f64, f64) {
     let w = 2.0 * PI;
     let y = (w * t).sin() + 0.25 * (2.0 * w * t + 0.77).cos() + 0.1 * (3.0 * w * t + 3.0).sin();
-    let yd = w * (w * t).cos() - 0.5 * w * (2.0 * w * t + 0.77).sin() + 0.3 * w * (3.0 * w * t + 3.0).cos();
-    let ydd = -w * w * (w * t).sin() - w * w * (2.0 * w * t + 0.77).cos() - 0.9 * w * w * (3.0 * w * t + 3.0).sin();
+    let yd = w * (w * t).cos() - 0.5 * w * (2.0 * w * t + 0.77).sin()
+        + 0.3 * w * (3.0 * w * t + 3.0).cos();
+    let ydd = -w * w * (w * t).sin()
+        - w * w * (2.0 * w * t + 0.77).cos()
+        - 0.9 * w * w * (3.0 * w * t + 3.0).sin();
     (y, yd, ydd)
 }
 

@@ -1,0 +1,71 @@
+//! `step` allocates nothing: a counting global allocator over 10⁴ steps.
+use dmpkit::*;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn step_allocates_nothing() {
+    let demo = Trajectory::from_fn(7, 0.001, 1.0, |t, y| {
+        for (i, v) in y.iter_mut().enumerate() {
+            *v = (0.5 + 0.25 * i as f64) * t * t * (3.0 - 2.0 * t);
+        }
+    })
+    .unwrap();
+    let d = DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(50)).unwrap();
+    let r = RhythmicDmp::learn(
+        &[Trajectory::from_fn(2, 0.001, 2.0, |t, y| {
+            y[0] = (std::f64::consts::TAU * t).sin();
+            y[1] = (std::f64::consts::TAU * t).cos();
+        })
+        .unwrap()],
+        &LearnOptions::default(),
+    )
+    .unwrap();
+    let ct = [0.1; 7];
+    let mut sd = d.start();
+    let mut sr = r.start();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for k in 0..10_000 {
+        let c = Coupling { ct: &ct, cc: 0.0 };
+        let integrator = if k % 2 == 0 {
+            Integrator::Euler
+        } else {
+            Integrator::Rk4
+        };
+        d.step_with(&mut sd, 0.001, &c, integrator).unwrap();
+        r.step(&mut sr, 0.001, &Coupling::default()).unwrap();
+        sd.goal[0] += 1e-5; // changing g between steps is allowed
+                            // errors allocate nothing either
+        assert!(d.step(&mut sd, -1.0, &c).is_err());
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 10⁴ steps",
+        after - before
+    );
+    // and the check can fail: a rollout allocates
+    let _ = d.rollout(&RolloutOptions::default()).unwrap();
+    assert!(ALLOCS.load(Ordering::SeqCst) > after);
+}
