@@ -51,6 +51,11 @@ pub mod model;
 pub mod trajectory;
 pub mod transformation;
 
+/// The README's Rust quick start, compiled and run as a doctest so it stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctest;
+
 pub use canonical::{CanonicalSystem, ExponentialDecay, PhaseOscillator};
 pub use dmp::{Coupling, DiscreteDmp, Dmp, ForcingScale, RhythmicDmp, RolloutOptions, State};
 pub use error::{Error, Result};
