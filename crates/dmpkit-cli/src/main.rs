@@ -1,1 +1,715 @@
-fn main(){}
+//! `dmp` — learn, replay and demonstrate Dynamical Movement Primitives from the command
+//! line (Ijspeert et al. 2013, via the `dmpkit` library).
+//!
+//! ```text
+//! dmp learn DEMO.csv... -o MODEL.json [--kind discrete|rhythmic] [--basis N] [--dt S]
+//!           [--trim] [--integrator euler|rk4]
+//! dmp rollout MODEL.json -o OUT.csv [--start v,...] [--goal v,...] [--tau S] [--dt S]
+//!           [--duration S] [--amplitude v,...] [--integrator euler|rk4]
+//! dmp demo [--out DIR]
+//! ```
+//!
+//! * `learn` reads one or more demonstrations (CSV with a column `t` and one column per
+//!   DOF, optional `<name>_d`/`<name>_dd` derivative columns), pools them into one model,
+//!   writes the model JSON and prints one summary line (kind, DOFs, kernels, τ, period for
+//!   rhythmic models, and the RMSE of a default rollout against the first demonstration).
+//! * `rollout` integrates a model file with optional new start, goal, τ, amplitude, step
+//!   and duration and writes `t, names, names_d, names_dd` as CSV.
+//! * `demo` regenerates the paper's Figure 1 (discrete) and Figure 3 (rhythmic) examples
+//!   from bundled synthetic data, replays them with new goals, time scales and amplitude,
+//!   writes every demo, model and rollout into a directory and prints a summary table.
+//!
+//! Every failure prints exactly one line `error: <message>` on stderr and exits with
+//! status 1 (command-line usage errors detected by the parser exit with status 2).
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use dmpkit::{
+    DiscreteDmp, Error, Integrator, LearnOptions, Model, RhythmicDmp, RolloutOptions, Trajectory,
+};
+
+/// Result of a command: the error is the one-line message printed after `error: `.
+type CliResult<T> = Result<T, String>;
+
+/// Prints a line on stdout; a closed stdout (e.g. `dmp demo | head -1`) is not an error.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "dmp",
+    version,
+    about = "Learn, replay and demonstrate Dynamical Movement Primitives (Ijspeert et al. 2013)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Learn a DMP from demonstration CSV files and write it as a model JSON file.
+    Learn(LearnArgs),
+    /// Integrate a model file and write the trajectory (t, y, y_d, y_dd) as CSV.
+    Rollout(RolloutArgs),
+    /// Reproduce the paper's Figure 1 and Figure 3 examples on bundled synthetic data.
+    Demo(DemoArgs),
+}
+
+/// Which kind of DMP to learn.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum KindArg {
+    /// Point attractor (eqs. 2.1–2.4): a movement from a start to a goal.
+    Discrete,
+    /// Limit cycle (eqs. 2.1, 2.5–2.7): a periodic movement.
+    Rhythmic,
+}
+
+/// Numerical integration scheme.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum IntegratorArg {
+    /// Explicit Euler (the paper's choice).
+    Euler,
+    /// Classical fourth-order Runge–Kutta.
+    Rk4,
+}
+
+impl From<IntegratorArg> for Integrator {
+    fn from(i: IntegratorArg) -> Self {
+        match i {
+            IntegratorArg::Euler => Integrator::Euler,
+            IntegratorArg::Rk4 => Integrator::Rk4,
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+struct LearnArgs {
+    /// Demonstration CSV files (column `t` plus one column per DOF); all are pooled.
+    #[arg(value_name = "DEMO.csv", required = true, num_args = 1..)]
+    demos: Vec<PathBuf>,
+    /// Model JSON file to write.
+    #[arg(short, long, value_name = "MODEL.json")]
+    out: PathBuf,
+    /// Kind of movement primitive to learn.
+    #[arg(long, value_enum, default_value_t = KindArg::Discrete)]
+    kind: KindArg,
+    /// Number of kernels per DOF.
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = parse_count)]
+    basis: usize,
+    /// Integration step in seconds (demonstrations are resampled to it).
+    #[arg(long, value_name = "S", default_value_t = 0.001, value_parser = parse_positive,
+          allow_negative_numbers = true)]
+    dt: f64,
+    /// Discrete only: cut the demonstration at 2 % of peak speed and use τ = 1.05 × duration.
+    #[arg(long)]
+    trim: bool,
+    /// Integrator the model will run with.
+    #[arg(long, value_enum, default_value_t = IntegratorArg::Euler)]
+    integrator: IntegratorArg,
+}
+
+#[derive(Args, Debug)]
+struct RolloutArgs {
+    /// Model JSON file written by `dmp learn`.
+    #[arg(value_name = "MODEL.json")]
+    model: PathBuf,
+    /// CSV file to write (columns t, names, names_d, names_dd).
+    #[arg(short, long, value_name = "OUT.csv")]
+    out: PathBuf,
+    /// Start position, one comma-separated value per DOF (default: the learned start).
+    #[arg(long, value_name = "v,...", value_parser = parse_values, allow_hyphen_values = true)]
+    start: Option<Values>,
+    /// Goal (discrete) or anchor (rhythmic), one value per DOF (default: the learned one).
+    #[arg(long, value_name = "v,...", value_parser = parse_values, allow_hyphen_values = true)]
+    goal: Option<Values>,
+    /// Temporal scaling τ in seconds (discrete: duration; rhythmic: period / 2π).
+    #[arg(long, value_name = "S", value_parser = parse_positive, allow_negative_numbers = true)]
+    tau: Option<f64>,
+    /// Integration step in seconds (default: the model's learning step).
+    #[arg(long, value_name = "S", value_parser = parse_positive, allow_negative_numbers = true)]
+    dt: Option<f64>,
+    /// Duration in seconds (default: τ for discrete, two periods for rhythmic models).
+    #[arg(long, value_name = "S", value_parser = parse_positive, allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Rhythmic amplitude r, one value per DOF (default 1).
+    #[arg(long, value_name = "v,...", value_parser = parse_values, allow_hyphen_values = true)]
+    amplitude: Option<Values>,
+    /// Integrator (default: the model's).
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
+}
+
+#[derive(Args, Debug)]
+struct DemoArgs {
+    /// Directory for the generated demos, models and rollouts (created if missing).
+    #[arg(short, long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+}
+
+/// A comma-separated list of finite numbers given on the command line.
+#[derive(Clone, Debug, PartialEq)]
+struct Values(Vec<f64>);
+
+fn parse_values(s: &str) -> Result<Values, String> {
+    if s.trim().is_empty() {
+        return Ok(Values(Vec::new()));
+    }
+    s.split(',')
+        .map(|cell| {
+            let cell = cell.trim();
+            match cell.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(format!("'{cell}' is not a finite number")),
+                Err(_) => Err(format!("'{cell}' is not a number")),
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Values)
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err("must be a finite number > 0".into()),
+        Err(_) => Err("not a number".into()),
+    }
+}
+
+fn parse_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err("must be a whole number ≥ 1".into()),
+    }
+}
+
+/// Checks a vector flag against the model's DOFs.
+fn check_len(flag: &str, v: &Option<Values>, names: &[String]) -> CliResult<Option<Vec<f64>>> {
+    match v {
+        None => Ok(None),
+        Some(Values(v)) if v.len() == names.len() => Ok(Some(v.clone())),
+        Some(Values(v)) => {
+            let n = names.len();
+            Err(format!(
+                "{flag}: expected {n} value{} (one per DOF: {}), got {}",
+                if n == 1 { "" } else { "s" },
+                names.join(", "),
+                v.len()
+            ))
+        }
+    }
+}
+
+/// Collapses a (possibly multi-line) message to one line.
+fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// A clap error as one line: drops the usage block and the `--help` hint.
+fn clap_one_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut msg = String::new();
+    for line in text.lines() {
+        let l = line.trim();
+        if l.is_empty() || l.starts_with("For more information") {
+            continue;
+        }
+        if l.starts_with("Usage:") {
+            break;
+        }
+        if !msg.is_empty() {
+            msg.push_str(if l.starts_with("tip:") { "; " } else { " " });
+        }
+        msg.push_str(l);
+    }
+    msg.strip_prefix("error: ").unwrap_or(&msg).to_string()
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            let msg = if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                "no command given (expected learn, rollout or demo); try 'dmp --help'".to_string()
+            } else {
+                clap_one_line(&e)
+            };
+            eprintln!("error: {}", one_line(&msg));
+            return ExitCode::from(2);
+        }
+    };
+    let result = match cli.command {
+        Command::Learn(a) => learn(&a),
+        Command::Rollout(a) => rollout(&a),
+        Command::Demo(a) => demo(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("error: {}", one_line(&msg));
+            ExitCode::from(1)
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// learn
+
+fn learn(a: &LearnArgs) -> CliResult<()> {
+    if a.trim && a.kind == KindArg::Rhythmic {
+        return Err("--trim applies only to --kind discrete".into());
+    }
+    let demos = a
+        .demos
+        .iter()
+        .map(|p| dmpkit::io::read_csv(p).map_err(|e| e.to_string()))
+        .collect::<CliResult<Vec<_>>>()?;
+    let opts = LearnOptions {
+        n_basis: a.basis,
+        dt: a.dt,
+        trim: a.trim,
+        integrator: a.integrator.into(),
+        ..Default::default()
+    };
+    let named = |e: Error| match e {
+        Error::Demo { index, reason } => match a.demos.get(index) {
+            Some(p) => format!("{}: {reason}", p.display()),
+            None => Error::Demo { index, reason }.to_string(),
+        },
+        other => other.to_string(),
+    };
+    let model = match a.kind {
+        KindArg::Discrete => Model::Discrete(DiscreteDmp::learn(&demos, &opts).map_err(named)?),
+        KindArg::Rhythmic => Model::Rhythmic(RhythmicDmp::learn(&demos, &opts).map_err(named)?),
+    };
+    let reference = reference_demo(&demos[0], &opts).map_err(named)?;
+    let replay = model.rollout(&RolloutOptions::default()).map_err(|e| {
+        format!(
+            "{}: not written: the default rollout of the learned model fails: {e}",
+            a.out.display()
+        )
+    })?;
+    let err = rmse_common(&reference, &replay);
+    write_model(&a.out, &model)?;
+    say!("{}", summary(&model, err, &a.out));
+    Ok(())
+}
+
+/// The first demonstration as the model saw it: trimmed like the learner trims it.
+fn reference_demo(demo: &Trajectory, o: &LearnOptions) -> dmpkit::Result<Trajectory> {
+    if !o.trim {
+        return Ok(demo.clone());
+    }
+    let mut u = if demo.is_uniform(o.dt) {
+        demo.clone()
+    } else {
+        demo.resample(o.dt)?
+    };
+    u.differentiate(o.dt);
+    Ok(u.trim(0.02)?.0)
+}
+
+fn write_model(path: &Path, model: &Model) -> CliResult<()> {
+    std::fs::write(path, model.to_json() + "\n")
+        .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+fn summary(model: &Model, rmse: Option<(f64, usize)>, out: &Path) -> String {
+    let names = model.names();
+    let mut s = String::new();
+    let (kind, kernels, tau, period) = match model {
+        Model::Discrete(d) => ("discrete", d.n_basis(), d.tau(), None),
+        Model::Rhythmic(r) => ("rhythmic", r.n_basis(), r.tau(), Some(r.period())),
+    };
+    let _ = write!(
+        s,
+        "{kind} model: {} DOF{} ({}), {kernels} kernels, tau = {tau:.6} s",
+        names.len(),
+        if names.len() == 1 { "" } else { "s" },
+        names.join(", ")
+    );
+    if let Some(p) = period {
+        let _ = write!(s, ", period = {p:.6} s");
+    }
+    match rmse {
+        Some((e, n)) => {
+            let _ = write!(
+                s,
+                ", reproduction RMSE = {e:.3e} (default rollout vs demo 1, {n} samples)"
+            );
+        }
+        None => s.push_str(", reproduction RMSE = n/a (no common time samples)"),
+    }
+    let _ = write!(s, " -> {}", out.display());
+    s
+}
+
+/// RMSE between `demo` (times shifted to start at 0) and `roll`, on the demo's samples that
+/// lie inside the rollout's time span (rollout linearly interpolated). Returns the RMSE and
+/// the number of samples compared.
+fn rmse_common(demo: &Trajectory, roll: &Trajectory) -> Option<(f64, usize)> {
+    let d = demo.dims();
+    if d == 0 || roll.dims() != d || demo.is_empty() || roll.is_empty() {
+        return None;
+    }
+    let t0 = demo.t[0];
+    let t_end = *roll.t.last()?;
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    let mut buf = vec![0.0; d];
+    for k in 0..demo.len() {
+        let t = demo.t[k] - t0;
+        if t > t_end + 1e-9 {
+            break;
+        }
+        interp(roll, t, &mut buf);
+        for (j, b) in buf.iter().enumerate() {
+            let e = demo.y[k * d + j] - b;
+            sum += e * e;
+        }
+        n += 1;
+    }
+    (n > 0).then(|| ((sum / (n * d) as f64).sqrt(), n))
+}
+
+/// Positions of `tr` at time `t` by linear interpolation (clamped at the ends).
+fn interp(tr: &Trajectory, t: f64, out: &mut [f64]) {
+    let d = tr.dims();
+    let p = tr.len();
+    let i = tr.t.partition_point(|&x| x <= t);
+    let (a, b, w) = if i == 0 {
+        (0, 0, 0.0)
+    } else if i >= p {
+        (p - 1, p - 1, 0.0)
+    } else {
+        let (ta, tb) = (tr.t[i - 1], tr.t[i]);
+        (i - 1, i, (t - ta) / (tb - ta))
+    };
+    for (j, o) in out.iter_mut().enumerate() {
+        let (ya, yb) = (tr.y[a * d + j], tr.y[b * d + j]);
+        *o = ya + w * (yb - ya);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// rollout
+
+fn load_model(path: &Path) -> CliResult<Model> {
+    let name = path.display();
+    let bytes = std::fs::read(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "{name}: not a model file: not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to()
+        )
+    })?;
+    Model::from_json(&text).map_err(|e| match e {
+        Error::Model(m) => format!("{name}: {m}"),
+        other => format!("{name}: {other}"),
+    })
+}
+
+fn rollout(a: &RolloutArgs) -> CliResult<()> {
+    let model = load_model(&a.model)?;
+    let names = model.names().to_vec();
+    let start = check_len("--start", &a.start, &names)?;
+    let goal = check_len("--goal", &a.goal, &names)?;
+    let amplitude = check_len("--amplitude", &a.amplitude, &names)?;
+    if amplitude.is_some() && matches!(model, Model::Discrete(_)) {
+        return Err("--amplitude applies only to rhythmic models (this one is discrete)".into());
+    }
+    let opts = RolloutOptions {
+        dt: a.dt,
+        duration: a.duration,
+        start,
+        goal,
+        tau: a.tau,
+        amplitude,
+        integrator: a.integrator.map(Into::into),
+    };
+    let tr = model.rollout(&opts).map_err(|e| e.to_string())?;
+    dmpkit::io::write_csv(&a.out, &tr).map_err(|e| e.to_string())?;
+    let d = tr.dims();
+    let last = tr.position(tr.len().saturating_sub(1));
+    say!(
+        "{} rollout: {} DOF{}, {} samples, t = 0 … {} s, final y = [{}] -> {}",
+        match model {
+            Model::Discrete(_) => "discrete",
+            Model::Rhythmic(_) => "rhythmic",
+        },
+        d,
+        if d == 1 { "" } else { "s" },
+        tr.len(),
+        fmt_num(tr.duration()),
+        last.iter()
+            .map(|v| format!("{v:.6}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn fmt_num(v: f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
+// ---------------------------------------------------------------------------------------
+// demo
+
+/// Figure 1: minimum jerk 0 → 1 in 1 s with a negative Gaussian bump at 0.5 s.
+fn fig1(t: f64) -> f64 {
+    let s = t.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+        - 0.3 * (-(t - 0.5).powi(2) / (2.0 * 0.08 * 0.08)).exp()
+}
+
+/// Figure 3: a periodic signal of period 1 s with three harmonics.
+fn fig3(t: f64) -> f64 {
+    use std::f64::consts::PI;
+    (2.0 * PI * t).sin() + 0.25 * (4.0 * PI * t + 0.77).cos() + 0.1 * (6.0 * PI * t + 3.0).sin()
+}
+
+/// One line of the demo's summary table.
+struct Row {
+    file: String,
+    what: String,
+    tau: f64,
+    duration: f64,
+    samples: usize,
+    /// RMSE against what the paper's invariance properties predict, and the span compared.
+    rmse: Option<(f64, &'static str)>,
+    /// Discrete: |y(T) − g|.
+    goal_dist: Option<f64>,
+    /// Rhythmic: peak-to-peak of the last period.
+    p2p: Option<f64>,
+}
+
+fn demo(a: &DemoArgs) -> CliResult<()> {
+    let dir = &a.out;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("{}: cannot create directory: {e}", dir.display()))?;
+    let lib = |e: Error| e.to_string();
+    let dt = 0.001;
+    let mut rows: Vec<Row> = Vec::new();
+    let mut files: Vec<PathBuf> = Vec::new();
+    let save_csv = |name: &str, tr: &Trajectory, files: &mut Vec<PathBuf>| -> CliResult<()> {
+        let p = dir.join(name);
+        dmpkit::io::write_csv(&p, tr).map_err(lib)?;
+        files.push(p);
+        Ok(())
+    };
+
+    // ---- Figure 1: discrete ----------------------------------------------------------
+    let mut demo1 = Trajectory::from_fn(1, dt, 1.0, |t, y| y[0] = fig1(t)).map_err(lib)?;
+    demo1.names = vec!["y".into()];
+    demo1.differentiate(dt);
+    save_csv("fig1_demo.csv", &demo1, &mut files)?;
+    let opts = LearnOptions {
+        n_basis: 20,
+        dt,
+        ..Default::default()
+    };
+    let dmp1 = DiscreteDmp::learn(std::slice::from_ref(&demo1), &opts).map_err(lib)?;
+    let (y0, g0, tau0) = (dmp1.y0()[0], dmp1.goal()[0], dmp1.tau());
+    let model1 = Model::Discrete(dmp1);
+    let p = dir.join("fig1_model.json");
+    write_model(&p, &model1)?;
+    files.push(p);
+    let discrete_cases: [(&str, String, Option<f64>, Option<f64>); 5] = [
+        ("fig1_rollout.csv", "Fig. 1 reproduction".into(), None, None),
+        (
+            "fig1_goal_2.csv",
+            "Fig. 1, goal 2.0".into(),
+            Some(2.0),
+            None,
+        ),
+        (
+            "fig1_goal_-1.csv",
+            "Fig. 1, goal -1.0".into(),
+            Some(-1.0),
+            None,
+        ),
+        (
+            "fig1_tau_0.5.csv",
+            "Fig. 1, tau 0.5 s".into(),
+            None,
+            Some(0.5),
+        ),
+        (
+            "fig1_tau_2.csv",
+            "Fig. 1, tau 2.0 s".into(),
+            None,
+            Some(2.0),
+        ),
+    ];
+    for (file, what, goal, tau) in discrete_cases {
+        let o = RolloutOptions {
+            goal: goal.map(|g| vec![g]),
+            tau,
+            ..Default::default()
+        };
+        let tr = model1.rollout(&o).map_err(lib)?;
+        let g = goal.unwrap_or(g0);
+        let tau = tau.unwrap_or(tau0);
+        // Spatial and temporal invariance (SPEC §5): y0 + k (y_demo(t τ0/τ) − y0).
+        let k = (g - y0) / (g0 - y0);
+        let expect = |t: f64| y0 + k * (fig1(t * tau0 / tau) - y0);
+        let rmse = rmse_fn(&tr, 0.0, expect);
+        let last = tr.y.last().copied().unwrap_or(f64::NAN);
+        save_csv(file, &tr, &mut files)?;
+        rows.push(Row {
+            file: file.into(),
+            what,
+            tau,
+            duration: tr.duration(),
+            samples: tr.len(),
+            rmse: Some((rmse, "all")),
+            goal_dist: Some((last - g).abs()),
+            p2p: None,
+        });
+    }
+
+    // ---- Figure 3: rhythmic ----------------------------------------------------------
+    let mut demo3 = Trajectory::from_fn(1, dt, 3.0, |t, y| y[0] = fig3(t)).map_err(lib)?;
+    demo3.names = vec!["y".into()];
+    demo3.differentiate(dt);
+    save_csv("fig3_demo.csv", &demo3, &mut files)?;
+    let dmp3 = RhythmicDmp::learn(std::slice::from_ref(&demo3), &opts).map_err(lib)?;
+    let (anchor, tau3, period) = (dmp3.goal()[0], dmp3.tau(), dmp3.period());
+    let model3 = Model::Rhythmic(dmp3);
+    let p = dir.join("fig3_model.json");
+    write_model(&p, &model3)?;
+    files.push(p);
+    let rhythmic_cases: [(&str, &str, f64, f64); 3] = [
+        ("fig3_rollout.csv", "Fig. 3 reproduction", 1.0, tau3),
+        ("fig3_amplitude_2.csv", "Fig. 3, amplitude 2", 2.0, tau3),
+        ("fig3_tau_half.csv", "Fig. 3, tau halved", 1.0, 0.5 * tau3),
+    ];
+    for (file, what, r, tau) in rhythmic_cases {
+        let this_period = std::f64::consts::TAU * tau;
+        let duration = 3.0 * this_period;
+        let o = RolloutOptions {
+            amplitude: Some(vec![r]),
+            tau: Some(tau),
+            duration: Some(duration),
+            ..Default::default()
+        };
+        let tr = model3.rollout(&o).map_err(lib)?;
+        // After the transient: anchor + r (y_demo(t τ0/τ) − anchor), compared over the
+        // last period.
+        let expect = |t: f64| anchor + r * (fig3(t * tau3 / tau) - anchor);
+        let from = tr.duration() - this_period;
+        let rmse = rmse_fn(&tr, from, expect);
+        let p2p =
+            tr.t.iter()
+                .zip(&tr.y)
+                .filter(|(t, _)| **t >= from)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (_, y)| {
+                    (lo.min(*y), hi.max(*y))
+                });
+        save_csv(file, &tr, &mut files)?;
+        rows.push(Row {
+            file: file.into(),
+            what: what.into(),
+            tau,
+            duration: tr.duration(),
+            samples: tr.len(),
+            rmse: Some((rmse, "last period")),
+            goal_dist: None,
+            p2p: Some(p2p.1 - p2p.0),
+        });
+    }
+
+    // ---- summary ---------------------------------------------------------------------
+    let demo_p2p = {
+        let (lo, hi) = demo3
+            .y
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+                (lo.min(*y), hi.max(*y))
+            });
+        hi - lo
+    };
+    say!(
+        "Figure 1 (discrete): fig1_demo.csv -> fig1_model.json; 20 kernels, dt = {dt} s, \
+         y0 = {y0:.4}, g = {g0:.4}, tau = {tau0:.4} s"
+    );
+    say!(
+        "Figure 3 (rhythmic): fig3_demo.csv -> fig3_model.json; 20 kernels, dt = {dt} s, \
+         learned period = {period:.6} s (true 1 s), tau = {tau3:.6} s, anchor = {anchor:.4}, \
+         demo peak-to-peak = {demo_p2p:.4}"
+    );
+    say!("");
+    say!(
+        "{:<22} {:<20} {:>9} {:>9} {:>7} {:>22} {:>11} {:>9}",
+        "file",
+        "rollout",
+        "tau [s]",
+        "dur [s]",
+        "samples",
+        "RMSE vs expected",
+        "|y(T) - g|",
+        "p2p"
+    );
+    for r in &rows {
+        let rmse = r
+            .rmse
+            .map_or("-".into(), |(e, span)| format!("{e:.2e} ({span})"));
+        let gd = r.goal_dist.map_or("-".into(), |v| format!("{v:.2e}"));
+        let p2p = r.p2p.map_or("-".into(), |v| format!("{v:.4}"));
+        say!(
+            "{:<22} {:<20} {:>9.4} {:>9.4} {:>7} {:>22} {:>11} {:>9}",
+            r.file,
+            r.what,
+            r.tau,
+            r.duration,
+            r.samples,
+            rmse,
+            gd,
+            p2p
+        );
+    }
+    say!("");
+    say!(
+        "expected = the demo mapped by the invariance properties (y0 + k(y − y0), time × tau/tau0; \
+         rhythmic: anchor + r(y − anchor)); wrote {} files to {}",
+        files.len(),
+        dir.display()
+    );
+    Ok(())
+}
+
+/// RMSE of the positions of a 1-DOF rollout against `expect(t)` for samples with `t ≥ from`.
+fn rmse_fn(tr: &Trajectory, from: f64, expect: impl Fn(f64) -> f64) -> f64 {
+    let (sum, n) =
+        tr.t.iter()
+            .zip(&tr.y)
+            .filter(|(t, _)| **t >= from - 1e-12)
+            .fold((0.0, 0usize), |(s, n), (t, y)| {
+                (s + (y - expect(*t)).powi(2), n + 1)
+            });
+    if n == 0 {
+        f64::NAN
+    } else {
+        (sum / n as f64).sqrt()
+    }
+}
