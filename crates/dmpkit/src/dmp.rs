@@ -118,6 +118,25 @@ pub struct RolloutOptions {
 /// Largest number of samples × DOFs a rollout may produce (guards against absurd durations).
 pub const MAX_ROLLOUT_VALUES: usize = 200_000_000;
 
+/// Dot product with four independent accumulators (breaks the add-latency chain).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut tail = 0.0;
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 #[inline]
 fn dot_window(psi: &[f64], w: &[f64], win: Window) -> f64 {
     let n = psi.len().min(w.len());
@@ -342,16 +361,23 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         };
         let inv_tau = 1.0 / st.tau;
         let tr = self.transformation;
-        for d in 0..y.len() {
+        let dims = y.len();
+        let (lo, hi) = (win.start, win.start + win.len);
+        let contiguous = hi <= n && psi.len() == n;
+        for d in 0..dims {
             let w = &self.weights[d * n..(d + 1) * n];
+            let acc = if contiguous {
+                dot(&psi[lo..hi], &w[lo..hi])
+            } else {
+                dot_window(psi, w, win)
+            };
             let amp = match self.scale {
                 ForcingScale::GoalOffset => st.goal[d] - st.start[d],
                 ForcingScale::Amplitude => st.amplitude[d],
             };
-            let f = dot_window(psi, w, win) * gate * amp;
-            let ct = c.ct.get(d).copied().unwrap_or(0.0);
+            let ct = if c.ct.len() == dims { c.ct[d] } else { 0.0 };
             dy[d] = z[d] * inv_tau;
-            dz[d] = tr.rate(y[d], z[d], st.goal[d], f, ct) * inv_tau;
+            dz[d] = tr.rate(y[d], z[d], st.goal[d], acc * gate * amp, ct) * inv_tau;
         }
         let r = self.canonical.rate(s, c.cc);
         [r[0] * inv_tau, r[1] * inv_tau]
@@ -372,18 +398,17 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 "too large for stable integration (need dt ≤ 2τ/α_z)",
             ));
         }
-        for (what, len) in [
-            ("state y", st.y.len()),
-            ("state z", st.z.len()),
-            ("state yd", st.yd.len()),
-            ("state ydd", st.ydd.len()),
-            ("state goal", st.goal.len()),
-            ("state start", st.start.len()),
-            ("state amplitude", st.amplitude.len()),
-        ] {
-            if len != d {
-                return Err(Error::dim(what, d, len));
-            }
+        let sizes_ok = st.y.len() == d
+            && st.z.len() == d
+            && st.yd.len() == d
+            && st.ydd.len() == d
+            && st.goal.len() == d
+            && st.start.len() == d
+            && st.amplitude.len() == d;
+        if !sizes_ok {
+            return Err(Error::Model(
+                "state vectors must have one entry per DOF (do not resize them)".into(),
+            ));
         }
         if st.psi.len() != self.basis.len() || st.scratch.len() != 10 * d {
             return Err(Error::Model(
@@ -438,11 +463,17 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         match integrator {
             Integrator::Euler => {
                 let ds = self.rates(*phase, y, z, &view, c, psi, yd, ydd);
-                for i in 0..d {
-                    y[i] += dt * yd[i];
-                    z[i] += dt * ydd[i];
-                    ydd[i] /= *tau;
-                    yd[i] = z[i] / *tau;
+                let inv_tau = 1.0 / *tau;
+                for (((y, z), v), a) in y
+                    .iter_mut()
+                    .zip(z.iter_mut())
+                    .zip(yd.iter_mut())
+                    .zip(ydd.iter_mut())
+                {
+                    *y += dt * *v;
+                    *z += dt * *a;
+                    *a *= inv_tau;
+                    *v = *z * inv_tau;
                 }
                 phase[0] += dt * ds[0];
                 phase[1] += dt * ds[1];

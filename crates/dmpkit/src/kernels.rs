@@ -20,8 +20,47 @@ use crate::error::{Error, Result};
 /// Log-activations more than this below the reference are skipped (see module docs).
 pub const CUTOFF: f64 = -50.0;
 
-/// Overlap factor of the width rule `h_i = 1 / (0.55 Δc_i)²` (Schaal's reference code).
+/// Overlap factor of the width rule `h_i = 1 / (0.55 Δc_i)²` as SPEC §2 states it. (Schaal's
+/// `dcp.m` uses `exp(−½ D (x − c)²)` with `D = 1/(0.55 Δc)²`, i.e. kernels √2 wider; with the
+/// SPEC's narrower ones the Figure 1 LWR fit is better, 1.1e-2 vs 2.1e-2 RMSE.)
 pub const WIDTH_FACTOR: f64 = 0.55;
+
+/// `e^x` for the kernel activations (`x ≤ 0`): range reduction `x = k ln2 + r`,
+/// `|r| ≤ ln2/2`, and a degree-13 Taylor polynomial (truncation < 10⁻¹⁷ relative), so the
+/// result is within a few ulp of `exp`; about twice as fast as `libm::exp` and inlinable.
+/// Falls back to `libm::exp` outside `(−708, 0]`.
+#[inline]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    if !(x > -708.0 && x <= 0.0) {
+        return libm::exp(x);
+    }
+    const LOG2E: f64 = core::f64::consts::LOG2_E;
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: rounds to nearest
+    let kf = (x * LOG2E + SHIFT) - SHIFT;
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    let mut p = 1.0 / 6_227_020_800.0;
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + c;
+    }
+    let scale = f64::from_bits(((kf as i64 + 1023) as u64) << 52);
+    p * scale
+}
 
 /// Indices `start, start+1, … (mod n)` of the kernels that contribute.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -63,9 +102,10 @@ pub trait Basis {
     fn log_activation(&self, i: usize, phase: f64) -> f64;
     /// Index of a kernel whose centre is nearest to `phase`.
     fn nearest(&self, phase: f64) -> usize;
-    /// Upper bound of `ln Ψ_k(phase)` for `k = i, i+dir, i+2dir, …` (walking away from
-    /// `nearest`); `+∞` when no bound is known. `dir` is `+1` or `-1`.
-    fn bound_beyond(&self, i: usize, dir: isize, phase: f64) -> f64;
+    /// Upper bound of `ln Ψ_k(phase)` for the kernels strictly beyond `i` when walking
+    /// away from `nearest` (`k = i+dir, i+2dir, …`); `+∞` when no bound is known.
+    /// `dir` is `+1` or `-1`.
+    fn bound_after(&self, i: usize, dir: isize, phase: f64) -> f64;
     /// Whether indices wrap around (periodic basis).
     fn circular(&self) -> bool;
 
@@ -73,15 +113,7 @@ pub trait Basis {
     /// window and `Σ_i Ψ_i / max_k Ψ_k` (≥ 1 whenever the basis is non-empty).
     /// `out.len()` must be `len()`; otherwise an empty window is returned.
     fn normalized(&self, phase: f64, out: &mut [f64]) -> (Window, f64) {
-        let (w, m) = scan(self, phase, true, out);
-        let mut sum = 0.0;
-        for i in w.indices(out.len()) {
-            if let Some(o) = out.get_mut(i) {
-                *o = libm::exp(*o - m);
-                sum += *o;
-            }
-        }
-        (w, sum)
+        normalized_general(self, phase, out)
     }
 
     /// Writes the unnormalized `Ψ_i(phase)` of the kernels above `e^CUTOFF` into `out`.
@@ -89,11 +121,24 @@ pub trait Basis {
         let (w, _) = scan(self, phase, false, out);
         for i in w.indices(out.len()) {
             if let Some(o) = out.get_mut(i) {
-                *o = libm::exp(*o);
+                *o = exp_nonpositive(*o);
             }
         }
         w
     }
+}
+
+/// [`Basis::normalized`] for any basis, from [`Basis::bound_after`].
+pub fn normalized_general<B: Basis + ?Sized>(b: &B, phase: f64, out: &mut [f64]) -> (Window, f64) {
+    let (w, m) = scan(b, phase, true, out);
+    let mut sum = 0.0;
+    for i in w.indices(out.len()) {
+        if let Some(o) = out.get_mut(i) {
+            *o = exp_nonpositive(*o - m);
+            sum += *o;
+        }
+    }
+    (w, sum)
 }
 
 /// Finds the window of kernels that matter and writes their log-activations into `out`.
@@ -109,7 +154,8 @@ fn scan<B: Basis + ?Sized>(b: &B, phase: f64, relative: bool, out: &mut [f64]) -
     let thr = |m: f64| if relative { m + CUTOFF } else { CUTOFF };
     let circ = b.circular();
     let mut count = 1;
-    // walk up
+    // Walk away from the nearest kernel in both directions; stop at kernel i when it and
+    // every kernel beyond it are provably below the threshold.
     let mut up = 0;
     while count < n {
         let i = j + up + 1;
@@ -121,16 +167,15 @@ fn scan<B: Basis + ?Sized>(b: &B, phase: f64, relative: bool, out: &mut [f64]) -
         } else {
             i
         };
-        if b.bound_beyond(i, 1, phase) < thr(m) {
+        let a = b.log_activation(i, phase);
+        if a < thr(m) && b.bound_after(i, 1, phase) < thr(m) {
             break;
         }
-        let a = b.log_activation(i, phase);
         out[i] = a;
         m = m.max(a);
         up += 1;
         count += 1;
     }
-    // walk down
     let mut down = 0;
     while count < n {
         let i = if j > down {
@@ -140,10 +185,10 @@ fn scan<B: Basis + ?Sized>(b: &B, phase: f64, relative: bool, out: &mut [f64]) -
         } else {
             break;
         };
-        if b.bound_beyond(i, -1, phase) < thr(m) {
+        let a = b.log_activation(i, phase);
+        if a < thr(m) && b.bound_after(i, -1, phase) < thr(m) {
             break;
         }
-        let a = b.log_activation(i, phase);
         out[i] = a;
         m = m.max(a);
         down += 1;
@@ -183,10 +228,19 @@ fn check_kernels(centers: &[f64], widths: &[f64]) -> Result<()> {
 pub struct GaussianBasis {
     centers: Vec<f64>,
     widths: Vec<f64>,
-    /// `min h_k` for `k ≥ i` and for `k ≤ i` (exact skipping bounds).
+    /// Exact skipping bounds for the kernels strictly beyond `i` (up: `k > i`, down:
+    /// `k < i`): `min h_k` and `min h_k (c_k − c_i)²` (see [`Basis::bound_after`]).
     min_up: Vec<f64>,
     min_down: Vec<f64>,
+    gap_up: Vec<f64>,
+    gap_down: Vec<f64>,
     decreasing: bool,
+    /// Decreasing centres whose scales `s_k = h_k^-½` satisfy `s_{k+1} ≤ s_k` and
+    /// `c_k s_{k+1} ≥ c_{k+1} s_k`: then for `x ≥ 0` the activations fall monotonically
+    /// while walking away from the nearest kernel (true for
+    /// [`GaussianBasis::equally_spaced_in_time`]). Checked to 10⁻⁹ relative, which moves a
+    /// log-activation near the cut-off by ~10⁻⁸: far below anything measurable.
+    monotone: bool,
 }
 
 /// Serialized form of a basis: centres and widths.
@@ -212,26 +266,47 @@ impl GaussianBasis {
             ));
         }
         let n = widths.len();
-        let mut min_up = widths.clone();
+        let mut min_up = vec![f64::INFINITY; n];
         for i in (0..n.saturating_sub(1)).rev() {
-            min_up[i] = min_up[i].min(min_up[i + 1]);
+            min_up[i] = min_up[i + 1].min(widths[i + 1]);
         }
-        let mut min_down = widths.clone();
+        let mut min_down = vec![f64::INFINITY; n];
         for i in 1..n {
-            min_down[i] = min_down[i].min(min_down[i - 1]);
+            min_down[i] = min_down[i - 1].min(widths[i - 1]);
         }
+        // min_k h_k (c_k − c_i)²: O(n²), so only for bases of practical size; larger ones
+        // fall back to the weaker bound (still exact, just slower)
+        let mut gap_up = vec![0.0; n];
+        let mut gap_down = vec![0.0; n];
+        if n <= 4096 {
+            for i in 0..n {
+                let g =
+                    |k: usize| widths[k] * (centers[k] - centers[i]) * (centers[k] - centers[i]);
+                gap_up[i] = (i + 1..n).map(g).fold(f64::INFINITY, f64::min);
+                gap_down[i] = (0..i).map(g).fold(f64::INFINITY, f64::min);
+            }
+        }
+        let scale = |k: usize| 1.0 / libm::sqrt(widths[k]);
+        let monotone = decreasing
+            && (0..n.saturating_sub(1)).all(|k| {
+                scale(k + 1) <= scale(k) * (1.0 + 1e-9)
+                    && centers[k] * scale(k + 1) >= centers[k + 1] * scale(k) * (1.0 - 1e-9)
+            });
         Ok(GaussianBasis {
             centers,
             widths,
             min_up,
             min_down,
+            gap_up,
+            gap_down,
             decreasing,
+            monotone,
         })
     }
 
     /// `n` kernels equally spaced in time over `t/τ ∈ [0, 1]`, i.e. `c_i = exp(−α_x i/(n−1))`
     /// (exponentially spaced in `x`), widths `h_i = 1/(0.55 (c_{i+1} − c_i))²` with the last
-    /// width repeated (SPEC §2).
+    /// width repeated (SPEC §2; see [`WIDTH_FACTOR`]).
     pub fn equally_spaced_in_time(n: usize, alpha_x: f64) -> Result<Self> {
         let alpha_x = crate::error::positive("alpha_x", alpha_x)?;
         check_count(n)?;
@@ -324,18 +399,72 @@ impl Basis for GaussianBasis {
             p - 1
         }
     }
+    /// For `k` beyond `i`, `c_k − x = (c_k − c_i) + (c_i − x)` with both parts of one sign,
+    /// so `h_k (c_k − x)² ≥ h_k (c_k − c_i)² + h_k (c_i − x)² ≥ gap_i + min h · d_i²`.
     #[inline]
-    fn bound_beyond(&self, i: usize, dir: isize, x: f64) -> f64 {
+    fn bound_after(&self, i: usize, dir: isize, x: f64) -> f64 {
+        if self.monotone && x >= 0.0 {
+            return self.log_activation(i, x);
+        }
         let d = x - self.centers[i];
-        let h = if dir > 0 {
-            self.min_up[i]
+        let (h, gap) = if dir > 0 {
+            (self.min_up[i], self.gap_up[i])
         } else {
-            self.min_down[i]
+            (self.min_down[i], self.gap_down[i])
         };
-        -h * d * d
+        -(gap + h * d * d)
     }
     fn circular(&self) -> bool {
         false
+    }
+
+    fn normalized(&self, x: f64, out: &mut [f64]) -> (Window, f64) {
+        if !(self.monotone && x >= 0.0 && x.is_finite() && out.len() == self.centers.len()) {
+            return normalized_general(self, x, out);
+        }
+        // Fast path: activations fall monotonically away from the nearest kernel, so each
+        // walk stops at the first kernel below the threshold (see `monotone`).
+        let (c, h) = (&self.centers[..], &self.widths[..]);
+        let n = c.len();
+        let j = self.nearest(x).min(n - 1);
+        let la = |i: usize| {
+            let d = x - c[i];
+            -h[i] * d * d
+        };
+        let mut m = la(j);
+        out[j] = m;
+        let mut hi = j + 1;
+        while hi < n {
+            let a = la(hi);
+            if a < m + CUTOFF {
+                break;
+            }
+            out[hi] = a;
+            m = m.max(a);
+            hi += 1;
+        }
+        let mut lo = j;
+        while lo > 0 {
+            let a = la(lo - 1);
+            if a < m + CUTOFF {
+                break;
+            }
+            out[lo - 1] = a;
+            m = m.max(a);
+            lo -= 1;
+        }
+        let mut sum = 0.0;
+        for o in &mut out[lo..hi] {
+            *o = exp_nonpositive(*o - m);
+            sum += *o;
+        }
+        (
+            Window {
+                start: lo,
+                len: hi - lo,
+            },
+            sum,
+        )
     }
 }
 
@@ -434,7 +563,7 @@ impl Basis for VonMisesBasis {
         }
     }
     #[inline]
-    fn bound_beyond(&self, i: usize, dir: isize, phi: f64) -> f64 {
+    fn bound_after(&self, i: usize, dir: isize, phi: f64) -> f64 {
         let phi = crate::canonical::wrap_angle(phi);
         let theta = directed_angle(phi, self.centers[i], dir);
         if theta <= core::f64::consts::PI {
@@ -487,6 +616,23 @@ mod tests {
     }
 
     #[test]
+    fn fast_path_equals_general_walk() {
+        let b = GaussianBasis::equally_spaced_in_time(50, 25.0 / 3.0).unwrap();
+        assert!(b.monotone);
+        let (mut o1, mut o2) = (vec![0.0; 50], vec![0.0; 50]);
+        for k in 0..=3000 {
+            let x = 1.5 * k as f64 / 3000.0;
+            let (w1, s1) = b.normalized(x, &mut o1);
+            let (w2, s2) = normalized_general(&b, x, &mut o2);
+            assert_eq!((w1, s1), (w2, s2), "x={x}");
+            assert_eq!(
+                o1[w1.start..w1.start + w1.len],
+                o2[w2.start..w2.start + w2.len]
+            );
+        }
+    }
+
+    #[test]
     fn von_mises_window_equals_full_sum() {
         for n in [1, 2, 3, 7, 20, 64] {
             let b = VonMisesBasis::equally_spaced(n).unwrap();
@@ -523,9 +669,26 @@ mod tests {
             }
             for i in 0..30 {
                 let full = libm::exp(b.log_activation(i, x));
-                assert!((full - got[i]).abs() <= 1e-21, "x={x} i={i}");
+                assert!((full - got[i]).abs() <= 1e-21 + 1e-15 * full, "x={x} i={i}");
             }
         }
+    }
+
+    #[test]
+    fn fast_exp_is_accurate() {
+        let mut worst: f64 = 0.0;
+        for k in 0..=200_000 {
+            let x = -750.0 * (k as f64 / 200_000.0).powi(3);
+            let (a, b) = (exp_nonpositive(x), libm::exp(x));
+            if b > 1e-300 {
+                worst = worst.max(((a - b) / b).abs());
+            } else {
+                assert!(a <= 1e-300 && a >= 0.0);
+            }
+        }
+        assert!(worst < 1e-15, "max relative error {worst:e}");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
     }
 
     #[test]

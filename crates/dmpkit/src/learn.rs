@@ -407,6 +407,23 @@ pub(crate) fn advance_phase<C: CanonicalSystem>(
     out
 }
 
+/// The learned model must be able to run at its own step: Euler needs `dt ≤ 2τ/α_z`.
+fn check_step(dt: f64, tr: &Transformation, demos: &[Prepared]) -> Result<()> {
+    for (i, p) in demos.iter().enumerate() {
+        if dt * tr.alpha_z > 2.0 * p.tau {
+            return Err(Error::demo(
+                i,
+                alloc::format!(
+                    "dt = {dt} s is too large for τ = {:.4} s (stable integration needs dt ≤ 2τ/α_z = {:.4} s)",
+                    p.tau,
+                    2.0 * p.tau / tr.alpha_z
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Relative size under which `g − y0` counts as zero for eq. 2.3.
 const ZERO_OFFSET: f64 = 1e-9;
 
@@ -475,6 +492,7 @@ impl DiscreteDmp {
                 amp,
             });
         }
+        check_step(dt, &tr, &prepared)?;
         let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         let first = &prepared[0];
         let n = basis.len();
@@ -529,6 +547,7 @@ impl RhythmicDmp {
                 amp: vec![1.0; d],
             });
         }
+        check_step(dt, &tr, &prepared)?;
         let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         let first = &prepared[0];
         let n = basis.len();

@@ -48,6 +48,8 @@ pub mod io;
 pub mod kernels;
 pub mod learn;
 pub mod model;
+#[cfg(feature = "std")]
+pub mod recognize;
 pub mod trajectory;
 pub mod transformation;
 

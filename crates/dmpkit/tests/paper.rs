@@ -526,3 +526,17 @@ fn step_rejects_bad_input_without_panicking() {
     st.goal.pop();
     assert_eq!(st, before);
 }
+
+#[test]
+fn learning_rejects_a_step_the_model_cannot_run() {
+    let demo = Trajectory::from_fn(1, 0.01, 1.0, |t, y| y[0] = t).unwrap();
+    let o = LearnOptions {
+        dt: 0.1,
+        ..Default::default()
+    };
+    let e = DiscreteDmp::learn(&[demo], &o).unwrap_err().to_string();
+    assert!(
+        e.contains("too large") && e.contains("demonstration 1"),
+        "{e}"
+    );
+}

@@ -1,0 +1,902 @@
+//! Movement recognition (SPEC §8, paper section 3.3), `std` only.
+//!
+//! Each demonstration is fitted by a `D`-DOF discrete DMP ([`DiscreteDmp::learn`], `N`
+//! kernels per DOF); a feature vector is read off the fitted model; two movements are
+//! compared by the correlation `a·b / (|a| |b|)`; a movement is classified by its nearest
+//! neighbour (highest correlation) and the classifier is scored leave-one-out.
+//!
+//! Features ([`Feature`]):
+//!
+//! * [`Feature::Weights`] — the paper's: the raw weights `w = [w_y1, w_y2, …]`.
+//! * [`Feature::Gated`] — the weights times the phase gate at their own centre, `w_i c_i`.
+//! * [`Feature::Forcing`] — this crate's recognition feature: the forcing term the model
+//!   actually produces, `f_j(c_i) = (Σ_k Ψ_k(c_i) w_jk / Σ_k Ψ_k(c_i)) c_i (g_j − y0_j)`,
+//!   sampled at the `N` kernel centres, and divided per DOF by that DOF's position range
+//!   (`max y_j − min y_j` of the demonstration).
+//!
+//! Why not the raw weights: eq. 2.14 divides the forcing target by `ξ = x (g − y0)`. At
+//! the end of a movement `x ≈ e^{−α_x} ≈ 2.4·10⁻⁴`, so a demonstration that has not come
+//! to rest there (LASA handwriting stops abruptly) gets late weights that grow like
+//! `1/x` and dominate the correlation; and a DOF whose start nearly equals its goal gets
+//! all its weights divided by a small, noisy `g − y0` (whose sign may even differ
+//! between instances of the same shape). The forcing profile multiplies both factors
+//! back in — it is the weighted average of `f_target = τ²ÿ − α_z(β_z(g − y) − τẏ)` under
+//! each kernel, a smoothed function of normalized time — and so keeps what the weights
+//! encode without their amplification. Dividing by the position range makes it
+//! invariant to scaling each axis separately (`f_target` is linear in the positions);
+//! the phase `x(t/τ)` makes it invariant to the speed of the movement.
+//!
+//! The baseline is dynamic time warping ([`dtw`], Sakoe & Chiba 1978) with a
+//! multi-dimensional Euclidean local cost and an optional Sakoe–Chiba band.
+
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::dmp::DiscreteDmp;
+use crate::error::{Error, Result};
+use crate::kernels::Basis;
+use crate::learn::LearnOptions;
+use crate::trajectory::Trajectory;
+
+// ---------------------------------------------------------------------------------------
+// Data sets
+
+/// Labelled demonstrations: instance `i` is `demos[i]` of class `classes[labels[i]]`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Dataset {
+    /// Class names.
+    pub classes: Vec<String>,
+    /// Class index of each instance.
+    pub labels: Vec<usize>,
+    /// Instance names (e.g. file names), for reports.
+    pub names: Vec<String>,
+    /// The demonstrations.
+    pub demos: Vec<Trajectory>,
+}
+
+/// Whether a LASA shape name is one of the four multi-pattern sets (`Multi_Models_1…4`),
+/// which hold two or three different patterns under one name.
+pub fn is_multi_pattern(class: &str) -> bool {
+    class.starts_with("Multi_Models")
+}
+
+impl Dataset {
+    /// Number of instances.
+    pub fn len(&self) -> usize {
+        self.demos.len()
+    }
+    /// True when there is no instance.
+    pub fn is_empty(&self) -> bool {
+        self.demos.is_empty()
+    }
+
+    /// Adds an instance of class `class` (created if new).
+    pub fn push(&mut self, class: &str, name: impl Into<String>, demo: Trajectory) {
+        let label = match self.classes.iter().position(|c| c == class) {
+            Some(l) => l,
+            None => {
+                self.classes.push(class.to_string());
+                self.classes.len() - 1
+            }
+        };
+        self.labels.push(label);
+        self.names.push(name.into());
+        self.demos.push(demo);
+    }
+
+    /// Reads a directory with one sub-folder per class, each holding one demonstration
+    /// CSV per instance (the `dmp learn` format). Folders are taken in name order, files
+    /// in natural order (`2.csv` before `10.csv`); other files and hidden entries are
+    /// ignored.
+    pub fn load_dir(dir: &Path) -> Result<Self> {
+        let shown = dir.display();
+        let entries = std::fs::read_dir(dir)
+            .map_err(|e| Error::Data(format!("{shown}: cannot read directory: {e}")))?;
+        let mut folders = Vec::new();
+        for e in entries {
+            let e = e.map_err(|e| Error::Data(format!("{shown}: {e}")))?;
+            let name = e.file_name().to_string_lossy().into_owned();
+            if !name.starts_with('.') && e.path().is_dir() {
+                folders.push((name, e.path()));
+            }
+        }
+        folders.sort();
+        if folders.is_empty() {
+            return Err(Error::Data(format!(
+                "{shown}: no class folders (expected one sub-folder per class with one CSV \
+                 per demonstration)"
+            )));
+        }
+        let mut ds = Dataset::default();
+        for (class, path) in folders {
+            let mut files = Vec::new();
+            let listing = std::fs::read_dir(&path)
+                .map_err(|e| Error::Data(format!("{}: cannot read: {e}", path.display())))?;
+            for e in listing {
+                let e = e.map_err(|e| Error::Data(format!("{}: {e}", path.display())))?;
+                let name = e.file_name().to_string_lossy().into_owned();
+                if !name.starts_with('.') && name.to_ascii_lowercase().ends_with(".csv") {
+                    files.push((natural_key(&name), name, e.path()));
+                }
+            }
+            if files.is_empty() {
+                return Err(Error::Data(format!(
+                    "{}: class folder has no .csv demonstration",
+                    path.display()
+                )));
+            }
+            files.sort();
+            for (_, name, file) in files {
+                let demo = crate::io::read_csv(&file)?;
+                ds.push(&class, format!("{class}/{name}"), demo);
+            }
+        }
+        Ok(ds)
+    }
+
+    /// The instances whose class name passes `keep`.
+    pub fn filter_classes(&self, keep: impl Fn(&str) -> bool) -> Self {
+        let mut ds = Dataset::default();
+        for i in 0..self.len() {
+            let class = &self.classes[self.labels[i]];
+            if keep(class) {
+                ds.push(class, self.names[i].clone(), self.demos[i].clone());
+            }
+        }
+        ds
+    }
+
+    /// The first `k` instances of every class.
+    pub fn first_per_class(&self, k: usize) -> Self {
+        let index = self.instance_index();
+        let mut ds = Dataset::default();
+        for i in 0..self.len() {
+            if index[i] < k {
+                let class = &self.classes[self.labels[i]];
+                ds.push(class, self.names[i].clone(), self.demos[i].clone());
+            }
+        }
+        ds
+    }
+
+    /// Position of each instance within its class (0, 1, 2, … in data-set order).
+    pub fn instance_index(&self) -> Vec<usize> {
+        let mut count = vec![0usize; self.classes.len()];
+        self.labels
+            .iter()
+            .map(|&l| {
+                let k = count[l];
+                count[l] += 1;
+                k
+            })
+            .collect()
+    }
+
+    /// Every instance transformed by `t` (instance `k` of its class gets factor `k mod 5`).
+    pub fn transformed(&self, t: Transform) -> Result<Self> {
+        let index = self.instance_index();
+        let mut out = self.clone();
+        for (i, demo) in out.demos.iter_mut().enumerate() {
+            *demo = t.apply(demo, index[i])?;
+        }
+        Ok(out)
+    }
+}
+
+fn natural_key(name: &str) -> (u64, String) {
+    let digits: String = name.chars().take_while(|c| c.is_ascii_digit()).collect();
+    (digits.parse().unwrap_or(u64::MAX), name.to_string())
+}
+
+/// The paper's rescaling factors: instances 1…5 of each class multiplied by 1.0 … 2.0.
+pub const PAPER_SCALES: [f64; 5] = [1.0, 1.25, 1.5, 1.75, 2.0];
+
+/// A change applied to instance `k` of each class, to test invariance (section 3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Transform {
+    /// No change.
+    None,
+    /// The paper's: all positions of instance `k` multiplied by `PAPER_SCALES[k mod 5]`.
+    Rescale,
+    /// Each axis scaled differently: DOF `j` of instance `k` by `PAPER_SCALES[(k + 2j) mod 5]`.
+    RescaleAxes,
+    /// Replayed at another speed: instance `k` takes `PAPER_SCALES[k mod 5]` times as long,
+    /// resampled at its original mean sampling step (a slower movement recorded by the same
+    /// sensor has more samples).
+    TimeStretch,
+    /// [`Transform::RescaleAxes`] and [`Transform::TimeStretch`] together, with the time
+    /// factor shifted (`PAPER_SCALES[(k + 1) mod 5]`).
+    All,
+}
+
+impl Transform {
+    /// Every transform, in report order.
+    pub const ALL: [Transform; 5] = [
+        Transform::None,
+        Transform::Rescale,
+        Transform::RescaleAxes,
+        Transform::TimeStretch,
+        Transform::All,
+    ];
+
+    /// Name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transform::None => "none",
+            Transform::Rescale => "rescale",
+            Transform::RescaleAxes => "rescale-axes",
+            Transform::TimeStretch => "time-stretch",
+            Transform::All => "all",
+        }
+    }
+
+    /// Applies the transform for instance index `k` (within its class).
+    pub fn apply(self, demo: &Trajectory, k: usize) -> Result<Trajectory> {
+        let f = |i: usize| PAPER_SCALES[i % PAPER_SCALES.len()];
+        match self {
+            Transform::None => Ok(demo.clone()),
+            Transform::Rescale => Ok(scale_axes(demo, &vec![f(k); demo.dims()])),
+            Transform::RescaleAxes => {
+                let s: Vec<f64> = (0..demo.dims()).map(|j| f(k + 2 * j)).collect();
+                Ok(scale_axes(demo, &s))
+            }
+            Transform::TimeStretch => time_stretch(demo, f(k)),
+            Transform::All => {
+                let s: Vec<f64> = (0..demo.dims()).map(|j| f(k + 2 * j)).collect();
+                time_stretch(&scale_axes(demo, &s), f(k + 1))
+            }
+        }
+    }
+}
+
+impl fmt::Display for Transform {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Transform {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        Transform::ALL
+            .into_iter()
+            .find(|t| t.name() == s)
+            .ok_or_else(|| {
+                format!("unknown transform '{s}' (none, rescale, rescale-axes, time-stretch, all)")
+            })
+    }
+}
+
+/// Positions (and derivatives, if present) of DOF `j` multiplied by `s[j]` about the origin.
+pub fn scale_axes(demo: &Trajectory, s: &[f64]) -> Trajectory {
+    let d = demo.dims();
+    let scale = |v: &mut Vec<f64>| {
+        for (i, x) in v.iter_mut().enumerate() {
+            *x *= s.get(i % d.max(1)).copied().unwrap_or(1.0);
+        }
+    };
+    let mut out = demo.clone();
+    scale(&mut out.y);
+    if let Some(v) = out.yd.as_mut() {
+        scale(v);
+    }
+    if let Some(v) = out.ydd.as_mut() {
+        scale(v);
+    }
+    out
+}
+
+/// The same path traversed `factor` times as slowly, resampled at the demonstration's
+/// mean sampling step (derivatives are dropped: they would need rescaling too).
+pub fn time_stretch(demo: &Trajectory, factor: f64) -> Result<Trajectory> {
+    let factor = crate::error::positive("time-stretch factor", factor)?;
+    demo.validate()?;
+    let step = demo.duration() / (demo.len() - 1) as f64;
+    let t0 = demo.t[0];
+    let stretched = Trajectory {
+        names: demo.names.clone(),
+        t: demo.t.iter().map(|t| t0 + (t - t0) * factor).collect(),
+        y: demo.y.clone(),
+        yd: None,
+        ydd: None,
+    };
+    if (factor - 1.0).abs() < 1e-12 {
+        return Ok(stretched);
+    }
+    stretched.resample(step)
+}
+
+// ---------------------------------------------------------------------------------------
+// DMP features
+
+/// Which feature vector is read off a fitted DMP (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Feature {
+    /// The paper's: raw weights `[w_y1, w_y2, …]`.
+    Weights,
+    /// Weights times the gate at their centre, `w_i c_i`.
+    Gated,
+    /// The forcing term at the kernel centres, divided per DOF by its position range.
+    Forcing,
+    /// EXPERIMENT forcing, per-DOF unit norm.
+    ForcingUnit,
+    /// EXPERIMENT forcing, no normalization.
+    ForcingRaw,
+}
+
+impl Feature {
+    /// Every feature, in report order.
+    pub const ALL: [Feature; 5] = [
+        Feature::Weights,
+        Feature::Gated,
+        Feature::Forcing,
+        Feature::ForcingUnit,
+        Feature::ForcingRaw,
+    ];
+
+    /// Name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Feature::Weights => "weights",
+            Feature::Gated => "gated",
+            Feature::Forcing => "forcing",
+            Feature::ForcingUnit => "forcing-unit",
+            Feature::ForcingRaw => "forcing-raw",
+        }
+    }
+}
+
+impl fmt::Display for Feature {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Feature {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        Feature::ALL
+            .into_iter()
+            .find(|t| t.name() == s)
+            .ok_or_else(|| format!("unknown feature '{s}' (weights, gated, forcing)"))
+    }
+}
+
+/// The feature `feature` of a model fitted to `demo` (needed for the position range).
+pub fn dmp_feature(dmp: &DiscreteDmp, demo: &Trajectory, feature: Feature) -> Vec<f64> {
+    let (d, n) = (dmp.dims(), dmp.n_basis());
+    let centers = dmp.basis().centers();
+    match feature {
+        Feature::Weights => dmp.weights_flat().to_vec(),
+        Feature::Gated => {
+            let mut v = dmp.weights_flat().to_vec();
+            for j in 0..d {
+                for i in 0..n {
+                    v[j * n + i] *= centers[i];
+                }
+            }
+            v
+        }
+        Feature::Forcing | Feature::ForcingUnit | Feature::ForcingRaw => {
+            let st = dmp.start();
+            let mut psi = vec![0.0; n];
+            let mut f = vec![0.0; d];
+            let mut v = vec![0.0; d * n];
+            for (i, &c) in centers.iter().enumerate() {
+                dmp.forcing([c, 0.0], &st, &mut psi, &mut f);
+                for j in 0..d {
+                    v[j * n + i] = f[j];
+                }
+            }
+            for j in 0..d {
+                let block = &mut v[j * n..(j + 1) * n];
+                let s = match feature {
+                    Feature::Forcing => range(demo, j),
+                    Feature::ForcingUnit => block.iter().map(|x| x * x).sum::<f64>().sqrt(),
+                    _ => 1.0,
+                };
+                if s > 0.0 {
+                    block.iter_mut().for_each(|x| *x /= s);
+                }
+            }
+            v
+        }
+    }
+}
+
+fn range(demo: &Trajectory, j: usize) -> f64 {
+    let d = demo.dims();
+    let (lo, hi) = demo
+        .y
+        .iter()
+        .skip(j)
+        .step_by(d.max(1))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &y| {
+            (lo.min(y), hi.max(y))
+        });
+    if hi > lo {
+        hi - lo
+    } else {
+        0.0
+    }
+}
+
+/// Relative size under which `g − y0` counts as zero (as in [`DiscreteDmp::learn`]).
+const ZERO_OFFSET: f64 = 1e-9;
+
+/// Fits the DMP of one demonstration for recognition: [`DiscreteDmp::learn`] with `o`.
+///
+/// A DOF that ends exactly where it starts (`g = y0`; e.g. a LASA stroke that starts on
+/// the goal's horizontal line) cannot be scaled by `g − y0` (eq. 2.3), and `learn`
+/// refuses it. For such a demonstration this function runs the same locally weighted
+/// regression with that DOF scaled by its amplitude `A = max y − min y` instead — the
+/// paper's own variant for start = goal (eq. 2.19). The other DOFs keep `g − y0`, so their
+/// weights are exactly those of `learn`.
+pub fn fit(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp> {
+    match DiscreteDmp::learn(std::slice::from_ref(demo), o) {
+        Err(Error::Demo { reason, .. }) if reason.contains("ends where it starts") => {
+            fit_with_amplitude(demo, o)
+        }
+        other => other,
+    }
+}
+
+fn fit_with_amplitude(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp> {
+    use crate::canonical::ExponentialDecay;
+    use crate::dmp::{Dmp, ForcingScale};
+    use crate::kernels::GaussianBasis;
+    use crate::learn::{least_squares, regress, Prepared, Regression};
+    use crate::transformation::Transformation;
+
+    let d = demo.dims();
+    let alpha_z = crate::error::positive("alpha_z", o.alpha_z)?;
+    let beta_z = crate::error::positive("beta_z", o.beta_z.unwrap_or(alpha_z / 4.0))?;
+    let tr = Transformation { alpha_z, beta_z };
+    let dt = crate::error::positive("dt", o.dt)?;
+    let alpha_x = crate::error::positive("alpha_x", o.alpha_x.unwrap_or(alpha_z / 3.0))?;
+    let canonical = ExponentialDecay { alpha_x };
+    let basis = GaussianBasis::equally_spaced_in_time(o.n_basis, alpha_x)?;
+    demo.validate()?;
+    let mut u = if demo.is_uniform(dt) {
+        demo.clone()
+    } else {
+        demo.resample(dt)?
+    };
+    u.differentiate(dt);
+    let mut tau = u.duration();
+    if o.trim {
+        let (cut, t) = u.trim(0.02)?;
+        u = cut;
+        tau = t;
+    }
+    let p = u.len();
+    let start = u.position(0).to_vec();
+    let goal = u.position(p - 1).to_vec();
+    let amp: Vec<f64> = (0..d)
+        .map(|j| {
+            let (off, a) = (goal[j] - start[j], range(&u, j));
+            if off.abs() <= ZERO_OFFSET * (1.0 + a) && a > 0.0 {
+                a
+            } else {
+                off
+            }
+        })
+        .collect();
+    let prepared = [Prepared {
+        yd: u.yd.take().unwrap_or_default(),
+        ydd: u.ydd.take().unwrap_or_default(),
+        y: u.y,
+        tau,
+        goal: goal.clone(),
+        start: start.clone(),
+        amp: amp.clone(),
+    }];
+    let w = match o.regression {
+        Regression::Lwr => regress(&canonical, &basis, &tr, o.integrator, dt, &prepared, d).0,
+        Regression::LeastSquares { ridge } => least_squares(
+            &canonical,
+            &basis,
+            &tr,
+            o.integrator,
+            dt,
+            &prepared,
+            d,
+            ridge,
+        )?,
+    };
+    let n = basis.len();
+    let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
+    // The model replays with `g − y0` scaling; with `y0 = g − A` on the zero-offset DOFs
+    // its forcing term is the fitted one (the feature reads the forcing term, not y0).
+    let y0 = (0..d).map(|j| goal[j] - amp[j]).collect();
+    let mut dmp = Dmp::from_parts(
+        canonical,
+        basis,
+        tr,
+        ForcingScale::GoalOffset,
+        weights,
+        y0,
+        goal,
+        tau,
+    )?;
+    dmp.set_integrator(o.integrator);
+    Ok(dmp)
+}
+
+/// Fits one DMP per demonstration ([`fit`]) and returns the feature vectors.
+pub fn features(
+    demos: &[Trajectory],
+    learn: &LearnOptions,
+    feature: Feature,
+) -> Result<Vec<Vec<f64>>> {
+    demos
+        .iter()
+        .enumerate()
+        .map(|(i, demo)| {
+            let dmp = fit(demo, learn).map_err(|e| match e {
+                Error::Demo { reason, .. } | Error::Data(reason) => Error::demo(i, reason),
+                other => other,
+            })?;
+            Ok(dmp_feature(&dmp, demo, feature))
+        })
+        .collect()
+}
+
+/// Correlation `a·b / (|a| |b|)` (the paper's similarity); 0 when either vector is zero.
+pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    if aa > 0.0 && bb > 0.0 {
+        ab / (aa.sqrt() * bb.sqrt())
+    } else {
+        0.0
+    }
+}
+
+/// A square matrix of pairwise scores, row-major.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Matrix {
+    /// Number of rows and columns.
+    pub n: usize,
+    /// `n × n` values, row-major.
+    pub values: Vec<f64>,
+}
+
+impl Matrix {
+    /// Entry `(i, j)`.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.values[i * self.n + j]
+    }
+}
+
+/// The correlation of every pair of feature vectors (Figure 13).
+pub fn similarity_matrix(features: &[Vec<f64>]) -> Matrix {
+    let n = features.len();
+    let norms: Vec<f64> = features
+        .iter()
+        .map(|f| f.iter().map(|x| x * x).sum::<f64>().sqrt())
+        .collect();
+    let mut values = vec![0.0; n * n];
+    for i in 0..n {
+        for j in i..n {
+            let c = if norms[i] > 0.0 && norms[j] > 0.0 {
+                features[i]
+                    .iter()
+                    .zip(&features[j])
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+                    / (norms[i] * norms[j])
+            } else {
+                0.0
+            };
+            values[i * n + j] = c;
+            values[j * n + i] = c;
+        }
+    }
+    Matrix { n, values }
+}
+
+// ---------------------------------------------------------------------------------------
+// Dynamic time warping
+
+/// DTW distance between two sequences of `dims`-dimensional points (sample-major), with
+/// the Euclidean distance as local cost and steps `(1,0)`, `(0,1)`, `(1,1)` of weight 1:
+/// `D(i,j) = |a_i − b_j| + min(D(i−1,j), D(i,j−1), D(i−1,j−1))`, `D(0,0) = |a_0 − b_0|`,
+/// the result `D(n−1, m−1)` (a sum, not normalized by the path length).
+///
+/// `band`: Sakoe–Chiba band half-width `r` in samples: only cells with `|i − j| ≤ r` are
+/// allowed; `r` is widened to `|n − m|` so that the end cell stays reachable. Returns
+/// `+∞` for an empty sequence.
+pub fn dtw(a: &[f64], b: &[f64], dims: usize, band: Option<usize>) -> f64 {
+    let d = dims.max(1);
+    let (n, m) = (a.len() / d, b.len() / d);
+    if n == 0 || m == 0 {
+        return f64::INFINITY;
+    }
+    let r = band.map_or(usize::MAX, |r| r.max(n.abs_diff(m)));
+    let cost = |i: usize, j: usize| -> f64 {
+        let (p, q) = (&a[i * d..(i + 1) * d], &b[j * d..(j + 1) * d]);
+        p.iter()
+            .zip(q)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let inf = f64::INFINITY;
+    let mut prev = vec![inf; m];
+    let mut cur = vec![inf; m];
+    for i in 0..n {
+        let lo = i.saturating_sub(r);
+        let hi = i.saturating_add(r).min(m - 1);
+        cur.iter_mut().for_each(|c| *c = inf);
+        for j in lo..=hi {
+            let best = if i == 0 && j == 0 {
+                0.0
+            } else {
+                let up = if i > 0 { prev[j] } else { inf };
+                let left = if j > 0 { cur[j - 1] } else { inf };
+                let diag = if i > 0 && j > 0 { prev[j - 1] } else { inf };
+                up.min(left).min(diag)
+            };
+            cur[j] = cost(i, j) + best;
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    prev[m - 1]
+}
+
+/// Settings of the DTW baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DtwOptions {
+    /// Use every `stride`-th sample (and the last); 1 = all samples.
+    pub stride: usize,
+    /// Sakoe–Chiba band half-width as a fraction of the longer sequence; `None` = no band.
+    pub band: Option<f64>,
+}
+
+impl Default for DtwOptions {
+    fn default() -> Self {
+        DtwOptions {
+            stride: 10,
+            band: None,
+        }
+    }
+}
+
+fn decimate(demo: &Trajectory, stride: usize) -> Vec<f64> {
+    let d = demo.dims();
+    let p = demo.len();
+    let stride = stride.max(1);
+    let mut out = Vec::with_capacity((p / stride + 2) * d);
+    let mut k = 0;
+    while k < p {
+        out.extend_from_slice(demo.position(k));
+        k += stride;
+    }
+    if (p - 1) % stride != 0 {
+        out.extend_from_slice(demo.position(p - 1));
+    }
+    out
+}
+
+/// Pairwise DTW distances of all demonstrations (symmetric, zero diagonal).
+pub fn dtw_matrix(demos: &[Trajectory], o: &DtwOptions) -> Result<Matrix> {
+    let d = match demos.first() {
+        Some(x) => x.dims(),
+        None => {
+            return Ok(Matrix {
+                n: 0,
+                values: Vec::new(),
+            })
+        }
+    };
+    for (i, x) in demos.iter().enumerate() {
+        if x.dims() != d {
+            return Err(Error::demo(
+                i,
+                format!("has {} DOFs, the first has {d}", x.dims()),
+            ));
+        }
+    }
+    if let Some(b) = o.band {
+        if !(b.is_finite() && b >= 0.0) {
+            return Err(Error::param("DTW band", b, "must be a finite fraction ≥ 0"));
+        }
+    }
+    let seqs: Vec<Vec<f64>> = demos.iter().map(|x| decimate(x, o.stride)).collect();
+    let n = demos.len();
+    let mut values = vec![0.0; n * n];
+    for i in 0..n {
+        for j in i + 1..n {
+            let len = (seqs[i].len().max(seqs[j].len()) / d) as f64;
+            let band = o.band.map(|b| (b * len).ceil() as usize);
+            let v = dtw(&seqs[i], &seqs[j], d, band);
+            values[i * n + j] = v;
+            values[j * n + i] = v;
+        }
+    }
+    Ok(Matrix { n, values })
+}
+
+// ---------------------------------------------------------------------------------------
+// Classification
+
+/// Leave-one-out 1-nearest-neighbour result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LeaveOneOut {
+    /// Number of instances classified.
+    pub n: usize,
+    /// How many got the label of their nearest neighbour right.
+    pub correct: usize,
+    /// `correct / n`.
+    pub accuracy: f64,
+    /// Nearest neighbour of each instance (among the others).
+    pub neighbours: Vec<usize>,
+    /// Predicted class of each instance.
+    pub predicted: Vec<usize>,
+}
+
+/// Classifies every instance by its nearest other instance in `scores` — the highest
+/// score if `higher_is_better` (correlations), else the lowest (distances); ties go to
+/// the lower index — and counts how often the label matches.
+pub fn leave_one_out(
+    scores: &Matrix,
+    labels: &[usize],
+    higher_is_better: bool,
+) -> Result<LeaveOneOut> {
+    let n = scores.n;
+    if labels.len() != n || scores.values.len() != n * n {
+        return Err(Error::dim("labels (one per matrix row)", n, labels.len()));
+    }
+    if n < 2 {
+        return Err(Error::Data(
+            "leave-one-out needs at least two instances".into(),
+        ));
+    }
+    let mut neighbours = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut best: Option<(usize, f64)> = None;
+        for j in (0..n).filter(|&j| j != i) {
+            let s = scores.get(i, j);
+            let s = if higher_is_better { s } else { -s };
+            let s = if s.is_nan() { f64::NEG_INFINITY } else { s };
+            match best {
+                Some((_, b)) if s <= b => {}
+                _ => best = Some((j, s)),
+            }
+        }
+        neighbours.push(best.map_or(0, |(j, _)| j));
+    }
+    let predicted: Vec<usize> = neighbours.iter().map(|&j| labels[j]).collect();
+    let correct = predicted.iter().zip(labels).filter(|(p, l)| p == l).count();
+    Ok(LeaveOneOut {
+        n,
+        correct,
+        accuracy: correct as f64 / n as f64,
+        neighbours,
+        predicted,
+    })
+}
+
+/// How instances are compared.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Method {
+    /// Fit a DMP per instance, read `feature`, correlate.
+    Dmp {
+        /// Learning settings (kernels, gains, …).
+        learn: LearnOptions,
+        /// The feature vector.
+        feature: Feature,
+    },
+    /// Dynamic time warping on the positions.
+    Dtw(DtwOptions),
+}
+
+impl Method {
+    /// The paper's protocol with a feature: `n` kernels, default gains, no trimming.
+    pub fn dmp(n_basis: usize, feature: Feature) -> Self {
+        Method::Dmp {
+            learn: LearnOptions::with_basis(n_basis),
+            feature,
+        }
+    }
+    /// Short name for reports: the feature name or `dtw`.
+    pub fn name(&self) -> String {
+        match self {
+            Method::Dmp { feature, .. } => feature.name().to_string(),
+            Method::Dtw(_) => "dtw".to_string(),
+        }
+    }
+}
+
+/// One leave-one-out evaluation, with timings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Method: a feature name (`weights`, `gated`, `forcing`) or `dtw`.
+    pub feature: String,
+    /// Kernels per DOF (DMP methods).
+    pub n_basis: Option<usize>,
+    /// Transform applied to the instances before the evaluation.
+    pub transform: Transform,
+    /// Number of instances.
+    pub n: usize,
+    /// Number of classes.
+    pub classes: usize,
+    /// Correctly classified instances.
+    pub correct: usize,
+    /// Leave-one-out 1-NN accuracy.
+    pub accuracy: f64,
+    /// Time to fit the models and read the features (DMP) or prepare sequences (DTW), s.
+    pub fit_seconds: f64,
+    /// Time to build the score matrix and classify, s.
+    pub classify_seconds: f64,
+    /// Class names.
+    pub class_names: Vec<String>,
+    /// Instance names.
+    pub instances: Vec<String>,
+    /// True class of each instance.
+    pub labels: Vec<usize>,
+    /// Predicted class of each instance.
+    pub predicted: Vec<usize>,
+    /// Nearest neighbour of each instance.
+    pub neighbours: Vec<usize>,
+    /// The score matrix (correlations or DTW distances), if asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub matrix: Option<Matrix>,
+}
+
+impl Evaluation {
+    /// The evaluation as pretty-printed JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|_| "{}".into())
+    }
+}
+
+/// Leave-one-out 1-NN evaluation of `method` on `data` after `transform`; keeps the score
+/// matrix in the result if `keep_matrix`.
+pub fn evaluate(
+    data: &Dataset,
+    method: &Method,
+    transform: Transform,
+    keep_matrix: bool,
+) -> Result<Evaluation> {
+    let data = data.transformed(transform)?;
+    let t0 = Instant::now();
+    let (matrix, higher, fit_seconds, n_basis) = match method {
+        Method::Dmp { learn, feature } => {
+            let f = features(&data.demos, learn, *feature)?;
+            let fit = t0.elapsed().as_secs_f64();
+            (similarity_matrix(&f), true, fit, Some(learn.n_basis))
+        }
+        Method::Dtw(o) => (dtw_matrix(&data.demos, o)?, false, 0.0, None),
+    };
+    let loo = leave_one_out(&matrix, &data.labels, higher)?;
+    let classify_seconds = t0.elapsed().as_secs_f64() - fit_seconds;
+    Ok(Evaluation {
+        feature: method.name(),
+        n_basis,
+        transform,
+        n: loo.n,
+        classes: data.classes.len(),
+        correct: loo.correct,
+        accuracy: loo.accuracy,
+        fit_seconds,
+        classify_seconds,
+        class_names: data.classes.clone(),
+        instances: data.names.clone(),
+        labels: data.labels.clone(),
+        predicted: loo.predicted,
+        neighbours: loo.neighbours,
+        matrix: keep_matrix.then_some(matrix),
+    })
+}
