@@ -35,8 +35,8 @@ pub fn exp_nonpositive(x: f64) -> f64 {
         return libm::exp(x);
     }
     const LOG2E: f64 = core::f64::consts::LOG2_E;
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // fdlibm's ln2 split
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: rounds to nearest
     let kf = (x * LOG2E + SHIFT) - SHIFT;
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
