@@ -683,7 +683,7 @@ mod tests {
             if b > 1e-300 {
                 worst = worst.max(((a - b) / b).abs());
             } else {
-                assert!(a <= 1e-300 && a >= 0.0);
+                assert!((0.0..=1e-300).contains(&a));
             }
         }
         assert!(worst < 1e-15, "max relative error {worst:e}");
