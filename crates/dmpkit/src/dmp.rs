@@ -85,8 +85,15 @@ pub struct State {
     pub start: Vec<f64>,
     /// Amplitude `r` per DOF (rhythmic forcing-term scaling).
     pub amplitude: Vec<f64>,
+    /// Goal the filter of eq. 2.15 moves `goal` towards (`g0` in the paper); used only when
+    /// `alpha_g` is set.
+    pub goal_target: Vec<f64>,
+    /// Goal filter `τ ġ = α_g (g0 − g)` (eq. 2.15): `None` = off (a goal change is a jump);
+    /// the paper uses `α_g = α_z / 2`.
+    pub alpha_g: Option<f64>,
     psi: Vec<f64>,
     scratch: Vec<f64>,
+    ct_buf: Vec<f64>,
 }
 
 impl State {
@@ -307,8 +314,11 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             goal: self.goal.clone(),
             start: self.y0.clone(),
             amplitude: self.amplitude.clone(),
+            goal_target: self.goal.clone(),
+            alpha_g: None,
             psi: vec![0.0; self.basis.len()],
             scratch: vec![0.0; 10 * d],
+            ct_buf: vec![0.0; d],
         }
     }
 
@@ -404,7 +414,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             && st.ydd.len() == d
             && st.goal.len() == d
             && st.start.len() == d
-            && st.amplitude.len() == d;
+            && st.amplitude.len() == d
+            && st.goal_target.len() == d;
         if !sizes_ok {
             return Err(Error::Model(
                 "state vectors must have one entry per DOF (do not resize them)".into(),
@@ -450,8 +461,11 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             goal,
             start,
             amplitude,
+            goal_target,
+            alpha_g,
             psi,
             scratch,
+            ..
         } = st;
         let view = StateView {
             tau: *tau,
@@ -519,8 +533,59 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             }
         }
         self.canonical.wrap(phase);
+        if let Some(ag) = *alpha_g {
+            // eq. 2.15, integrated exactly over the step (the target is constant within it)
+            let k = 1.0 - crate::kernels::exp_nonpositive(-(ag * dt / *tau).abs());
+            for (g, g0) in goal.iter_mut().zip(goal_target.iter()) {
+                *g += k * (g0 - *g);
+            }
+        }
         *t += dt;
         Ok(())
+    }
+
+    /// [`Dmp::step`] with coupling terms (SPEC §7): each term adds to `C_t`, contributes
+    /// to `C_c` and may scale `τ` for this step (eq. 3.11); terms then advance their own
+    /// state. Allocation-free (the `C_t` buffer lives in the state).
+    pub fn step_coupled(
+        &self,
+        st: &mut State,
+        dt: f64,
+        terms: &mut [&mut dyn crate::coupling::CouplingTerm],
+    ) -> Result<()> {
+        let d = self.dims();
+        if st.ct_buf.len() != d || st.y.len() != d || st.yd.len() != d || st.goal.len() != d {
+            return Err(Error::Model(
+                "state was created by another model (use Dmp::start)".into(),
+            ));
+        }
+        let mut ct = core::mem::take(&mut st.ct_buf);
+        ct.iter_mut().for_each(|v| *v = 0.0);
+        let mut cc = 0.0;
+        let mut factor = 1.0;
+        {
+            let cx = crate::coupling::Context {
+                t: st.t,
+                tau: st.tau,
+                phase: st.phase,
+                y: &st.y,
+                yd: &st.yd,
+                goal: &st.goal,
+            };
+            for term in terms.iter_mut() {
+                cc += term.coupling(&cx, &mut ct);
+                factor *= term.tau_factor(&cx);
+            }
+            for term in terms.iter_mut() {
+                term.advance(&cx, dt);
+            }
+        }
+        let tau0 = st.tau;
+        st.tau = tau0 * factor;
+        let r = self.step_with(st, dt, &Coupling { ct: &ct, cc }, self.integrator);
+        st.tau = tau0;
+        st.ct_buf = ct;
+        r
     }
 
     /// Refreshes `yd` and `ydd` at the current state without advancing (used for the last
@@ -556,6 +621,17 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     /// Integrates a whole movement and returns positions, velocities and accelerations on
     /// the time grid `0, dt, …, duration`.
     pub fn rollout(&self, o: &RolloutOptions) -> Result<Trajectory> {
+        self.rollout_with(o, &mut [], |_, _| {})
+    }
+
+    /// [`Dmp::rollout`] with coupling terms; `before_step(k, state)` runs before step `k`
+    /// (to change the goal, feed measurements into a coupling, …).
+    pub fn rollout_with(
+        &self,
+        o: &RolloutOptions,
+        terms: &mut [&mut dyn crate::coupling::CouplingTerm],
+        mut before_step: impl FnMut(usize, &mut State),
+    ) -> Result<Trajectory> {
         let d = self.dims();
         let mut st = self.start();
         if let Some(s) = &o.start {
@@ -572,6 +648,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             }
             crate::error::finite_all("goal", g)?;
             st.goal.copy_from_slice(g);
+            st.goal_target.copy_from_slice(g);
         }
         if let Some(a) = &o.amplitude {
             if a.len() != d {
@@ -614,7 +691,12 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 yd.push(zi / st.tau);
             }
             if k < steps {
-                self.step_with(&mut st, dt, &c, integrator)?;
+                before_step(k, &mut st);
+                if terms.is_empty() {
+                    self.step_with(&mut st, dt, &c, integrator)?;
+                } else {
+                    self.step_coupled(&mut st, dt, terms)?;
+                }
             } else {
                 self.evaluate(&mut st, &c)?;
             }

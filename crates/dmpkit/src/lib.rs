@@ -10,6 +10,7 @@
 //! | function approximator (eqs. 2.3, 2.4, 2.6, 2.7) | [`kernels`] |
 //! | transformation system (eqs. 2.1, 2.12) | [`transformation`] |
 //! | the composed discrete and rhythmic DMPs, `step` and rollout | [`dmp`] |
+//! | coupling terms (eqs. 3.1–3.11) | [`coupling`] |
 //! | numerical integration | [`integrate`] |
 //! | learning: LWR (2.14), RLS, confidence intervals | [`learn`] |
 //! | demonstrations and rollouts, preprocessing | [`trajectory`] |
@@ -40,6 +41,7 @@
 extern crate alloc;
 
 pub mod canonical;
+pub mod coupling;
 pub mod dmp;
 pub mod error;
 pub mod integrate;

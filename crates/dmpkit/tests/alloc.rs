@@ -42,6 +42,18 @@ fn step_allocates_nothing() {
     )
     .unwrap();
     let ct = [0.1; 7];
+    let demo3 = Trajectory::from_fn(3, 0.001, 1.0, |t, y| y.fill(t * t * (3.0 - 2.0 * t))).unwrap();
+    let d3 = DiscreteDmp::learn(&[demo3], &LearnOptions::default()).unwrap();
+    let mut s3 = d3.start();
+    let mut avoid = dmpkit::coupling::ObstacleAvoidance::new(
+        3,
+        vec![dmpkit::coupling::Obstacle {
+            center: [0.5, 0.45, 0.5],
+            radius: 0.1,
+        }],
+    )
+    .unwrap();
+    let mut hold = dmpkit::coupling::Holding::new(&s3.y);
     let mut sd = d.start();
     let mut sr = r.start();
     let before = ALLOCS.load(Ordering::SeqCst);
@@ -55,7 +67,9 @@ fn step_allocates_nothing() {
         d.step_with(&mut sd, 0.001, &c, integrator).unwrap();
         r.step(&mut sr, 0.001, &Coupling::default()).unwrap();
         sd.goal[0] += 1e-5; // changing g between steps is allowed
-                            // errors allocate nothing either
+        d3.step_coupled(&mut s3, 0.001, &mut [&mut avoid, &mut hold])
+            .unwrap();
+        // errors allocate nothing either
         assert!(d.step(&mut sd, -1.0, &c).is_err());
     }
     let after = ALLOCS.load(Ordering::SeqCst);
