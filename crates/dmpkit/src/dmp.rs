@@ -21,9 +21,17 @@ use crate::transformation::Transformation;
 pub enum ForcingScale {
     /// `(g − y0)` of eq. 2.3 (discrete): spatial invariance under a new goal.
     GoalOffset,
-    /// The amplitude `r` of eq. 2.6 (rhythmic), one per DOF.
+    /// `(g − y0) / (|g_fit − y0_fit| + ε)` of eq. 2.18, `ε = 10⁻⁴`: learns movements that
+    /// end where they start, but a small new `g − y0` then magnifies them (the paper's
+    /// warning).
+    NormalizedGoalOffset,
+    /// An amplitude per DOF independent of the goal: `r` of eq. 2.6 (rhythmic), or
+    /// `A = max y − min y` of the demonstration in eq. 2.19 (discrete).
     Amplitude,
 }
+
+/// `ε` of eq. 2.18.
+pub const OFFSET_EPSILON: f64 = 1e-4;
 
 /// Discrete (point-attractor) DMP, eqs. 2.1–2.4.
 pub type DiscreteDmp = Dmp<ExponentialDecay, GaussianBasis>;
@@ -46,6 +54,8 @@ pub struct Dmp<C, B> {
     pub(crate) y0: Vec<f64>,
     pub(crate) goal: Vec<f64>,
     pub(crate) amplitude: Vec<f64>,
+    /// `|g_fit − y0_fit| + ε` per DOF (eq. 2.18; ones otherwise).
+    pub(crate) offset_norm: Vec<f64>,
     pub(crate) tau: f64,
     pub(crate) dt: f64,
     pub(crate) names: Vec<String>,
@@ -209,6 +219,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             y0,
             goal,
             amplitude: vec![1.0; d],
+            offset_norm: vec![1.0; d],
             tau,
             dt: 0.001,
             names,
@@ -265,6 +276,10 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     /// Learned goal (discrete) or anchor (rhythmic).
     pub fn goal(&self) -> &[f64] {
         &self.goal
+    }
+    /// Default amplitude per DOF (`r = 1` rhythmic; the demo's range for eq. 2.19).
+    pub fn amplitude(&self) -> &[f64] {
+        &self.amplitude
     }
     /// Learned τ, s.
     pub fn tau(&self) -> f64 {
@@ -343,6 +358,9 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         let get = |v: &[f64]| v.get(d).copied().unwrap_or(0.0);
         match self.scale {
             ForcingScale::GoalOffset => get(&st.goal) - get(&st.start),
+            ForcingScale::NormalizedGoalOffset => {
+                (get(&st.goal) - get(&st.start)) / get(&self.offset_norm).max(OFFSET_EPSILON)
+            }
             ForcingScale::Amplitude => get(&st.amplitude),
         }
     }
@@ -383,6 +401,9 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             };
             let amp = match self.scale {
                 ForcingScale::GoalOffset => st.goal[d] - st.start[d],
+                ForcingScale::NormalizedGoalOffset => {
+                    (st.goal[d] - st.start[d]) / self.offset_norm[d]
+                }
                 ForcingScale::Amplitude => st.amplitude[d],
             };
             let ct = if c.ct.len() == dims { c.ct[d] } else { 0.0 };

@@ -35,6 +35,9 @@ pub struct LearnOptions {
     pub trim: bool,
     /// How the weights are fitted to `f_target`.
     pub regression: Regression,
+    /// Forcing-term scaling; `None` = `(g − y0)` (discrete, eq. 2.3) or `r` (rhythmic).
+    /// Discrete DMPs may use eq. 2.18 or 2.19 (start = goal); rhythmic ones only `Amplitude`.
+    pub scaling: Option<ForcingScale>,
 }
 
 /// Fitting method for the weights.
@@ -65,6 +68,7 @@ impl Default for LearnOptions {
             integrator: Integrator::Euler,
             trim: false,
             regression: Regression::Lwr,
+            scaling: None,
         }
     }
 }
@@ -424,6 +428,17 @@ fn check_step(dt: f64, tr: &Transformation, demos: &[Prepared]) -> Result<()> {
     Ok(())
 }
 
+/// `(g − y0)/(|g − y0| + ε)` of eq. 2.18 on the demonstration itself (so the same goal
+/// replays it exactly); `+1` when `g = y0`, where the run-time quotient is 0 and the
+/// forcing term vanishes — use eq. 2.19 for closed movements.
+fn fit_quotient(off: f64) -> f64 {
+    if off == 0.0 {
+        1.0
+    } else {
+        off / (libm::fabs(off) + crate::dmp::OFFSET_EPSILON)
+    }
+}
+
 /// Relative size under which `g − y0` counts as zero for eq. 2.3.
 const ZERO_OFFSET: f64 = 1e-9;
 
@@ -468,20 +483,31 @@ impl DiscreteDmp {
                 let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                 hi - lo
             };
-            for j in 0..d {
-                let off = goal[j] - start[j];
-                if libm::fabs(off) <= ZERO_OFFSET * (1.0 + range(j)) && range(j) > 0.0 {
-                    return Err(Error::demo(
-                        i,
-                        alloc::format!(
-                            "DOF '{}' ends where it starts (g − y0 = {off:e}): eq. 2.3 scales the \
-                             forcing term by g − y0 and cannot represent it",
-                            u.names[j]
-                        ),
-                    ));
+            let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
+            if scale == ForcingScale::GoalOffset {
+                for j in 0..d {
+                    let off = goal[j] - start[j];
+                    if libm::fabs(off) <= ZERO_OFFSET * (1.0 + range(j)) && range(j) > 0.0 {
+                        return Err(Error::demo(
+                            i,
+                            alloc::format!(
+                                "DOF '{}' ends where it starts (g − y0 = {off:e}): eq. 2.3 scales the \
+                                 forcing term by g − y0 and cannot represent it; use the amplitude \
+                                 scaling of eq. 2.19",
+                                u.names[j]
+                            ),
+                        ));
+                    }
                 }
             }
-            let amp = (0..d).map(|j| goal[j] - start[j]).collect();
+            let amp: Vec<f64> = (0..d)
+                .map(|j| match scale {
+                    ForcingScale::GoalOffset => goal[j] - start[j],
+                    // eq. 2.18 during fitting: the quotient (≈ ±1; +1 when g = y0)
+                    ForcingScale::NormalizedGoalOffset => fit_quotient(goal[j] - start[j]),
+                    ForcingScale::Amplitude => range(j),
+                })
+                .collect();
             prepared.push(Prepared {
                 yd: u.yd.take().unwrap_or_default(),
                 ydd: u.ydd.take().unwrap_or_default(),
@@ -497,16 +523,28 @@ impl DiscreteDmp {
         let first = &prepared[0];
         let n = basis.len();
         let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
+        let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
         let mut dmp = Dmp::from_parts(
             canonical,
             basis,
             tr,
-            ForcingScale::GoalOffset,
+            scale,
             weights,
             first.start.clone(),
             first.goal.clone(),
             first.tau,
         )?;
+        match scale {
+            ForcingScale::Amplitude => dmp.amplitude = first.amp.clone(),
+            ForcingScale::NormalizedGoalOffset => {
+                dmp.offset_norm = (0..d)
+                    .map(|j| {
+                        libm::fabs(first.goal[j] - first.start[j]) + crate::dmp::OFFSET_EPSILON
+                    })
+                    .collect()
+            }
+            ForcingScale::GoalOffset => {}
+        }
         dmp.names = demos[0].names.clone();
         dmp.integrator = o.integrator;
         dmp.dt = dt;
@@ -521,6 +559,11 @@ impl RhythmicDmp {
     /// Several demonstrations are pooled, each with its own `g` and `τ`.
     pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
         let d = check_dims(demos)?;
+        if !matches!(o.scaling, None | Some(ForcingScale::Amplitude)) {
+            return Err(Error::Model(
+                "rhythmic DMPs scale the forcing term by the amplitude r (eq. 2.6)".into(),
+            ));
+        }
         let tr = o.transformation()?;
         let dt = positive("dt", o.dt)?;
         let canonical = PhaseOscillator;
@@ -678,7 +721,18 @@ impl Rls {
         let p = u.len();
         let start = u.position(0).to_vec();
         let goal = u.position(p - 1).to_vec();
-        let amp: Vec<f64> = (0..d).map(|j| goal[j] - start[j]).collect();
+        let amp: Vec<f64> = (0..d)
+            .map(|j| match dmp.scale {
+                ForcingScale::GoalOffset => goal[j] - start[j],
+                ForcingScale::NormalizedGoalOffset => fit_quotient(goal[j] - start[j]),
+                ForcingScale::Amplitude => {
+                    let c = Trajectory::column(&u.y, d, j);
+                    let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    hi - lo
+                }
+            })
+            .collect();
         let tau = u.duration();
         let (yd, ydd) = (
             u.yd.as_deref().unwrap_or(&[]),

@@ -69,6 +69,15 @@ pub struct ModelFile {
     pub kernels: KernelSpec,
     /// Weights, one row per DOF.
     pub weights: Vec<Vec<f64>>,
+    /// Forcing-term scaling (absent: the kind's default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scaling: Option<ForcingScale>,
+    /// Default amplitude per DOF (`Amplitude` scaling; absent: ones).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<Vec<f64>>,
+    /// `|g_fit − y0_fit| + ε` per DOF (`NormalizedGoalOffset` scaling).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset_norm: Option<Vec<f64>>,
 }
 
 /// A learned model of either kind.
@@ -105,6 +114,10 @@ fn to_file<C, B: Basis>(dmp: &Dmp<C, B>, kind: Kind, alpha_x: Option<f64>) -> Mo
             .chunks(dmp.basis.len().max(1))
             .map(|c| c.to_vec())
             .collect(),
+        scaling: Some(dmp.scale),
+        amplitude: (dmp.scale == ForcingScale::Amplitude).then(|| dmp.amplitude.clone()),
+        offset_norm: (dmp.scale == ForcingScale::NormalizedGoalOffset)
+            .then(|| dmp.offset_norm.clone()),
     }
 }
 
@@ -143,12 +156,36 @@ impl ModelFile {
         if self.dofs.len() != d {
             return Err(Error::dim("DOF names", d, self.dofs.len()));
         }
+        let per_dof = |what: &'static str, v: Option<Vec<f64>>| -> Result<Option<Vec<f64>>> {
+            match v {
+                Some(v) if v.len() != d => Err(Error::dim(what, d, v.len())),
+                Some(v) => {
+                    crate::error::finite_all(what, &v)?;
+                    Ok(Some(v))
+                }
+                None => Ok(None),
+            }
+        };
+        let amplitude = per_dof("amplitude", self.amplitude)?;
+        let offset_norm = per_dof("offset_norm", self.offset_norm)?;
+        if let Some(v) = &offset_norm {
+            for &x in v {
+                positive("offset_norm", x)?;
+            }
+        }
+        let scaling = self.scaling;
         macro_rules! finish {
             ($dmp:expr) => {{
                 let mut m = $dmp;
                 m.names = self.dofs;
                 m.integrator = self.integrator;
                 m.dt = dt;
+                if let Some(a) = amplitude {
+                    m.amplitude = a;
+                }
+                if let Some(o) = offset_norm {
+                    m.offset_norm = o;
+                }
                 m
             }};
         }
@@ -161,11 +198,16 @@ impl ModelFile {
                     alpha_x: positive("alpha_x", ax)?,
                 };
                 let basis = GaussianBasis::try_from(self.kernels)?;
+                if scaling == Some(ForcingScale::NormalizedGoalOffset) && offset_norm.is_none() {
+                    return Err(Error::Model(
+                        "normalized_goal_offset scaling needs offset_norm".into(),
+                    ));
+                }
                 let dmp = Dmp::from_parts(
                     canonical,
                     basis,
                     tr,
-                    ForcingScale::GoalOffset,
+                    scaling.unwrap_or(ForcingScale::GoalOffset),
                     self.weights,
                     self.y0,
                     self.goal,
@@ -176,6 +218,11 @@ impl ModelFile {
             Kind::Rhythmic => {
                 if self.constants.alpha_x.is_some() {
                     return Err(Error::Model("rhythmic model with constants.alpha_x".into()));
+                }
+                if !matches!(scaling, None | Some(ForcingScale::Amplitude)) {
+                    return Err(Error::Model(
+                        "a rhythmic model must use amplitude scaling".into(),
+                    ));
                 }
                 let basis = VonMisesBasis::try_from(self.kernels)?;
                 let dmp = Dmp::from_parts(
