@@ -279,3 +279,97 @@ impl PointMass {
         Ok(())
     }
 }
+
+/// Adaptive frequency and phase locking (eq. 3.7): `τ φ̇ = ω`,
+/// `τ ω̇ = k_ω (ω_ext − ω) + k_φ mod_2π(φ_ext − φ + φ_d)`. `ω` is the frequency relative to
+/// the learned one (`ω = 1` replays it); it is applied by scaling `τ → τ/ω` in the
+/// canonical *and* transformation systems, so the waveform stays the same at any frequency
+/// (temporal invariance). Set `phase_ext`, `omega_ext` before each step (e.g. from a
+/// [`BeatTracker`]); while `omega_ext` is `None` nothing drives `ω`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveFrequency {
+    /// `k_ω`.
+    pub k_omega: f64,
+    /// `k_φ`.
+    pub k_phi: f64,
+    /// Desired phase offset `φ_d`, rad.
+    pub phase_offset: f64,
+    /// Current relative frequency `ω` (start at 0 to start from immobility).
+    pub omega: f64,
+    /// External phase `φ_ext`, rad.
+    pub phase_ext: f64,
+    /// External relative frequency `ω_ext`, if known.
+    pub omega_ext: Option<f64>,
+}
+
+/// Smallest `ω` applied (so `τ/ω` stays finite while the system is at rest).
+pub const OMEGA_MIN: f64 = 1e-6;
+
+impl AdaptiveFrequency {
+    /// Locking gains `k_ω = k_φ = k`, starting from rest (`ω = 0`).
+    pub fn new(k: f64) -> Self {
+        AdaptiveFrequency {
+            k_omega: k,
+            k_phi: k,
+            phase_offset: 0.0,
+            omega: 0.0,
+            phase_ext: 0.0,
+            omega_ext: None,
+        }
+    }
+}
+
+impl CouplingTerm for AdaptiveFrequency {
+    fn coupling(&mut self, _cx: &Context<'_>, _ct: &mut [f64]) -> f64 {
+        0.0
+    }
+    fn tau_factor(&self, _cx: &Context<'_>) -> f64 {
+        1.0 / self.omega.max(OMEGA_MIN)
+    }
+    fn advance(&mut self, cx: &Context<'_>, dt: f64) {
+        if let Some(we) = self.omega_ext {
+            let e = wrap_pi(self.phase_ext - cx.phase[0] + self.phase_offset);
+            self.omega += dt / cx.tau * (self.k_omega * (we - self.omega) + self.k_phi * e);
+            self.omega = self.omega.max(0.0);
+        }
+    }
+}
+
+/// Phase and frequency of an external rhythm known only from its beat events: beat `k`
+/// is phase `2πk`. The next inter-beat interval is predicted from the last two (linear
+/// trend, so a steadily speeding-up metronome is followed without lag) and the phase is
+/// extrapolated between beats. Needs two beats.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BeatTracker {
+    last: Option<f64>,
+    period: Option<f64>,
+    prev_period: Option<f64>,
+}
+
+impl BeatTracker {
+    /// Records a beat at time `t`, s.
+    pub fn beat(&mut self, t: f64) {
+        if let Some(l) = self.last {
+            if t > l {
+                self.prev_period = self.period;
+                self.period = Some(t - l);
+            }
+        }
+        self.last = Some(t);
+    }
+    /// Predicted length of the current inter-beat interval, s.
+    pub fn predicted_period(&self) -> Option<f64> {
+        let p = self.period?;
+        Some(match self.prev_period {
+            Some(q) => (2.0 * p - q).clamp(0.5 * p, 2.0 * p),
+            None => p,
+        })
+    }
+    /// `(φ_ext wrapped to [0, 2π), angular frequency rad/s)` at time `t`, once two beats
+    /// have been heard.
+    pub fn estimate(&self, t: f64) -> Option<(f64, f64)> {
+        let (l, p) = (self.last?, self.predicted_period()?);
+        let w = 2.0 * PI / p;
+        Some((crate::canonical::wrap_angle(w * (t - l)), w))
+    }
+}

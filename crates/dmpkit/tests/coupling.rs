@@ -225,3 +225,90 @@ fn coupled_oscillators_lock_in_antiphase() {
         assert!((diff - std::f64::consts::PI).abs() < 1e-3, "{diff}");
     }
 }
+
+/// Figure 10: a drumming pattern (one slow beat, two quick ones) locks to a metronome that
+/// starts at 0.15 Hz and rises to 0.5 Hz. The DMP hears only the beat events and starts
+/// from rest (ω = 0); it is locked from the third beat on (two beats to measure the
+/// tempo) and stays locked through the ramp, with the waveform unchanged.
+#[test]
+fn figure10_adaptive_frequency_locking() {
+    use dmpkit::coupling::{AdaptiveFrequency, BeatTracker};
+    use std::f64::consts::PI;
+    let bump = |p: f64, c: f64, w: f64| {
+        let d = dmpkit::coupling::wrap_pi(2.0 * PI * p - 2.0 * PI * c);
+        (-d * d / (2.0 * w * w)).exp()
+    };
+    let pattern =
+        |p: f64| bump(p, 0.0, 0.6) - 0.5 * bump(p, 0.55, 0.25) - 0.5 * bump(p, 0.75, 0.25);
+    let demo = Trajectory::from_fn(1, 0.001, 3.0, |t, y| y[0] = pattern(t)).unwrap();
+    let dmp = RhythmicDmp::learn(&[demo], &LearnOptions::with_basis(30)).unwrap();
+    let tau = dmp.tau();
+    assert!((dmp.period() - 1.0).abs() < 1e-3);
+    let dt = 0.001;
+    let mut st = dmp.start();
+    let mut af = AdaptiveFrequency::new(10.0);
+    let mut beats = BeatTracker::default();
+    let (mut theta, mut beat_no) = (0.0f64, 0usize);
+    let mut errors_at_beats = Vec::new();
+    let mut last_period = Vec::new();
+    let t_end = 160.0;
+    let steps = (t_end / dt) as usize;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        // metronome: 0.15 Hz for 20 s, then a smooth geometric ramp to 0.5 Hz at 140 s
+        let u = ((t - 20.0) / 120.0).clamp(0.0, 1.0);
+        let f = 0.15 * (0.5f64 / 0.15).powf(u * u * (3.0 - 2.0 * u));
+        let before = theta;
+        theta += 2.0 * PI * f * dt;
+        if k == 0 || (theta / (2.0 * PI)).floor() > (before / (2.0 * PI)).floor() {
+            beats.beat(t);
+            beat_no += 1;
+            if beat_no >= 3 {
+                errors_at_beats.push(dmpkit::coupling::wrap_pi(st.phase[0]).abs());
+            }
+        }
+        if let Some((phase, w)) = beats.estimate(t) {
+            af.phase_ext = phase;
+            af.omega_ext = Some(w * tau);
+        }
+        dmp.step_coupled(&mut st, dt, &mut [&mut af]).unwrap();
+        if t > t_end - 2.0 {
+            last_period.push((st.phase[0], st.y[0]));
+        }
+    }
+    println!(
+        "{:?}",
+        errors_at_beats
+            .iter()
+            .map(|e| (e * 1000.0).round() / 1000.0)
+            .collect::<Vec<_>>()
+    );
+    let worst = errors_at_beats.iter().copied().fold(0.0, f64::max);
+    println!("Fig.10: {} beats; phase error at beats 3…: first {:.4} rad, worst {worst:.4} rad; final ω·(1/τ) = {:.4} Hz", beat_no, errors_at_beats[0], af.omega / tau / (2.0 * PI));
+    assert!(
+        errors_at_beats[0] < 0.01,
+        "not locked at the third beat: {}",
+        errors_at_beats[0]
+    );
+    // beat-to-beat tempo changes reach 6 % early in the ramp; the tracker predicts them
+    // from the last two intervals (measured worst 0.104 rad)
+    assert!(worst < 0.15, "lost lock: {worst}");
+    assert!((af.omega / tau / (2.0 * PI) - 0.5).abs() < 1e-3);
+    // waveform at 0.5 Hz equals the learned one at 1 Hz, as a function of phase
+    let dmp_at = |phi: f64| {
+        let r = dmp
+            .rollout(&RolloutOptions {
+                duration: Some(3.0),
+                ..Default::default()
+            })
+            .unwrap();
+        let k = 2000 + ((phi / (2.0 * PI)) * 1000.0).round() as usize;
+        r.y[k.min(r.y.len() - 1)]
+    };
+    let mut worst_shape: f64 = 0.0;
+    for &(phi, y) in last_period.iter().step_by(97) {
+        worst_shape = worst_shape.max((y - dmp_at(phi)).abs());
+    }
+    println!("Fig.10: waveform at 0.5 Hz vs learned, max difference {worst_shape:.4}");
+    assert!(worst_shape < 0.02, "{worst_shape}");
+}
