@@ -1,1 +1,176 @@
-fn main(){}
+//! Core benchmarks of dmpkit (see BENCHMARKS.md for the workloads and results).
+//!
+//! Run with `scripts/bench` or `cargo bench -p dmpkit --bench core`.
+//!
+//! Workloads (all at dt = 1 ms, default learning options apart from the kernel count):
+//! - W1: discrete fit / rollout, 1 DOF, 1 s (1001 samples), 50 kernels
+//! - W2: discrete fit / rollout, 7 DOF, 1 s (1001 samples), 50 kernels
+//! - W3: discrete fit / rollout, 7 DOF, 10 s (10001 samples), 100 kernels
+//! - W4: rhythmic fit / rollout, 1 DOF, 2 s (2001 samples, two periods), 20 kernels
+//! - W5: one `step` of the W2 model (Euler and RK4), cycling over the whole movement
+//!
+//! Discrete demo: minimum jerk 0 → 1 plus a Gaussian dip `−0.3·exp(−(s−0.5)²/(2·0.08²))`
+//! in normalized time `s = t / T`; DOF i of D is scaled by `linspace(0.5, 2.0, D)[i]`.
+//! Rhythmic demo: `sin(2πt) + 0.25 cos(4πt + 0.77) + 0.1 sin(6πt + 3)`.
+
+use std::f64::consts::PI;
+
+use divan::{black_box, Bencher};
+use dmpkit::{
+    Coupling, DiscreteDmp, Integrator, LearnOptions, RhythmicDmp, RolloutOptions, Trajectory,
+};
+
+fn main() {
+    divan::main();
+}
+
+const DT: f64 = 0.001;
+
+/// `linspace(0.5, 2.0, d)[i]` (0.5 for a single DOF).
+fn dof_scale(i: usize, d: usize) -> f64 {
+    if d == 1 {
+        0.5
+    } else {
+        0.5 + 1.5 * i as f64 / (d - 1) as f64
+    }
+}
+
+/// Minimum-jerk reach 0 → 1 with a dip, in normalized time `s ∈ [0, 1]`.
+fn reach(s: f64) -> f64 {
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+        - 0.3 * (-(s - 0.5) * (s - 0.5) / (2.0 * 0.08 * 0.08)).exp()
+}
+
+/// The discrete demonstration: `d` DOFs, `duration` seconds at 1 kHz.
+fn discrete_demo(d: usize, duration: f64) -> Trajectory {
+    Trajectory::from_fn(d, DT, duration, |t, y| {
+        let r = reach(t / duration);
+        for (i, v) in y.iter_mut().enumerate() {
+            *v = dof_scale(i, d) * r;
+        }
+    })
+    .expect("valid discrete demo")
+}
+
+/// The rhythmic demonstration: 1 DOF, two periods of 1 s at 1 kHz.
+fn rhythmic_demo() -> Trajectory {
+    Trajectory::from_fn(1, DT, 2.0, |t, y| {
+        y[0] = (2.0 * PI * t).sin()
+            + 0.25 * (4.0 * PI * t + 0.77).cos()
+            + 0.1 * (6.0 * PI * t + 3.0).sin();
+    })
+    .expect("valid rhythmic demo")
+}
+
+fn options(n_basis: usize) -> LearnOptions {
+    LearnOptions {
+        n_basis,
+        ..Default::default()
+    }
+}
+
+/// (DOFs, duration in s, kernels) of the discrete workloads.
+const W1: (usize, f64, usize) = (1, 1.0, 50);
+const W2: (usize, f64, usize) = (7, 1.0, 50);
+const W3: (usize, f64, usize) = (7, 10.0, 100);
+
+fn bench_fit(bencher: Bencher, (d, duration, n): (usize, f64, usize)) {
+    let demos = [discrete_demo(d, duration)];
+    let o = options(n);
+    bencher.bench(|| DiscreteDmp::learn(black_box(&demos), black_box(&o)).expect("fit"));
+}
+
+fn bench_rollout(bencher: Bencher, (d, duration, n): (usize, f64, usize)) {
+    let dmp = DiscreteDmp::learn(&[discrete_demo(d, duration)], &options(n)).expect("fit");
+    let o = RolloutOptions::default();
+    bencher.bench(|| black_box(&dmp).rollout(black_box(&o)).expect("rollout"));
+}
+
+mod fit {
+    use super::*;
+
+    #[divan::bench(sample_count = 200)]
+    fn w1_1dof_1s_50k(bencher: Bencher) {
+        bench_fit(bencher, W1);
+    }
+
+    #[divan::bench(sample_count = 200)]
+    fn w2_7dof_1s_50k(bencher: Bencher) {
+        bench_fit(bencher, W2);
+    }
+
+    #[divan::bench(sample_count = 50)]
+    fn w3_7dof_10s_100k(bencher: Bencher) {
+        bench_fit(bencher, W3);
+    }
+
+    #[divan::bench(sample_count = 100)]
+    fn w4_rhythmic_1dof_2s_20k(bencher: Bencher) {
+        let demos = [rhythmic_demo()];
+        let o = options(20);
+        bencher.bench(|| RhythmicDmp::learn(black_box(&demos), black_box(&o)).expect("fit"));
+    }
+}
+
+mod rollout {
+    use super::*;
+
+    #[divan::bench(sample_count = 200)]
+    fn w1_1dof_1s_50k(bencher: Bencher) {
+        bench_rollout(bencher, W1);
+    }
+
+    #[divan::bench(sample_count = 200)]
+    fn w2_7dof_1s_50k(bencher: Bencher) {
+        bench_rollout(bencher, W2);
+    }
+
+    #[divan::bench(sample_count = 50)]
+    fn w3_7dof_10s_100k(bencher: Bencher) {
+        bench_rollout(bencher, W3);
+    }
+
+    #[divan::bench(sample_count = 100)]
+    fn w4_rhythmic_1dof_2s_20k(bencher: Bencher) {
+        let dmp = RhythmicDmp::learn(&[rhythmic_demo()], &options(20)).expect("fit");
+        let o = RolloutOptions::default();
+        bencher.bench(|| black_box(&dmp).rollout(black_box(&o)).expect("rollout"));
+    }
+}
+
+/// W5: one step of the 7-DOF, 50-kernel model. The state starts at `x = 1` and is put
+/// back to the start once `t > τ`, so successive iterations sweep the whole movement
+/// (all phases, not just the first step).
+mod step {
+    use super::*;
+
+    fn bench_step(bencher: Bencher, integrator: Integrator) {
+        let (d, duration, n) = W2;
+        let mut dmp = DiscreteDmp::learn(&[discrete_demo(d, duration)], &options(n)).expect("fit");
+        dmp.set_integrator(integrator);
+        let start = dmp.start();
+        let mut st = dmp.start();
+        let tau = dmp.tau();
+        let c = Coupling::default();
+        bencher.bench_local(|| {
+            dmp.step(black_box(&mut st), black_box(DT), &c)
+                .expect("step");
+            if st.t > tau {
+                st.t = start.t;
+                st.phase = start.phase;
+                st.y.copy_from_slice(&start.y);
+                st.z.copy_from_slice(&start.z);
+            }
+        });
+    }
+
+    #[divan::bench(sample_count = 200, sample_size = 1000)]
+    fn w5_7dof_50k_euler(bencher: Bencher) {
+        bench_step(bencher, Integrator::Euler);
+    }
+
+    #[divan::bench(sample_count = 200, sample_size = 1000)]
+    fn w5_7dof_50k_rk4(bencher: Bencher) {
+        bench_step(bencher, Integrator::Rk4);
+    }
+}
