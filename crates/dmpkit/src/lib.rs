@@ -14,6 +14,7 @@
 //! | numerical integration | [`integrate`] |
 //! | learning: LWR (2.14), RLS, confidence intervals | [`learn`] |
 //! | demonstrations and rollouts, preprocessing | [`trajectory`] |
+//! | local coordinate frames (section 3.4) | [`frame`] |
 //! | model files | [`model`] |
 //! | CSV files (`std`) | [`io`] |
 //!
@@ -44,6 +45,7 @@ pub mod canonical;
 pub mod coupling;
 pub mod dmp;
 pub mod error;
+pub mod frame;
 pub mod integrate;
 #[cfg(feature = "std")]
 pub mod io;

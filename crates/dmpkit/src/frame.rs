@@ -1,0 +1,231 @@
+//! Generalization in a local coordinate frame (SPEC §9, paper section 3.4, Figure 14c).
+//!
+//! The movement is learned in a frame whose first axis points from start to goal; all
+//! DOFs use the amplitude scaling of eq. 2.19, so the local goal is `(L, 0, …)` with
+//! `L = |g − y0|`. A new start and goal rotate the frame onto the new direction and scale
+//! goal and amplitudes by `L'/L`: the replay is the original movement rotated and zoomed
+//! (exactly, by the linearity of eq. 2.1), however small the original displacement along
+//! any world axis was.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::dmp::{DiscreteDmp, ForcingScale, RolloutOptions};
+use crate::error::{Error, Result};
+use crate::learn::LearnOptions;
+use crate::trajectory::Trajectory;
+
+/// A 2-D or 3-D discrete DMP learned in a start-to-goal frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalFrameDmp {
+    dmp: DiscreteDmp,
+    length: f64,
+}
+
+/// Rotation (row-major 3 × 3) taking unit vector `a` onto unit vector `b` (the smallest one).
+fn rotation_between(a: [f64; 3], b: [f64; 3]) -> [[f64; 3]; 3] {
+    let v = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
+    let c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    if c < -1.0 + 1e-12 {
+        // opposite: rotate by π about an axis perpendicular to a
+        let p = if libm::fabs(a[0]) < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let mut u = [
+            a[1] * p[2] - a[2] * p[1],
+            a[2] * p[0] - a[0] * p[2],
+            a[0] * p[1] - a[1] * p[0],
+        ];
+        let n = libm::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        u.iter_mut().for_each(|x| *x /= n);
+        let mut r = id;
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i][j] = 2.0 * u[i] * u[j] - id[i][j];
+            }
+        }
+        return r;
+    }
+    let k = [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]];
+    let mut r = id;
+    let f = 1.0 / (1.0 + c);
+    for i in 0..3 {
+        for j in 0..3 {
+            let mut kk = 0.0;
+            for m in 0..3 {
+                kk += k[i][m] * k[m][j];
+            }
+            r[i][j] += k[i][j] + f * kk;
+        }
+    }
+    r
+}
+
+/// World → local rotation for the direction `dir` (first local axis along it). In 2-D the
+/// second axis is `dir` turned by +90°.
+fn frame(dir: &[f64]) -> [[f64; 3]; 3] {
+    let mut u = [0.0; 3];
+    u[..dir.len()].copy_from_slice(dir);
+    rotation_between(u, [1.0, 0.0, 0.0])
+}
+
+fn apply(r: &[[f64; 3]; 3], v: &[f64], out: &mut [f64], transpose: bool) {
+    let d = v.len();
+    for i in 0..d {
+        out[i] = (0..d)
+            .map(|j| {
+                if transpose {
+                    r[j][i] * v[j]
+                } else {
+                    r[i][j] * v[j]
+                }
+            })
+            .sum();
+    }
+}
+
+fn direction(start: &[f64], goal: &[f64]) -> Result<(Vec<f64>, f64)> {
+    let diff: Vec<f64> = goal.iter().zip(start).map(|(g, s)| g - s).collect();
+    let len = libm::sqrt(diff.iter().map(|x| x * x).sum());
+    if !(len > 1e-12 && len.is_finite()) {
+        return Err(Error::Data(
+            "start and goal coincide: a local frame needs a start-to-goal direction".into(),
+        ));
+    }
+    Ok((diff.iter().map(|x| x / len).collect(), len))
+}
+
+impl LocalFrameDmp {
+    /// Learns from demonstrations (2 or 3 DOFs) expressed in the frame of the first one.
+    pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
+        let first = demos
+            .first()
+            .ok_or_else(|| Error::Data("no demonstration given".into()))?;
+        let d = first.dims();
+        if d != 2 && d != 3 {
+            return Err(Error::dim("local-frame DOFs (2 or 3)", 3, d));
+        }
+        let mut local = Vec::with_capacity(demos.len());
+        let mut length = 0.0;
+        for (i, demo) in demos.iter().enumerate() {
+            demo.validate().map_err(|e| Error::demo(i, e.to_string()))?;
+            let p = demo.len();
+            let (s, g) = (demo.position(0).to_vec(), demo.position(p - 1).to_vec());
+            let (dir, len) = direction(&s, &g).map_err(|e| Error::demo(i, e.to_string()))?;
+            if i == 0 {
+                length = len;
+            }
+            let r = frame(&dir);
+            let mut y = vec![0.0; demo.y.len()];
+            let mut tmp = vec![0.0; d];
+            for k in 0..p {
+                let rel: Vec<f64> = demo
+                    .position(k)
+                    .iter()
+                    .zip(&s)
+                    .map(|(a, b)| a - b)
+                    .collect();
+                apply(&r, &rel, &mut tmp, false);
+                y[k * d..(k + 1) * d].copy_from_slice(&tmp);
+            }
+            local.push(Trajectory {
+                names: demo.names.clone(),
+                t: demo.t.clone(),
+                y,
+                yd: None,
+                ydd: None,
+            });
+        }
+        let o = LearnOptions {
+            scaling: Some(ForcingScale::Amplitude),
+            ..o.clone()
+        };
+        let mut dmp = DiscreteDmp::learn(&local, &o)?;
+        dmp.y0 = first.position(0).to_vec();
+        dmp.goal = first.position(first.len() - 1).to_vec();
+        Ok(LocalFrameDmp { dmp, length })
+    }
+
+    /// The DMP in local coordinates.
+    pub fn local(&self) -> &DiscreteDmp {
+        &self.dmp
+    }
+
+    /// Replays from `start` to `goal` (world coordinates; `None` = the learned ones): the
+    /// local movement is scaled by `|goal − start| / L` and rotated onto the new direction.
+    pub fn rollout(
+        &self,
+        start: Option<&[f64]>,
+        goal: Option<&[f64]>,
+        o: &RolloutOptions,
+    ) -> Result<Trajectory> {
+        let d = self.dmp.dims();
+        let start = start.unwrap_or(&self.dmp.y0).to_vec();
+        let goal = goal.unwrap_or(&self.dmp.goal).to_vec();
+        if start.len() != d || goal.len() != d {
+            return Err(Error::dim(
+                "start/goal (one value per DOF)",
+                d,
+                start.len().min(goal.len()),
+            ));
+        }
+        let (dir, len) = direction(&start, &goal)?;
+        let k = len / self.length;
+        let mut lg = vec![0.0; d];
+        lg[0] = len;
+        let amp: Vec<f64> = self.dmp.amplitude.iter().map(|a| a * k).collect();
+        let local = self.dmp.rollout(&RolloutOptions {
+            start: Some(vec![0.0; d]),
+            goal: Some(lg),
+            amplitude: Some(amp),
+            ..o.clone()
+        })?;
+        let r = frame(&dir);
+        let mut out = local.clone();
+        let mut tmp = vec![0.0; d];
+        let n = local.len();
+        for kk in 0..n {
+            apply(&r, &local.y[kk * d..(kk + 1) * d], &mut tmp, true);
+            for j in 0..d {
+                out.y[kk * d + j] = start[j] + tmp[j];
+            }
+            for (src, dst) in [(&local.yd, &mut out.yd), (&local.ydd, &mut out.ydd)] {
+                if let (Some(s), Some(dv)) = (src, dst) {
+                    apply(&r, &s[kk * d..(kk + 1) * d], &mut tmp, true);
+                    dv[kk * d..(kk + 1) * d].copy_from_slice(&tmp);
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn rotation_maps_a_onto_b() {
+        for a in [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.6, 0.0, 0.8],
+            [0.0, 0.0, -1.0],
+        ] {
+            let r = rotation_between(a, [1.0, 0.0, 0.0]);
+            let mut out = [0.0; 3];
+            apply(&r, &a, &mut out, false);
+            assert!(
+                (out[0] - 1.0).abs() < 1e-12 && out[1].abs() < 1e-12 && out[2].abs() < 1e-12,
+                "{a:?} -> {out:?}"
+            );
+        }
+    }
+}
