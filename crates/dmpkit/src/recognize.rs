@@ -318,27 +318,19 @@ pub fn time_stretch(demo: &Trajectory, factor: f64) -> Result<Trajectory> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Feature {
-    /// The paper's: raw weights `[w_y1, w_y2, …]`.
+    /// The paper's: the raw weights `[w_y1, w_y2, …]`, `D × N` values.
     Weights,
-    /// Weights times the gate at their centre, `w_i c_i`.
+    /// The weights times the gate at their own centre, `w_ji c_i` (`D × N` values): removes
+    /// the `1/x` growth of the late weights, keeps the division by `g − y0`.
     Gated,
-    /// The forcing term at the kernel centres, divided per DOF by its position range.
+    /// This crate's: the forcing term at the kernel centres, `f_j(c_i)`, divided per DOF by
+    /// the DOF's position range, without the last kernel (`D × (N − 1)` values).
     Forcing,
-    /// EXPERIMENT forcing, per-DOF unit norm.
-    ForcingUnit,
-    /// EXPERIMENT forcing, no normalization.
-    ForcingRaw,
 }
 
 impl Feature {
     /// Every feature, in report order.
-    pub const ALL: [Feature; 5] = [
-        Feature::Weights,
-        Feature::Gated,
-        Feature::Forcing,
-        Feature::ForcingUnit,
-        Feature::ForcingRaw,
-    ];
+    pub const ALL: [Feature; 3] = [Feature::Weights, Feature::Gated, Feature::Forcing];
 
     /// Name used on the command line and in reports.
     pub fn name(self) -> &'static str {
@@ -346,8 +338,6 @@ impl Feature {
             Feature::Weights => "weights",
             Feature::Gated => "gated",
             Feature::Forcing => "forcing",
-            Feature::ForcingUnit => "forcing-unit",
-            Feature::ForcingRaw => "forcing-raw",
         }
     }
 }
@@ -368,7 +358,15 @@ impl FromStr for Feature {
     }
 }
 
-/// The feature `feature` of a model fitted to `demo` (needed for the position range).
+/// The feature vector `feature` of `dmp`, a model fitted to `demo` (whose position range
+/// normalizes [`Feature::Forcing`]).
+///
+/// [`Feature::Forcing`] leaves out the last kernel: its centre is the end of the
+/// demonstration (`t = τ`), so half of its support lies past the data and what it sees is
+/// how the recording stops — LASA strokes still move when their last sample snaps onto
+/// the goal, and the acceleration of that stop depends on the sampling (with the last
+/// kernel, a LASA stroke replayed twice as slowly correlates as little as 0.98 with
+/// itself; without it, above 0.9999).
 pub fn dmp_feature(dmp: &DiscreteDmp, demo: &Trajectory, feature: Feature) -> Vec<f64> {
     let (d, n) = (dmp.dims(), dmp.n_basis());
     let centers = dmp.basis().centers();
@@ -383,26 +381,22 @@ pub fn dmp_feature(dmp: &DiscreteDmp, demo: &Trajectory, feature: Feature) -> Ve
             }
             v
         }
-        Feature::Forcing | Feature::ForcingUnit | Feature::ForcingRaw => {
+        Feature::Forcing => {
+            let used = if n > 1 { n - 1 } else { n };
             let st = dmp.start();
             let mut psi = vec![0.0; n];
             let mut f = vec![0.0; d];
-            let mut v = vec![0.0; d * n];
-            for (i, &c) in centers.iter().enumerate() {
+            let mut v = vec![0.0; d * used];
+            for (i, &c) in centers.iter().take(used).enumerate() {
                 dmp.forcing([c, 0.0], &st, &mut psi, &mut f);
                 for j in 0..d {
-                    v[j * n + i] = f[j];
+                    v[j * used + i] = f[j];
                 }
             }
             for j in 0..d {
-                let block = &mut v[j * n..(j + 1) * n];
-                let s = match feature {
-                    Feature::Forcing => range(demo, j),
-                    Feature::ForcingUnit => block.iter().map(|x| x * x).sum::<f64>().sqrt(),
-                    _ => 1.0,
-                };
-                if s > 0.0 {
-                    block.iter_mut().for_each(|x| *x /= s);
+                let a = range(demo, j);
+                if a > 0.0 {
+                    v[j * used..(j + 1) * used].iter_mut().for_each(|x| *x /= a);
                 }
             }
             v
@@ -678,12 +672,12 @@ fn decimate(demo: &Trajectory, stride: usize) -> Vec<f64> {
     let p = demo.len();
     let stride = stride.max(1);
     let mut out = Vec::with_capacity((p / stride + 2) * d);
-    let mut k = 0;
-    while k < p {
+    let mut last = 0;
+    for k in (0..p).step_by(stride) {
         out.extend_from_slice(demo.position(k));
-        k += stride;
+        last = k;
     }
-    if (p - 1) % stride != 0 {
+    if p > 0 && last != p - 1 {
         out.extend_from_slice(demo.position(p - 1));
     }
     out
@@ -899,4 +893,145 @@ pub fn evaluate(
         neighbours: loo.neighbours,
         matrix: keep_matrix.then_some(matrix),
     })
+}
+
+/// One row of a results table: a method on a data set under a transform.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Data-set label (e.g. `30x7`).
+    pub set: String,
+    /// Transform applied to the instances.
+    pub transform: Transform,
+    /// Method: a feature name or `dtw`.
+    pub feature: String,
+    /// Number of instances.
+    pub n: usize,
+    /// Number of classes.
+    pub classes: usize,
+    /// Correctly classified instances.
+    pub correct: usize,
+    /// Leave-one-out 1-NN accuracy.
+    pub accuracy: f64,
+    /// Fit plus classification time, s.
+    pub seconds: f64,
+}
+
+impl Summary {
+    /// The row of evaluation `e` on set `set`.
+    pub fn of(set: &str, e: &Evaluation) -> Self {
+        Summary {
+            set: set.to_string(),
+            transform: e.transform,
+            feature: e.feature.clone(),
+            n: e.n,
+            classes: e.classes,
+            correct: e.correct,
+            accuracy: e.accuracy,
+            seconds: e.fit_seconds + e.classify_seconds,
+        }
+    }
+}
+
+/// What `dmp recognize --json` writes: the main evaluation's fields at the top level
+/// (`accuracy`, `n`, `feature`, …), the baseline's evaluation and a results table if any.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// The main evaluation.
+    #[serde(flatten)]
+    pub result: Evaluation,
+    /// The baseline (DTW) on the same instances.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<Evaluation>,
+    /// Rows of a results table (`--table`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub table: Vec<Summary>,
+}
+
+impl Report {
+    /// The report as pretty-printed JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|_| "{}".into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// DTW of `[0, 1, 2]` and `[0, 2]` by hand. Local costs `|a_i − b_j|`:
+    ///
+    /// ```text
+    ///        b=0  b=2
+    /// a=0     0    2
+    /// a=1     1    1
+    /// a=2     2    0
+    /// ```
+    ///
+    /// Accumulated: `D(0,0) = 0`, `D(0,1) = 2`, `D(1,0) = 1`, `D(1,1) = 1 + min(2, 1, 0) = 1`,
+    /// `D(2,0) = 3`, `D(2,1) = 0 + min(D(1,1), D(2,0), D(1,0)) = 1`.
+    #[test]
+    fn dtw_by_hand_one_dimensional() {
+        assert_eq!(dtw(&[0.0, 1.0, 2.0], &[0.0, 2.0], 1, None), 1.0);
+        assert_eq!(dtw(&[0.0, 2.0], &[0.0, 1.0, 2.0], 1, None), 1.0);
+    }
+
+    /// Two 2-D sequences with the Euclidean local cost (3-4-5 triangles):
+    /// `a = (0,0), (3,4), (6,8)` and `b = (0,0), (6,8)`. Costs:
+    ///
+    /// ```text
+    ///            b0=(0,0)  b1=(6,8)
+    /// a0=(0,0)      0        10
+    /// a1=(3,4)      5         5
+    /// a2=(6,8)     10         0
+    /// ```
+    ///
+    /// `D(1,0) = 5`, `D(0,1) = 10`, `D(1,1) = 5 + min(10, 5, 0) = 5`, `D(2,0) = 15`,
+    /// `D(2,1) = 0 + min(5, 15, 5) = 5`.
+    #[test]
+    fn dtw_by_hand_two_dimensional() {
+        let a = [0.0, 0.0, 3.0, 4.0, 6.0, 8.0];
+        let b = [0.0, 0.0, 6.0, 8.0];
+        assert_eq!(dtw(&a, &b, 2, None), 5.0);
+        // Band 0 on equal lengths: the diagonal only, Σ |a_i − b_i|.
+        let c = [0.0, 1.0, 3.0, 5.0, 6.0, 8.0];
+        // |(0,0)−(0,1)| + |(3,4)−(3,5)| + |(6,8)−(6,8)| = 1 + 1 + 0.
+        assert_eq!(dtw(&a, &c, 2, Some(0)), 2.0);
+        // Without a band the path may do better: a0→c0 (1), a1→c1 (1), a2→c2 (0): also 2.
+        assert_eq!(dtw(&a, &c, 2, None), 2.0);
+        // Identical sequences: 0; empty: ∞.
+        assert_eq!(dtw(&a, &a, 2, Some(0)), 0.0);
+        assert!(dtw(&a, &[], 2, None).is_infinite());
+    }
+
+    /// A band narrower than the length difference is widened so the end stays reachable.
+    #[test]
+    fn dtw_band_is_widened_to_the_length_difference() {
+        let a = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let b = [0.0, 4.0];
+        let free = dtw(&a, &b, 1, None);
+        assert_eq!(dtw(&a, &b, 1, Some(0)), free);
+        // By hand: a0..a2 to b0 (0 + 1 + 2), a3, a4 to b1 (1 + 0) = 4.
+        assert_eq!(free, 4.0);
+    }
+
+    /// A band forbids the cheap warp: `a = 0 0 0 1`, `b = 0 1 1 1`. Free DTW matches
+    /// `a0..a2` to `b0` and `a3` to `b1..b3` at cost 0. With `r = 1` the cells `(2, 0)` and
+    /// `(3, 1)` are outside `|i − j| ≤ 1`; by hand the best remaining path is
+    /// `(0,0) (1,0) (2,1) (3,2) (3,3)` with cost `0 + 0 + 1 + 0 + 0 = 1`. With `r = 0`
+    /// only the diagonal is left: `0 + 1 + 1 + 0 = 2`.
+    #[test]
+    fn dtw_band_constrains_the_path() {
+        let a = [0.0, 0.0, 0.0, 1.0];
+        let b = [0.0, 1.0, 1.0, 1.0];
+        assert_eq!(dtw(&a, &b, 1, None), 0.0);
+        assert_eq!(dtw(&a, &b, 1, Some(1)), 1.0);
+        assert_eq!(dtw(&a, &b, 1, Some(0)), 2.0);
+    }
+
+    #[test]
+    fn natural_order_of_file_names() {
+        let mut v = vec!["10.csv", "2.csv", "1.csv", "b.csv", "a.csv"];
+        v.sort_by_key(|s| natural_key(s));
+        assert_eq!(v, ["1.csv", "2.csv", "10.csv", "a.csv", "b.csv"]);
+    }
 }
