@@ -28,8 +28,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use dmpkit::coupling::{CouplingTerm, Holding, Obstacle, ObstacleAvoidance, PointMass};
+use dmpkit::frame::LocalFrameDmp;
 use dmpkit::{
-    DiscreteDmp, Error, Integrator, LearnOptions, Model, RhythmicDmp, RolloutOptions, Trajectory,
+    DiscreteDmp, Error, ForcingScale, HopfDmp, Integrator, LearnOptions, Model, RhythmicDmp,
+    RolloutOptions, SecondOrderDmp, Trajectory,
 };
 
 /// Result of a command: the error is the one-line message printed after `error: `.
@@ -70,6 +73,30 @@ enum KindArg {
     Discrete,
     /// Limit cycle (eqs. 2.1, 2.5–2.7): a periodic movement.
     Rhythmic,
+}
+
+/// Canonical system (the phase generator, SPEC §1/§6).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum CanonicalArg {
+    /// Discrete: τẋ = −α_x x (eq. 2.2).
+    Exponential,
+    /// Discrete: critically damped second-order system; forcing term 0 at start and end (2.16–2.17).
+    SecondOrder,
+    /// Rhythmic: τφ̇ = 1 (eq. 2.5).
+    Phase,
+    /// Rhythmic: Hopf oscillator; the rhythm grows smoothly from rest.
+    Hopf,
+}
+
+/// Forcing-term scaling (SPEC §2, §6).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum ScalingArg {
+    /// Discrete: f scaled by (g − y0) (eq. 2.3).
+    GoalOffset,
+    /// Discrete: (g − y0)/(|g_fit − y0_fit| + ε) (eq. 2.18).
+    NormalizedOffset,
+    /// Amplitude independent of the goal (eq. 2.19; rhythmic r of eq. 2.6).
+    Amplitude,
 }
 
 /// Numerical integration scheme.
@@ -114,6 +141,15 @@ struct LearnArgs {
     /// Integrator the model will run with.
     #[arg(long, value_enum, default_value_t = IntegratorArg::Euler)]
     integrator: IntegratorArg,
+    /// Canonical system (default: exponential for discrete, phase for rhythmic).
+    #[arg(long, value_enum)]
+    canonical: Option<CanonicalArg>,
+    /// Forcing-term scaling (discrete; default goal-offset). Use amplitude when a DOF ends where it starts.
+    #[arg(long, value_enum)]
+    scaling: Option<ScalingArg>,
+    /// Discrete 2-D/3-D: learn in a frame whose first axis points from start to goal (section 3.4).
+    #[arg(long)]
+    local_frame: bool,
 }
 
 #[derive(Args, Debug)]
@@ -145,6 +181,57 @@ struct RolloutArgs {
     /// Integrator (default: the model's).
     #[arg(long, value_enum)]
     integrator: Option<IntegratorArg>,
+    /// Obstacle to avoid (eqs. 3.2–3.4): x,y,z[,radius] (2-D models: x,y[,radius]); repeatable.
+    #[arg(long, value_name = "x,y,z[,r]", value_parser = parse_values, allow_hyphen_values = true)]
+    obstacle: Vec<Values>,
+    /// Switch the goal at time T (s) to v,...; repeatable (filtered by --goal-filter).
+    #[arg(long, value_name = "T:v,...", value_parser = parse_goal_at, allow_hyphen_values = true)]
+    goal_at: Vec<GoalAt>,
+    /// Goal filter gain α_g of eq. 2.15 (default α_z/2 = 12.5 when --goal-at is used; 0 = off).
+    #[arg(long, value_name = "A", value_parser = parse_nonnegative)]
+    goal_filter: Option<f64>,
+    /// Holding perturbation (eqs. 3.8–3.11): a PD point mass follows the DMP and is blocked
+    /// for T0 ≤ t < T1; output gains the columns <name>_a (mass) and <name>_cmd (PD command).
+    #[arg(long, value_name = "T0:T1", value_parser = parse_hold)]
+    hold: Option<(f64, f64)>,
+}
+
+/// `--goal-at T:v,...`
+#[derive(Clone, Debug, PartialEq)]
+struct GoalAt {
+    t: f64,
+    goal: Vec<f64>,
+}
+
+fn parse_goal_at(s: &str) -> Result<GoalAt, String> {
+    let (t, v) = s
+        .split_once(':')
+        .ok_or("expected T:v,... (time, colon, goal values)")?;
+    let t = parse_nonnegative(t)?;
+    let Values(goal) = parse_values(v)?;
+    if goal.is_empty() {
+        return Err("no goal values after ':'".into());
+    }
+    Ok(GoalAt { t, goal })
+}
+
+fn parse_hold(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or("expected T0:T1 (start and end of the hold, s)")?;
+    let (a, b) = (parse_nonnegative(a)?, parse_nonnegative(b)?);
+    if b <= a {
+        return Err(format!("the hold must end after it starts ({a} … {b})"));
+    }
+    Ok((a, b))
+}
+
+fn parse_nonnegative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(_) => Err(format!("'{}' must be a finite number ≥ 0", s.trim())),
+        Err(_) => Err(format!("'{}' is not a number", s.trim())),
+    }
 }
 
 #[derive(Args, Debug)]
@@ -294,9 +381,49 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
         },
         other => other.to_string(),
     };
-    let model = match a.kind {
-        KindArg::Discrete => Model::Discrete(DiscreteDmp::learn(&demos, &opts).map_err(named)?),
-        KindArg::Rhythmic => Model::Rhythmic(RhythmicDmp::learn(&demos, &opts).map_err(named)?),
+    let canonical = a.canonical.unwrap_or(match a.kind {
+        KindArg::Discrete => CanonicalArg::Exponential,
+        KindArg::Rhythmic => CanonicalArg::Phase,
+    });
+    let opts = LearnOptions {
+        scaling: a.scaling.map(|s| match s {
+            ScalingArg::GoalOffset => ForcingScale::GoalOffset,
+            ScalingArg::NormalizedOffset => ForcingScale::NormalizedGoalOffset,
+            ScalingArg::Amplitude => ForcingScale::Amplitude,
+        }),
+        ..opts
+    };
+    if a.local_frame && (a.kind != KindArg::Discrete || canonical != CanonicalArg::Exponential) {
+        return Err(
+            "--local-frame applies to discrete models with the exponential canonical system".into(),
+        );
+    }
+    if a.local_frame && a.scaling.is_some_and(|s| s != ScalingArg::Amplitude) {
+        return Err("--local-frame uses amplitude scaling; drop --scaling".into());
+    }
+    let model = match (a.kind, canonical) {
+        (KindArg::Discrete, CanonicalArg::Exponential) if a.local_frame => {
+            Model::LocalFrame(LocalFrameDmp::learn(&demos, &opts).map_err(named)?)
+        }
+        (KindArg::Discrete, CanonicalArg::Exponential) => {
+            Model::Discrete(DiscreteDmp::learn(&demos, &opts).map_err(named)?)
+        }
+        (KindArg::Discrete, CanonicalArg::SecondOrder) => {
+            Model::SecondOrder(SecondOrderDmp::learn(&demos, &opts).map_err(named)?)
+        }
+        (KindArg::Rhythmic, CanonicalArg::Phase) => {
+            Model::Rhythmic(RhythmicDmp::learn(&demos, &opts).map_err(named)?)
+        }
+        (KindArg::Rhythmic, CanonicalArg::Hopf) => {
+            Model::Hopf(HopfDmp::learn(&demos, &opts).map_err(named)?)
+        }
+        (kind, c) => {
+            return Err(format!(
+                "--canonical {}: not a {} canonical system (discrete: exponential, second-order; rhythmic: phase, hopf)",
+                c.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default(),
+                if kind == KindArg::Discrete { "discrete" } else { "rhythmic" }
+            ))
+        }
     };
     let reference = reference_demo(&demos[0], &opts).map_err(named)?;
     let replay = model.rollout(&RolloutOptions::default()).map_err(|e| {
@@ -333,10 +460,12 @@ fn write_model(path: &Path, model: &Model) -> CliResult<()> {
 fn summary(model: &Model, rmse: Option<(f64, usize)>, out: &Path) -> String {
     let names = model.names();
     let mut s = String::new();
-    let (kind, kernels, tau, period) = match model {
-        Model::Discrete(d) => ("discrete", d.n_basis(), d.tau(), None),
-        Model::Rhythmic(r) => ("rhythmic", r.n_basis(), r.tau(), Some(r.period())),
-    };
+    let (kind, kernels, tau, period) = (
+        model.kind_name(),
+        model.n_basis(),
+        model.tau(),
+        model.period(),
+    );
     let _ = write!(
         s,
         "{kind} model: {} DOF{} ({}), {kernels} kernels, tau = {tau:.6} s",
@@ -431,9 +560,18 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     let start = check_len("--start", &a.start, &names)?;
     let goal = check_len("--goal", &a.goal, &names)?;
     let amplitude = check_len("--amplitude", &a.amplitude, &names)?;
-    if amplitude.is_some() && matches!(model, Model::Discrete(_)) {
-        return Err("--amplitude applies only to rhythmic models (this one is discrete)".into());
+    let amplitude_scaled = match &model {
+        Model::Discrete(d) => d.scale() == ForcingScale::Amplitude,
+        Model::SecondOrder(d) => d.scale() == ForcingScale::Amplitude,
+        Model::LocalFrame(_) | Model::Rhythmic(_) | Model::Hopf(_) => true,
+    };
+    if amplitude.is_some() && !amplitude_scaled {
+        return Err(
+            "--amplitude applies to rhythmic models and to discrete ones learned with --scaling amplitude"
+                .into(),
+        );
     }
+    let d = names.len();
     let opts = RolloutOptions {
         dt: a.dt,
         duration: a.duration,
@@ -443,16 +581,112 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
         amplitude,
         integrator: a.integrator.map(Into::into),
     };
-    let tr = model.rollout(&opts).map_err(|e| e.to_string())?;
-    dmpkit::io::write_csv(&a.out, &tr).map_err(|e| e.to_string())?;
-    let d = tr.dims();
+    // coupling terms
+    let mut obstacles = Vec::new();
+    for Values(v) in &a.obstacle {
+        if !model.is_discrete() || !(d == 2 || d == 3) {
+            return Err("--obstacle applies to discrete models with 2 or 3 DOFs".into());
+        }
+        if v.len() != d && v.len() != d + 1 {
+            return Err(format!(
+                "--obstacle: expected {d} coordinates and an optional radius, got {} values",
+                v.len()
+            ));
+        }
+        let mut center = [0.0; 3];
+        center[..d].copy_from_slice(&v[..d]);
+        let radius = if v.len() == d + 1 { v[d] } else { 0.0 };
+        if radius < 0.0 {
+            return Err(format!("--obstacle: radius {radius} must be ≥ 0"));
+        }
+        obstacles.push(Obstacle { center, radius });
+    }
+    for g in &a.goal_at {
+        if g.goal.len() != d {
+            return Err(format!(
+                "--goal-at {}: expected {d} goal value{} (one per DOF: {}), got {}",
+                g.t,
+                if d == 1 { "" } else { "s" },
+                names.join(", "),
+                g.goal.len()
+            ));
+        }
+    }
+    let mut avoid = if obstacles.is_empty() {
+        None
+    } else {
+        Some(ObstacleAvoidance::new(d, obstacles).map_err(|e| e.to_string())?)
+    };
+    let start_y = opts.start.clone().unwrap_or_else(|| model_start(&model));
+    let mut plant = a.hold.map(|(t0, t1)| HeldPlant::new(&start_y, t0, t1));
+    if plant.is_some() && matches!(model, Model::LocalFrame(_)) {
+        return Err("--hold needs a model in world coordinates, not a local frame".into());
+    }
+    let alpha_g = match a.goal_filter {
+        Some(v) if v > 0.0 => Some(v),
+        Some(_) => None,
+        None if !a.goal_at.is_empty() => Some(12.5),
+        None => None,
+    };
+    let dt_run = opts.dt.unwrap_or(0.001);
+    let mut switches = a.goal_at.clone();
+    switches.sort_by(|x, y| x.t.total_cmp(&y.t));
+    let mut terms: Vec<&mut dyn CouplingTerm> = Vec::new();
+    if let Some(o) = avoid.as_mut() {
+        terms.push(o);
+    }
+    if let Some(p) = plant.as_mut() {
+        terms.push(p);
+    }
+    let mut next = 0;
+    let tr = model
+        .rollout_with(&opts, &mut terms, |k, st| {
+            if k == 0 {
+                st.alpha_g = alpha_g;
+            }
+            let t = k as f64 * dt_run;
+            while next < switches.len() && switches[next].t <= t + 1e-12 {
+                st.goal_target.copy_from_slice(&switches[next].goal);
+                if alpha_g.is_none() {
+                    st.goal.copy_from_slice(&switches[next].goal);
+                }
+                next += 1;
+            }
+        })
+        .map_err(|e| e.to_string())?;
+    drop(terms);
+    match &plant {
+        None => dmpkit::io::write_csv(&a.out, &tr).map_err(|e| e.to_string())?,
+        Some(p) => {
+            let mut text = String::new();
+            for (i, line) in dmpkit::io::to_csv(&tr).lines().enumerate() {
+                text.push_str(line);
+                if i == 0 {
+                    for n in &names {
+                        let _ = write!(text, ",{n}_a");
+                    }
+                    for n in &names {
+                        let _ = write!(text, ",{n}_cmd");
+                    }
+                } else {
+                    let row = p.log.get(i - 1).or(p.log.last());
+                    for j in 0..d {
+                        let _ = write!(text, ",{}", row.map_or(f64::NAN, |r| r[j]));
+                    }
+                    for j in 0..d {
+                        let _ = write!(text, ",{}", row.map_or(f64::NAN, |r| r[d + j]));
+                    }
+                }
+                text.push('\n');
+            }
+            std::fs::write(&a.out, text)
+                .map_err(|e| format!("{}: cannot write: {e}", a.out.display()))?;
+        }
+    }
     let last = tr.position(tr.len().saturating_sub(1));
     say!(
         "{} rollout: {} DOF{}, {} samples, t = 0 … {} s, final y = [{}] -> {}",
-        match model {
-            Model::Discrete(_) => "discrete",
-            Model::Rhythmic(_) => "rhythmic",
-        },
+        model.kind_name(),
         d,
         if d == 1 { "" } else { "s" },
         tr.len(),
@@ -464,6 +698,60 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
         a.out.display()
     );
     Ok(())
+}
+
+/// The learned start of any model.
+fn model_start(m: &Model) -> Vec<f64> {
+    match m {
+        Model::Discrete(d) => d.y0().to_vec(),
+        Model::Rhythmic(d) => d.y0().to_vec(),
+        Model::SecondOrder(d) => d.y0().to_vec(),
+        Model::Hopf(d) => d.y0().to_vec(),
+        Model::LocalFrame(l) => l.local().y0().to_vec(),
+    }
+}
+
+/// The holding experiment as one coupling term: a PD point mass that follows the DMP and
+/// is blocked for `t0 ≤ t < t1`, fed back through [`Holding`] (eqs. 3.8–3.11). Logs the
+/// mass position and PD command of every sample.
+struct HeldPlant {
+    hold: Holding,
+    mass: PointMass,
+    t0: f64,
+    t1: f64,
+    log: Vec<Vec<f64>>,
+}
+
+impl HeldPlant {
+    fn new(start: &[f64], t0: f64, t1: f64) -> Self {
+        let mut mass = PointMass::new(start);
+        mass.command.iter_mut().for_each(|c| *c = 0.0);
+        HeldPlant {
+            hold: Holding::new(start),
+            mass,
+            t0,
+            t1,
+            log: Vec::new(),
+        }
+    }
+}
+
+impl CouplingTerm for HeldPlant {
+    fn coupling(&mut self, cx: &dmpkit::coupling::Context<'_>, ct: &mut [f64]) -> f64 {
+        self.hold.coupling(cx, ct)
+    }
+    fn tau_factor(&self, cx: &dmpkit::coupling::Context<'_>) -> f64 {
+        self.hold.tau_factor(cx)
+    }
+    fn advance(&mut self, cx: &dmpkit::coupling::Context<'_>, dt: f64) {
+        let mut row = self.mass.y.clone();
+        row.extend_from_slice(&self.mass.command);
+        self.log.push(row);
+        let blocked = cx.t >= self.t0 && cx.t < self.t1;
+        let _ = self.mass.step(dt, cx.y, cx.yd, blocked);
+        self.hold.actual.copy_from_slice(&self.mass.y);
+        self.hold.advance(cx, dt);
+    }
 }
 
 fn fmt_num(v: f64) -> String {

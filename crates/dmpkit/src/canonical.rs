@@ -20,6 +20,11 @@ pub trait CanonicalSystem {
     fn gate(&self, s: [f64; 2]) -> f64;
     /// Duration of a rollout when none is asked for: τ (discrete), two periods (rhythmic).
     fn default_duration(&self, tau: f64) -> f64;
+    /// State the phase follows while learning (default: `initial_state`; a Hopf oscillator
+    /// learns on its limit cycle).
+    fn learning_state(&self) -> [f64; 2] {
+        self.initial_state()
+    }
     /// Maps the state back to its canonical range after a step (phase wrapping).
     fn wrap(&self, s: &mut [f64; 2]) {
         let _ = s;
@@ -80,6 +85,110 @@ impl CanonicalSystem for PhaseOscillator {
     #[inline]
     fn wrap(&self, s: &mut [f64; 2]) {
         s[0] = wrap_angle(s[0]);
+    }
+}
+
+/// Eqs. 2.16–2.17: a critically damped second-order system, `τ v̇ = α_v(−β_v x − v)`,
+/// `τ ẋ = v`, `x(0) = 1`, `v(0) = 0`; the forcing term is gated by `v`, which is 0 at the
+/// start and at the end.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SecondOrderDecay {
+    /// `α_v`.
+    pub alpha_v: f64,
+    /// `β_v` (`α_v / 4` for critical damping).
+    pub beta_v: f64,
+}
+
+impl SecondOrderDecay {
+    /// `x` at normalized time `s = t/τ` (without coupling), by RK4 with 200 steps per unit
+    /// of `s` (closed form when critically damped).
+    pub fn phase_at(&self, s: f64) -> f64 {
+        if (self.beta_v - self.alpha_v / 4.0).abs() <= 1e-12 * self.alpha_v {
+            let a = 0.5 * self.alpha_v * s;
+            return (1.0 + a) * libm::exp(-a);
+        }
+        let n = libm::ceil(200.0 * s.max(0.0)) as usize;
+        let h = if n == 0 { 0.0 } else { s / n as f64 };
+        let mut st = self.initial_state();
+        for _ in 0..n {
+            let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
+            let k1 = self.rate(st, 0.0);
+            let k2 = self.rate(add(st, k1, 0.5 * h), 0.0);
+            let k3 = self.rate(add(st, k2, 0.5 * h), 0.0);
+            let k4 = self.rate(add(st, k3, h), 0.0);
+            for j in 0..2 {
+                st[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            }
+        }
+        st[0]
+    }
+}
+
+impl CanonicalSystem for SecondOrderDecay {
+    fn initial_state(&self) -> [f64; 2] {
+        [1.0, 0.0]
+    }
+    #[inline]
+    fn rate(&self, s: [f64; 2], cc: f64) -> [f64; 2] {
+        [s[1] + cc, self.alpha_v * (-self.beta_v * s[0] - s[1])]
+    }
+    #[inline]
+    fn phase(&self, s: [f64; 2]) -> f64 {
+        s[0]
+    }
+    #[inline]
+    fn gate(&self, s: [f64; 2]) -> f64 {
+        s[1]
+    }
+    fn default_duration(&self, tau: f64) -> f64 {
+        tau
+    }
+}
+
+/// A Hopf oscillator as rhythmic canonical system: `τ u̇ = γ(1 − ρ²)u − (1 + C_c) v`,
+/// `τ v̇ = γ(1 − ρ²)v + (1 + C_c) u`, `ρ² = u² + v²`; phase `φ = atan2(v, u)` and gate `ρ`.
+/// Started near rest (`ρ = rho0`) the amplitude grows smoothly to the limit cycle `ρ = 1`,
+/// and so does the forcing term.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HopfOscillator {
+    /// Convergence rate `γ` of the amplitude.
+    pub gamma: f64,
+    /// Initial amplitude (0 < rho0 ≤ 1).
+    pub rho0: f64,
+}
+
+impl Default for HopfOscillator {
+    fn default() -> Self {
+        HopfOscillator {
+            gamma: 2.0,
+            rho0: 0.01,
+        }
+    }
+}
+
+impl CanonicalSystem for HopfOscillator {
+    fn initial_state(&self) -> [f64; 2] {
+        [self.rho0, 0.0]
+    }
+    fn learning_state(&self) -> [f64; 2] {
+        [1.0, 0.0]
+    }
+    #[inline]
+    fn rate(&self, s: [f64; 2], cc: f64) -> [f64; 2] {
+        let g = self.gamma * (1.0 - s[0] * s[0] - s[1] * s[1]);
+        let w = 1.0 + cc;
+        [g * s[0] - w * s[1], g * s[1] + w * s[0]]
+    }
+    #[inline]
+    fn phase(&self, s: [f64; 2]) -> f64 {
+        wrap_angle(libm::atan2(s[1], s[0]))
+    }
+    #[inline]
+    fn gate(&self, s: [f64; 2]) -> f64 {
+        libm::sqrt(s[0] * s[0] + s[1] * s[1])
+    }
+    fn default_duration(&self, tau: f64) -> f64 {
+        2.0 * TWO_PI * tau
     }
 }
 

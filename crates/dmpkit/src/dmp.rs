@@ -7,7 +7,9 @@ use alloc::vec;
 use alloc::vec::Vec;
 use serde::{Deserialize, Serialize};
 
-use crate::canonical::{CanonicalSystem, ExponentialDecay, PhaseOscillator};
+use crate::canonical::{
+    CanonicalSystem, ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay,
+};
 use crate::error::{positive, Error, Result};
 use crate::integrate::Integrator;
 use crate::kernels::{Basis, GaussianBasis, VonMisesBasis, Window};
@@ -37,6 +39,10 @@ pub const OFFSET_EPSILON: f64 = 1e-4;
 pub type DiscreteDmp = Dmp<ExponentialDecay, GaussianBasis>;
 /// Rhythmic (limit-cycle) DMP, eqs. 2.1, 2.5–2.7.
 pub type RhythmicDmp = Dmp<PhaseOscillator, VonMisesBasis>;
+/// Discrete DMP with the second-order canonical system, eqs. 2.16–2.17.
+pub type SecondOrderDmp = Dmp<SecondOrderDecay, GaussianBasis>;
+/// Rhythmic DMP driven by a Hopf oscillator (grows smoothly from rest).
+pub type HopfDmp = Dmp<HopfOscillator, VonMisesBasis>;
 
 /// A dynamical movement primitive with `D` degrees of freedom.
 ///

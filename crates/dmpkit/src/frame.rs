@@ -153,9 +153,26 @@ impl LocalFrameDmp {
         Ok(LocalFrameDmp { dmp, length })
     }
 
-    /// The DMP in local coordinates.
+    /// The DMP in local coordinates (its `y0`/`goal` are the learned world start and goal).
     pub fn local(&self) -> &DiscreteDmp {
         &self.dmp
+    }
+
+    /// Start-to-goal distance `L` of the learned movement.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Reassembles a model (from a model file): `dmp` must use amplitude scaling and have
+    /// 2 or 3 DOFs; `length` > 0.
+    pub fn from_parts(dmp: DiscreteDmp, length: f64) -> Result<Self> {
+        crate::error::positive("frame_length", length)?;
+        if dmp.scale != ForcingScale::Amplitude || !matches!(dmp.dims(), 2 | 3) {
+            return Err(Error::Model(
+                "a local-frame model has 2 or 3 DOFs with amplitude scaling".into(),
+            ));
+        }
+        Ok(LocalFrameDmp { dmp, length })
     }
 
     /// Replays from `start` to `goal` (world coordinates; `None` = the learned ones): the
@@ -180,7 +197,11 @@ impl LocalFrameDmp {
         let k = len / self.length;
         let mut lg = vec![0.0; d];
         lg[0] = len;
-        let amp: Vec<f64> = self.dmp.amplitude.iter().map(|a| a * k).collect();
+        let base = o.amplitude.as_deref().unwrap_or(&self.dmp.amplitude);
+        if base.len() != d {
+            return Err(Error::dim("amplitude (one value per DOF)", d, base.len()));
+        }
+        let amp: Vec<f64> = base.iter().map(|a| a * k).collect();
         let local = self.dmp.rollout(&RolloutOptions {
             start: Some(vec![0.0; d]),
             goal: Some(lg),

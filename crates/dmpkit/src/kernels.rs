@@ -349,6 +349,36 @@ pub(crate) fn check_count(n: usize) -> Result<()> {
     Ok(())
 }
 
+impl GaussianBasis {
+    /// `n` kernels equally spaced in normalized time `s ∈ [0, 1]` along a monotone phase
+    /// curve `x(s)`, widths from the spacing as in [`GaussianBasis::equally_spaced_in_time`].
+    pub fn equally_spaced_along(n: usize, x: impl Fn(f64) -> f64) -> Result<Self> {
+        check_count(n)?;
+        let centers: Vec<f64> = (0..n)
+            .map(|i| {
+                x(if n == 1 {
+                    0.5
+                } else {
+                    i as f64 / (n - 1) as f64
+                })
+            })
+            .collect();
+        let widths = (0..n)
+            .map(|i| {
+                let d = if n == 1 {
+                    1.0
+                } else if i + 1 < n {
+                    centers[i + 1] - centers[i]
+                } else {
+                    centers[i] - centers[i - 1]
+                };
+                1.0 / (WIDTH_FACTOR * d) / (WIDTH_FACTOR * d)
+            })
+            .collect();
+        Self::new(centers, widths)
+    }
+}
+
 impl TryFrom<KernelSpec> for GaussianBasis {
     type Error = Error;
     fn try_from(s: KernelSpec) -> Result<Self> {

@@ -6,8 +6,10 @@ use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::TAU as TWO_PI;
 
-use crate::canonical::{CanonicalSystem, ExponentialDecay, PhaseOscillator};
-use crate::dmp::{DiscreteDmp, Dmp, ForcingScale, RhythmicDmp};
+use crate::canonical::{
+    CanonicalSystem, ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay,
+};
+use crate::dmp::{DiscreteDmp, Dmp, ForcingScale, HopfDmp, RhythmicDmp, SecondOrderDmp};
 use crate::error::{positive, Error, Result};
 use crate::integrate::Integrator;
 use crate::kernels::{Basis, GaussianBasis, VonMisesBasis};
@@ -184,7 +186,7 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     let mut psi = vec![0.0; n];
     let mut ft = vec![0.0; d];
     for demo in demos {
-        let mut s = canonical.initial_state();
+        let mut s = canonical.learning_state();
         let p = demo.y.len() / d;
         for k in 0..p {
             let win = basis.activations(canonical.phase(s), &mut psi);
@@ -279,7 +281,7 @@ pub(crate) fn least_squares<C: CanonicalSystem, B: Basis>(
     let mut b = vec![0.0; d * n];
     let mut psi = vec![0.0; n];
     for demo in demos {
-        let mut s = canonical.initial_state();
+        let mut s = canonical.learning_state();
         let p = demo.y.len() / d;
         for k in 0..p {
             let (win, sum) = basis.normalized(canonical.phase(s), &mut psi);
@@ -459,12 +461,42 @@ impl DiscreteDmp {
     /// # Ok::<(), dmpkit::Error>(())
     /// ```
     pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
-        let d = check_dims(demos)?;
         let tr = o.transformation()?;
-        let dt = positive("dt", o.dt)?;
         let alpha_x = positive("alpha_x", o.alpha_x.unwrap_or(tr.alpha_z / 3.0))?;
         let canonical = ExponentialDecay { alpha_x };
         let basis = GaussianBasis::equally_spaced_in_time(o.n_basis, alpha_x)?;
+        learn_point_attractor(canonical, basis, demos, o)
+    }
+}
+
+impl SecondOrderDmp {
+    /// Learns a discrete DMP with the second-order canonical system of eqs. 2.16–2.17
+    /// (`α_v = α_z`, `β_v = α_v/4` unless `alpha_x` gives `α_v`): the forcing term is
+    /// gated by `v`, so it is 0 at the start and at the end of the movement. Kernel centres
+    /// are equally spaced in time along `x(t)`.
+    pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
+        let tr = o.transformation()?;
+        let alpha_v = positive("alpha_v", o.alpha_x.unwrap_or(tr.alpha_z))?;
+        let canonical = SecondOrderDecay {
+            alpha_v,
+            beta_v: alpha_v / 4.0,
+        };
+        let basis = GaussianBasis::equally_spaced_along(o.n_basis, |s| canonical.phase_at(s))?;
+        learn_point_attractor(canonical, basis, demos, o)
+    }
+}
+
+/// Discrete learning for any point-attractive canonical system (SPEC §4).
+fn learn_point_attractor<C: CanonicalSystem>(
+    canonical: C,
+    basis: GaussianBasis,
+    demos: &[Trajectory],
+    o: &LearnOptions,
+) -> Result<Dmp<C, GaussianBasis>> {
+    {
+        let d = check_dims(demos)?;
+        let tr = o.transformation()?;
+        let dt = positive("dt", o.dt)?;
         let mut prepared = Vec::with_capacity(demos.len());
         for (i, demo) in demos.iter().enumerate() {
             let mut u = tagged(i, uniform(demo, dt))?;
@@ -558,6 +590,39 @@ impl RhythmicDmp {
     /// with the period found by Fourier analysis, `r = 1`, phase 0 at the first sample.
     /// Several demonstrations are pooled, each with its own `g` and `τ`.
     pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
+        let basis = VonMisesBasis::equally_spaced(o.n_basis)?;
+        learn_limit_cycle(PhaseOscillator, basis, demos, o)
+    }
+
+    /// Period of the learned limit cycle, s (`2πτ`).
+    pub fn period(&self) -> f64 {
+        TWO_PI * self.tau
+    }
+}
+
+impl HopfDmp {
+    /// Learns a rhythmic DMP driven by a Hopf oscillator (same weights as
+    /// [`RhythmicDmp::learn`], learned on the limit cycle); when started from near rest
+    /// the oscillation and the forcing term grow smoothly.
+    pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
+        let basis = VonMisesBasis::equally_spaced(o.n_basis)?;
+        learn_limit_cycle(HopfOscillator::default(), basis, demos, o)
+    }
+
+    /// Period of the learned limit cycle, s (`2πτ`).
+    pub fn period(&self) -> f64 {
+        TWO_PI * self.tau
+    }
+}
+
+/// Rhythmic learning for any periodic canonical system (SPEC §4).
+fn learn_limit_cycle<C: CanonicalSystem>(
+    canonical: C,
+    basis: VonMisesBasis,
+    demos: &[Trajectory],
+    o: &LearnOptions,
+) -> Result<Dmp<C, VonMisesBasis>> {
+    {
         let d = check_dims(demos)?;
         if !matches!(o.scaling, None | Some(ForcingScale::Amplitude)) {
             return Err(Error::Model(
@@ -566,8 +631,6 @@ impl RhythmicDmp {
         }
         let tr = o.transformation()?;
         let dt = positive("dt", o.dt)?;
-        let canonical = PhaseOscillator;
-        let basis = VonMisesBasis::equally_spaced(o.n_basis)?;
         let mut prepared = Vec::with_capacity(demos.len());
         for (i, demo) in demos.iter().enumerate() {
             let mut u = tagged(i, uniform(demo, dt))?;
@@ -610,11 +673,6 @@ impl RhythmicDmp {
         dmp.dt = dt;
         dmp.stats = stats;
         Ok(dmp)
-    }
-
-    /// Period of the learned limit cycle, s (`2πτ`).
-    pub fn period(&self) -> f64 {
-        TWO_PI * self.tau
     }
 }
 
@@ -738,7 +796,7 @@ impl Rls {
             u.yd.as_deref().unwrap_or(&[]),
             u.ydd.as_deref().unwrap_or(&[]),
         );
-        let mut s = dmp.canonical.initial_state();
+        let mut s = dmp.canonical.learning_state();
         for k in 0..p {
             let r = k * d..(k + 1) * d;
             self.observe(

@@ -62,8 +62,13 @@ pub mod transformation;
 #[doc = include_str!("../../../README.md")]
 pub struct ReadmeDoctest;
 
-pub use canonical::{CanonicalSystem, ExponentialDecay, PhaseOscillator};
-pub use dmp::{Coupling, DiscreteDmp, Dmp, ForcingScale, RhythmicDmp, RolloutOptions, State};
+pub use canonical::{
+    CanonicalSystem, ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay,
+};
+pub use dmp::{
+    Coupling, DiscreteDmp, Dmp, ForcingScale, HopfDmp, RhythmicDmp, RolloutOptions, SecondOrderDmp,
+    State,
+};
 pub use error::{Error, Result};
 pub use integrate::Integrator;
 pub use kernels::{Basis, GaussianBasis, VonMisesBasis};

@@ -6,9 +6,10 @@ use alloc::string::String;
 use alloc::vec::Vec;
 use serde::{Deserialize, Serialize};
 
-use crate::canonical::{ExponentialDecay, PhaseOscillator};
-use crate::dmp::{DiscreteDmp, Dmp, ForcingScale, RhythmicDmp};
+use crate::canonical::{ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay};
+use crate::dmp::{DiscreteDmp, Dmp, ForcingScale, HopfDmp, RhythmicDmp, SecondOrderDmp};
 use crate::error::{positive, Error, Result};
+use crate::frame::LocalFrameDmp;
 use crate::integrate::Integrator;
 use crate::kernels::{Basis, GaussianBasis, KernelSpec, VonMisesBasis};
 use crate::transformation::Transformation;
@@ -20,12 +21,18 @@ pub const VERSION: u32 = 1;
 
 /// Which system a model file holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum Kind {
     /// Point attractor, eqs. 2.1–2.4.
     Discrete,
     /// Limit cycle, eqs. 2.1, 2.5–2.7.
     Rhythmic,
+    /// Point attractor with the second-order canonical system, eqs. 2.16–2.17.
+    DiscreteSecondOrder,
+    /// Limit cycle driven by a Hopf oscillator.
+    RhythmicHopf,
+    /// Point attractor learned in a start-to-goal frame (section 3.4).
+    DiscreteLocalFrame,
 }
 
 /// Constants of the differential equations.
@@ -39,6 +46,18 @@ pub struct Constants {
     /// `α_x` (discrete only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub alpha_x: Option<f64>,
+    /// `α_v`, `β_v` (second-order canonical system only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_v: Option<f64>,
+    /// See `alpha_v`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta_v: Option<f64>,
+    /// Hopf amplitude rate `γ` and initial amplitude (Hopf only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
+    /// See `gamma`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rho0: Option<f64>,
 }
 
 /// The on-disk form of a model (version 1).
@@ -78,6 +97,9 @@ pub struct ModelFile {
     /// `|g_fit − y0_fit| + ε` per DOF (`NormalizedGoalOffset` scaling).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offset_norm: Option<Vec<f64>>,
+    /// Start-to-goal distance `L` of the learned movement (local-frame models).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_length: Option<f64>,
 }
 
 /// A learned model of either kind.
@@ -87,19 +109,21 @@ pub enum Model {
     Discrete(DiscreteDmp),
     /// Rhythmic DMP.
     Rhythmic(RhythmicDmp),
+    /// Discrete DMP with the second-order canonical system.
+    SecondOrder(SecondOrderDmp),
+    /// Rhythmic DMP driven by a Hopf oscillator.
+    Hopf(HopfDmp),
+    /// Discrete DMP in a start-to-goal frame.
+    LocalFrame(LocalFrameDmp),
 }
 
-fn to_file<C, B: Basis>(dmp: &Dmp<C, B>, kind: Kind, alpha_x: Option<f64>) -> ModelFile {
+fn to_file<C, B: Basis>(dmp: &Dmp<C, B>, kind: Kind, constants: Constants) -> ModelFile {
     ModelFile {
         format: FORMAT.into(),
         version: VERSION,
         kind,
         dofs: dmp.names.clone(),
-        constants: Constants {
-            alpha_z: dmp.transformation.alpha_z,
-            beta_z: dmp.transformation.beta_z,
-            alpha_x,
-        },
+        constants,
         integrator: dmp.integrator,
         dt: dmp.dt,
         tau: dmp.tau,
@@ -118,17 +142,62 @@ fn to_file<C, B: Basis>(dmp: &Dmp<C, B>, kind: Kind, alpha_x: Option<f64>) -> Mo
         amplitude: (dmp.scale == ForcingScale::Amplitude).then(|| dmp.amplitude.clone()),
         offset_norm: (dmp.scale == ForcingScale::NormalizedGoalOffset)
             .then(|| dmp.offset_norm.clone()),
+        frame_length: None,
+    }
+}
+
+fn constants<C, B>(dmp: &Dmp<C, B>) -> Constants {
+    Constants {
+        alpha_z: dmp.transformation.alpha_z,
+        beta_z: dmp.transformation.beta_z,
+        alpha_x: None,
+        alpha_v: None,
+        beta_v: None,
+        gamma: None,
+        rho0: None,
     }
 }
 
 impl From<&DiscreteDmp> for ModelFile {
     fn from(d: &DiscreteDmp) -> Self {
-        to_file(d, Kind::Discrete, Some(d.canonical.alpha_x))
+        let c = Constants {
+            alpha_x: Some(d.canonical.alpha_x),
+            ..constants(d)
+        };
+        to_file(d, Kind::Discrete, c)
     }
 }
 impl From<&RhythmicDmp> for ModelFile {
     fn from(d: &RhythmicDmp) -> Self {
-        to_file(d, Kind::Rhythmic, None)
+        to_file(d, Kind::Rhythmic, constants(d))
+    }
+}
+impl From<&SecondOrderDmp> for ModelFile {
+    fn from(d: &SecondOrderDmp) -> Self {
+        let c = Constants {
+            alpha_v: Some(d.canonical.alpha_v),
+            beta_v: Some(d.canonical.beta_v),
+            ..constants(d)
+        };
+        to_file(d, Kind::DiscreteSecondOrder, c)
+    }
+}
+impl From<&LocalFrameDmp> for ModelFile {
+    fn from(d: &LocalFrameDmp) -> Self {
+        let mut f = ModelFile::from(d.local());
+        f.kind = Kind::DiscreteLocalFrame;
+        f.frame_length = Some(d.length());
+        f
+    }
+}
+impl From<&HopfDmp> for ModelFile {
+    fn from(d: &HopfDmp) -> Self {
+        let c = Constants {
+            gamma: Some(d.canonical.gamma),
+            rho0: Some(d.canonical.rho0),
+            ..constants(d)
+        };
+        to_file(d, Kind::RhythmicHopf, c)
     }
 }
 
@@ -189,64 +258,196 @@ impl ModelFile {
                 m
             }};
         }
+        let c = self.constants;
+        let need = |name: &'static str, v: Option<f64>| -> Result<f64> {
+            let v = v.ok_or_else(|| Error::Model(alloc::format!("missing constants.{name}")))?;
+            positive(name, v)
+        };
+        let forbid = |name: &'static str, v: Option<f64>| -> Result<()> {
+            match v {
+                Some(_) => Err(Error::Model(alloc::format!(
+                    "constants.{name} does not belong to a {:?} model",
+                    self.kind
+                ))),
+                None => Ok(()),
+            }
+        };
+        let discrete = matches!(
+            self.kind,
+            Kind::Discrete | Kind::DiscreteSecondOrder | Kind::DiscreteLocalFrame
+        );
+        if self.kind != Kind::DiscreteLocalFrame && self.frame_length.is_some() {
+            return Err(Error::Model(
+                "frame_length belongs to local-frame models only".into(),
+            ));
+        }
+        let scale = if discrete {
+            if scaling == Some(ForcingScale::NormalizedGoalOffset) && offset_norm.is_none() {
+                return Err(Error::Model(
+                    "normalized_goal_offset scaling needs offset_norm".into(),
+                ));
+            }
+            scaling.unwrap_or(ForcingScale::GoalOffset)
+        } else {
+            if !matches!(scaling, None | Some(ForcingScale::Amplitude)) {
+                return Err(Error::Model(
+                    "a rhythmic model must use amplitude scaling".into(),
+                ));
+            }
+            ForcingScale::Amplitude
+        };
+        macro_rules! build {
+            ($canonical:expr, $basis:ty) => {{
+                let basis = <$basis>::try_from(self.kernels)?;
+                finish!(Dmp::from_parts(
+                    $canonical,
+                    basis,
+                    tr,
+                    scale,
+                    self.weights,
+                    self.y0,
+                    self.goal,
+                    self.tau,
+                )?)
+            }};
+        }
         match self.kind {
             Kind::Discrete => {
-                let ax = self.constants.alpha_x.ok_or_else(|| {
-                    Error::Model("discrete model without constants.alpha_x".into())
-                })?;
+                forbid("alpha_v", c.alpha_v)?;
+                forbid("gamma", c.gamma)?;
                 let canonical = ExponentialDecay {
-                    alpha_x: positive("alpha_x", ax)?,
+                    alpha_x: need("alpha_x", c.alpha_x)?,
                 };
-                let basis = GaussianBasis::try_from(self.kernels)?;
-                if scaling == Some(ForcingScale::NormalizedGoalOffset) && offset_norm.is_none() {
+                Ok(Model::Discrete(build!(canonical, GaussianBasis)))
+            }
+            Kind::DiscreteLocalFrame => {
+                forbid("alpha_v", c.alpha_v)?;
+                forbid("gamma", c.gamma)?;
+                let length = need("frame_length", self.frame_length)?;
+                if !matches!(self.goal.len(), 2 | 3) {
+                    return Err(Error::dim("local-frame DOFs (2 or 3)", 3, self.goal.len()));
+                }
+                if scale != ForcingScale::Amplitude {
                     return Err(Error::Model(
-                        "normalized_goal_offset scaling needs offset_norm".into(),
+                        "a local-frame model uses amplitude scaling".into(),
                     ));
                 }
-                let dmp = Dmp::from_parts(
-                    canonical,
-                    basis,
-                    tr,
-                    scaling.unwrap_or(ForcingScale::GoalOffset),
-                    self.weights,
-                    self.y0,
-                    self.goal,
-                    self.tau,
-                )?;
-                Ok(Model::Discrete(finish!(dmp)))
+                let canonical = ExponentialDecay {
+                    alpha_x: need("alpha_x", c.alpha_x)?,
+                };
+                let dmp = build!(canonical, GaussianBasis);
+                Ok(Model::LocalFrame(LocalFrameDmp::from_parts(dmp, length)?))
+            }
+            Kind::DiscreteSecondOrder => {
+                forbid("alpha_x", c.alpha_x)?;
+                forbid("gamma", c.gamma)?;
+                let canonical = SecondOrderDecay {
+                    alpha_v: need("alpha_v", c.alpha_v)?,
+                    beta_v: need("beta_v", c.beta_v)?,
+                };
+                Ok(Model::SecondOrder(build!(canonical, GaussianBasis)))
             }
             Kind::Rhythmic => {
-                if self.constants.alpha_x.is_some() {
-                    return Err(Error::Model("rhythmic model with constants.alpha_x".into()));
+                forbid("alpha_x", c.alpha_x)?;
+                forbid("alpha_v", c.alpha_v)?;
+                forbid("gamma", c.gamma)?;
+                Ok(Model::Rhythmic(build!(PhaseOscillator, VonMisesBasis)))
+            }
+            Kind::RhythmicHopf => {
+                forbid("alpha_x", c.alpha_x)?;
+                forbid("alpha_v", c.alpha_v)?;
+                let rho0 = need("rho0", c.rho0)?;
+                if rho0 > 1.0 {
+                    return Err(Error::param("rho0", rho0, "must be in (0, 1]"));
                 }
-                if !matches!(scaling, None | Some(ForcingScale::Amplitude)) {
-                    return Err(Error::Model(
-                        "a rhythmic model must use amplitude scaling".into(),
-                    ));
-                }
-                let basis = VonMisesBasis::try_from(self.kernels)?;
-                let dmp = Dmp::from_parts(
-                    PhaseOscillator,
-                    basis,
-                    tr,
-                    ForcingScale::Amplitude,
-                    self.weights,
-                    self.y0,
-                    self.goal,
-                    self.tau,
-                )?;
-                Ok(Model::Rhythmic(finish!(dmp)))
+                let canonical = HopfOscillator {
+                    gamma: need("gamma", c.gamma)?,
+                    rho0,
+                };
+                Ok(Model::Hopf(build!(canonical, VonMisesBasis)))
             }
         }
     }
 }
 
+macro_rules! each {
+    ($m:expr, $d:ident => $e:expr) => {
+        match $m {
+            Model::Discrete($d) => $e,
+            Model::Rhythmic($d) => $e,
+            Model::SecondOrder($d) => $e,
+            Model::Hopf($d) => $e,
+            Model::LocalFrame(l) => {
+                let $d = l.local();
+                $e
+            }
+        }
+    };
+}
+
 impl Model {
+    /// Number of kernels per DOF.
+    pub fn n_basis(&self) -> usize {
+        each!(self, d => d.n_basis())
+    }
+    /// Learned τ, s.
+    pub fn tau(&self) -> f64 {
+        each!(self, d => d.tau())
+    }
+    /// Period `2πτ` of rhythmic models.
+    pub fn period(&self) -> Option<f64> {
+        (!self.is_discrete()).then(|| core::f64::consts::TAU * self.tau())
+    }
+    /// Whether the model is a point attractor.
+    pub fn is_discrete(&self) -> bool {
+        matches!(
+            self,
+            Model::Discrete(_) | Model::SecondOrder(_) | Model::LocalFrame(_)
+        )
+    }
+    /// Short human-readable kind.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Model::Discrete(_) => "discrete",
+            Model::Rhythmic(_) => "rhythmic",
+            Model::SecondOrder(_) => "discrete (second-order canonical system)",
+            Model::Hopf(_) => "rhythmic (Hopf oscillator)",
+            Model::LocalFrame(_) => "discrete (local frame)",
+        }
+    }
+    /// Rollout with coupling terms (see [`Dmp::rollout_with`]); local-frame models take no
+    /// coupling terms.
+    pub fn rollout_with(
+        &self,
+        o: &crate::RolloutOptions,
+        terms: &mut [&mut dyn crate::coupling::CouplingTerm],
+        before_step: impl FnMut(usize, &mut crate::State),
+    ) -> Result<crate::Trajectory> {
+        match self {
+            Model::Discrete(d) => d.rollout_with(o, terms, before_step),
+            Model::Rhythmic(d) => d.rollout_with(o, terms, before_step),
+            Model::SecondOrder(d) => d.rollout_with(o, terms, before_step),
+            Model::Hopf(d) => d.rollout_with(o, terms, before_step),
+            Model::LocalFrame(l) => {
+                if !terms.is_empty() {
+                    return Err(Error::Model(
+                        "coupling terms need a model in world coordinates, not a local frame"
+                            .into(),
+                    ));
+                }
+                l.rollout(o.start.as_deref(), o.goal.as_deref(), o)
+            }
+        }
+    }
+
     /// The on-disk form.
     pub fn to_file(&self) -> ModelFile {
         match self {
             Model::Discrete(d) => d.into(),
             Model::Rhythmic(r) => r.into(),
+            Model::SecondOrder(d) => d.into(),
+            Model::Hopf(r) => r.into(),
+            Model::LocalFrame(l) => l.into(),
         }
     }
     /// Kind of the model.
@@ -254,21 +455,18 @@ impl Model {
         match self {
             Model::Discrete(_) => Kind::Discrete,
             Model::Rhythmic(_) => Kind::Rhythmic,
+            Model::SecondOrder(_) => Kind::DiscreteSecondOrder,
+            Model::Hopf(_) => Kind::RhythmicHopf,
+            Model::LocalFrame(_) => Kind::DiscreteLocalFrame,
         }
     }
     /// DOF names.
     pub fn names(&self) -> &[String] {
-        match self {
-            Model::Discrete(d) => d.names(),
-            Model::Rhythmic(r) => r.names(),
-        }
+        each!(self, d => d.names())
     }
     /// Rollout of either kind.
     pub fn rollout(&self, o: &crate::RolloutOptions) -> Result<crate::Trajectory> {
-        match self {
-            Model::Discrete(d) => d.rollout(o),
-            Model::Rhythmic(r) => r.rollout(o),
-        }
+        self.rollout_with(o, &mut [], |_, _| {})
     }
 }
 

@@ -83,3 +83,89 @@ fn rhythmic_scaling_is_amplitude() {
     };
     assert!(RhythmicDmp::learn(&[fig3_demo(0.001, 2.0)], &o).is_err());
 }
+
+/// Second-order canonical system (eqs. 2.16–2.17): the forcing term is gated by v, so it
+/// is 0 at the start (the initial acceleration is the spring's alone) and vanishes at
+/// the end; the movement is still learned.
+#[test]
+fn second_order_canonical_system() {
+    let demo = fig1_demo(0.001);
+    let dmp =
+        SecondOrderDmp::learn(std::slice::from_ref(&demo), &LearnOptions::with_basis(30)).unwrap();
+    let r = dmp.rollout(&RolloutOptions::default()).unwrap();
+    let (g, y0, tau) = (dmp.goal()[0], dmp.y0()[0], dmp.tau());
+    let tr = dmp.transformation();
+    let spring = tr.alpha_z * tr.beta_z * (g - y0) / (tau * tau);
+    let a0 = r.ydd.as_ref().unwrap()[0];
+    println!(
+        "2nd-order: ÿ(0) = {a0:.6} (spring alone {spring:.6}); reproduction RMSE {:.3e}",
+        rmse(&demo.y, &r.y)
+    );
+    assert!((a0 - spring).abs() < 1e-9 * spring.abs());
+    let st = dmp.start();
+    let mut psi = vec![0.0; dmp.n_basis()];
+    let mut f = [1.0];
+    dmp.forcing(st.phase, &st, &mut psi, &mut f);
+    assert_eq!(f[0], 0.0);
+    assert!(rmse(&demo.y, &r.y) < 0.05);
+    let long = dmp
+        .rollout(&RolloutOptions {
+            duration: Some(3.0),
+            ..Default::default()
+        })
+        .unwrap();
+    assert!((long.y.last().unwrap() - g).abs() < 1e-4);
+    let m = Model::SecondOrder(dmp.clone());
+    assert_eq!(
+        Model::from_json(&m.to_json()).unwrap().to_json(),
+        m.to_json()
+    );
+}
+
+/// Hopf canonical system: started near rest the rhythm grows smoothly (no initial
+/// acceleration burst) and settles on the same limit cycle as the phase oscillator.
+#[test]
+fn hopf_oscillator_grows_from_rest() {
+    let demo = fig3_demo(0.001, 3.0);
+    let hopf = HopfDmp::learn(std::slice::from_ref(&demo), &LearnOptions::default()).unwrap();
+    let plain = RhythmicDmp::learn(std::slice::from_ref(&demo), &LearnOptions::default()).unwrap();
+    // learned on the limit cycle: the same weights up to the Euler phase of the oscillator
+    let wmax = plain
+        .weights_flat()
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let dw = hopf
+        .weights_flat()
+        .iter()
+        .zip(plain.weights_flat())
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(dw < 1e-2 * wmax, "{dw}");
+    let g = hopf.goal()[0];
+    let o = RolloutOptions {
+        start: Some(vec![g]),
+        duration: Some(8.0),
+        ..Default::default()
+    };
+    let (h, p) = (hopf.rollout(&o).unwrap(), plain.rollout(&o).unwrap());
+    let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (ah, ap) = (
+        peak(&h.ydd.as_ref().unwrap()[..200]),
+        peak(&p.ydd.as_ref().unwrap()[..200]),
+    );
+    // Euler slows the Hopf phase slightly while the amplitude grows (by γ·dt/τ), so compare
+    // the settled cycle by its extent rather than sample by sample
+    let (rh, rp) = (range(&h.y[7000..]), range(&p.y[7000..]));
+    println!("Hopf: peak |ÿ| in the first 0.2 s {ah:.2} vs phase oscillator {ap:.2}; last-second range {rh:.4} vs {rp:.4}");
+    assert!(ah < 0.2 * ap);
+    assert!((rh - rp).abs() < 0.01 * rp);
+    // amplitude grows monotonically over the first period
+    let env: Vec<f64> = (0..5)
+        .map(|k| range(&h.y[k * 200..(k + 1) * 200 + 800]))
+        .collect();
+    assert!(env.windows(2).all(|w| w[1] >= w[0] - 1e-9), "{env:?}");
+    let m = Model::Hopf(hopf);
+    assert_eq!(
+        Model::from_json(&m.to_json()).unwrap().to_json(),
+        m.to_json()
+    );
+}
