@@ -1,0 +1,263 @@
+"""Dynamical Movement Primitives (Ijspeert, Nakanishi, Hoffmann, Pastor & Schaal 2013)
+on the Rust core of dmpkit: DiscreteDMP (point attractor) and RhythmicDMP (limit cycle).
+
+Arrays are float64 numpy arrays; inputs may be numpy arrays of any real dtype, lists or
+tuples. Wrong shapes, NaN/inf and bad values raise ValueError; wrong types raise
+TypeError. Library errors (e.g. an unstable dt) are ValueError.
+"""
+
+from typing import Any, Literal, Optional, Sequence, Tuple, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_ArrayLike = npt.ArrayLike
+_FloatArray = npt.NDArray[np.float64]
+_Demo = Tuple[_ArrayLike, _ArrayLike]
+
+class DiscreteDMP:
+    """Discrete (point-attractor) DMP, eqs. 2.1-2.4.
+
+    n_dims: degrees of freedom D; n_basis: Gaussian kernels per DOF N; dt: integration
+    step (s), demonstrations are resampled to it; alpha_z: spring gain (beta_z defaults
+    to alpha_z / 4, alpha_x to alpha_z / 3); integrator: "euler" or "rk4"; regression:
+    "lwr" (locally weighted regression, eq. 2.14) or "least_squares" (relative ridge
+    `ridge`).
+    """
+
+    def __init__(
+        self,
+        n_dims: int,
+        n_basis: int = 20,
+        dt: float = 0.001,
+        alpha_z: float = 25.0,
+        integrator: Literal["euler", "rk4"] = "euler",
+        regression: Literal["lwr", "least_squares"] = "lwr",
+        *,
+        beta_z: Optional[float] = None,
+        alpha_x: Optional[float] = None,
+        ridge: float = 1e-9,
+    ) -> None: ...
+    @overload
+    def imitate(self, T: _ArrayLike, Y: _ArrayLike, trim: bool = False) -> None: ...
+    @overload
+    def imitate(self, T: Sequence[_Demo], Y: None = None, trim: bool = False) -> None: ...
+    def imitate(self, T: Any, Y: Optional[_ArrayLike] = None, trim: bool = False) -> None:
+        """Learn from T (P,) and Y (P, n_dims), or from a list of (T, Y) demonstrations.
+
+        trim=True detects onset and end at 2 % of peak speed (tau = 1.05 x the trimmed
+        duration). Resets the configuration and the running state.
+        """
+    def configure(
+        self,
+        *,
+        start_y: Optional[_ArrayLike] = None,
+        goal_y: Optional[_ArrayLike] = None,
+        tau: Optional[float] = None,
+    ) -> None:
+        """Set start y0, goal g (one value per DOF) and tau (duration, s).
+
+        Goal and tau act on the running movement from the next step on; a new start also
+        moves the position while t == 0 (otherwise call reset()).
+        """
+    def reset(self) -> None:
+        """Back to rest at start_y, phase x = 1, t = 0."""
+    def step(
+        self,
+        coupling_t: Optional[_ArrayLike] = None,
+        coupling_c: float = 0.0,
+        dt: Optional[float] = None,
+    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """One integration step; returns (y, yd) after the step and the ydd it applied."""
+    @overload
+    def open_loop(
+        self,
+        dt: Optional[float] = None,
+        duration: Optional[float] = None,
+        derivatives: Literal[False] = False,
+    ) -> Tuple[_FloatArray, _FloatArray]: ...
+    @overload
+    def open_loop(
+        self,
+        dt: Optional[float] = None,
+        duration: Optional[float] = None,
+        *,
+        derivatives: Literal[True],
+    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]: ...
+    def open_loop(
+        self,
+        dt: Optional[float] = None,
+        duration: Optional[float] = None,
+        derivatives: bool = False,
+    ) -> Union[
+        Tuple[_FloatArray, _FloatArray],
+        Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray],
+    ]:
+        """The whole movement: T (P,), Y (P, n_dims) [, YD, YDD]; duration defaults to tau."""
+    @property
+    def weights(self) -> _FloatArray:
+        """(n_dims, n_basis) copy of the weights; assign an array of that shape to change."""
+    @weights.setter
+    def weights(self, value: _ArrayLike) -> None: ...
+    @property
+    def tau(self) -> float: ...
+    @tau.setter
+    def tau(self, value: float) -> None: ...
+    @property
+    def goal_y(self) -> _FloatArray: ...
+    @goal_y.setter
+    def goal_y(self, value: _ArrayLike) -> None: ...
+    @property
+    def start_y(self) -> _FloatArray: ...
+    @start_y.setter
+    def start_y(self, value: _ArrayLike) -> None: ...
+    @property
+    def current_y(self) -> _FloatArray: ...
+    @property
+    def current_yd(self) -> _FloatArray: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def phase(self) -> float: ...
+    @property
+    def n_dims(self) -> int: ...
+    @property
+    def n_basis(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def integrator(self) -> str: ...
+    @integrator.setter
+    def integrator(self, value: Literal["euler", "rk4"]) -> None: ...
+    @property
+    def imitated(self) -> bool: ...
+    def to_json(self) -> str:
+        """The learned model as a dmpkit model file (JSON)."""
+    @staticmethod
+    def from_json(s: str) -> "DiscreteDMP":
+        """Load a model file written by to_json() or the `dmp` tool."""
+    def __reduce__(self) -> Tuple[Any, ...]: ...
+    def __setstate__(self, state: dict) -> None: ...
+
+class RhythmicDMP:
+    """Rhythmic (limit-cycle) DMP, eqs. 2.1, 2.5-2.7; tau = period / 2 pi.
+
+    imitate() finds the period by Fourier analysis and sets the anchor goal_y =
+    (min + max) / 2 per DOF and amplitude 1.
+    """
+
+    def __init__(
+        self,
+        n_dims: int,
+        n_basis: int = 20,
+        dt: float = 0.001,
+        alpha_z: float = 25.0,
+        integrator: Literal["euler", "rk4"] = "euler",
+        regression: Literal["lwr", "least_squares"] = "lwr",
+        *,
+        beta_z: Optional[float] = None,
+        ridge: float = 1e-9,
+    ) -> None: ...
+    @overload
+    def imitate(self, T: _ArrayLike, Y: _ArrayLike) -> None: ...
+    @overload
+    def imitate(self, T: Sequence[_Demo], Y: None = None) -> None: ...
+    def imitate(self, T: Any, Y: Optional[_ArrayLike] = None) -> None:
+        """Learn from a periodic T (P,), Y (P, n_dims) holding at least one period."""
+    def configure(
+        self,
+        *,
+        start_y: Optional[_ArrayLike] = None,
+        goal_y: Optional[_ArrayLike] = None,
+        tau: Optional[float] = None,
+        amplitude: Optional[_ArrayLike] = None,
+        period: Optional[float] = None,
+    ) -> None:
+        """Set start position, anchor, amplitude r per DOF, and tau or period (2 pi tau)."""
+    def reset(self) -> None: ...
+    def step(
+        self,
+        coupling_t: Optional[_ArrayLike] = None,
+        coupling_c: float = 0.0,
+        dt: Optional[float] = None,
+    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]: ...
+    @overload
+    def open_loop(
+        self,
+        dt: Optional[float] = None,
+        duration: Optional[float] = None,
+        derivatives: Literal[False] = False,
+    ) -> Tuple[_FloatArray, _FloatArray]: ...
+    @overload
+    def open_loop(
+        self,
+        dt: Optional[float] = None,
+        duration: Optional[float] = None,
+        *,
+        derivatives: Literal[True],
+    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]: ...
+    def open_loop(
+        self,
+        dt: Optional[float] = None,
+        duration: Optional[float] = None,
+        derivatives: bool = False,
+    ) -> Union[
+        Tuple[_FloatArray, _FloatArray],
+        Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray],
+    ]:
+        """T, Y [, YD, YDD]; duration defaults to two periods."""
+    @property
+    def weights(self) -> _FloatArray: ...
+    @weights.setter
+    def weights(self, value: _ArrayLike) -> None: ...
+    @property
+    def tau(self) -> float: ...
+    @tau.setter
+    def tau(self, value: float) -> None: ...
+    @property
+    def period(self) -> float: ...
+    @period.setter
+    def period(self, value: float) -> None: ...
+    @property
+    def goal_y(self) -> _FloatArray: ...
+    @goal_y.setter
+    def goal_y(self, value: _ArrayLike) -> None: ...
+    @property
+    def start_y(self) -> _FloatArray: ...
+    @start_y.setter
+    def start_y(self, value: _ArrayLike) -> None: ...
+    @property
+    def amplitude(self) -> _FloatArray: ...
+    @amplitude.setter
+    def amplitude(self, value: _ArrayLike) -> None: ...
+    @property
+    def current_y(self) -> _FloatArray: ...
+    @property
+    def current_yd(self) -> _FloatArray: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def phase(self) -> float: ...
+    @property
+    def n_dims(self) -> int: ...
+    @property
+    def n_basis(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def integrator(self) -> str: ...
+    @integrator.setter
+    def integrator(self, value: Literal["euler", "rk4"]) -> None: ...
+    @property
+    def imitated(self) -> bool: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_json(s: str) -> "RhythmicDMP": ...
+    def __reduce__(self) -> Tuple[Any, ...]: ...
+    def __setstate__(self, state: dict) -> None: ...
+
+def from_json(s: str) -> Union[DiscreteDMP, RhythmicDMP]:
+    """Load a dmpkit model file of either kind."""
+

@@ -1,0 +1,227 @@
+//! Conversions between Python objects and the `f64` buffers of the Rust core.
+//!
+//! Every input goes through [`array`]: float64 arrays are read directly, other numeric
+//! arrays, lists, tuples and scalars go through `numpy.asarray` and are cast to float64.
+//! Strings, booleans, complex numbers and objects are refused with `TypeError`; ragged
+//! nesting, wrong shapes and non-finite values with `ValueError`, naming the argument.
+
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyBool, PyBytes, PyDict, PyString};
+
+/// An input array copied out of Python: its shape and its values in row-major order.
+pub struct Arr {
+    pub shape: Vec<usize>,
+    pub data: Vec<f64>,
+}
+
+/// `(3, 4)`-style text of a shape, as numpy prints it.
+pub fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
+fn asarray<'py>(py: Python<'py>) -> PyResult<&'py Bound<'py, PyAny>> {
+    static ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+    ASARRAY.import(py, "numpy", "asarray")
+}
+
+/// `obj` as a float64 numpy array (a new array unless it already is one).
+pub fn float_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        return Ok(a.clone());
+    }
+    let refuse = || {
+        PyTypeError::new_err(format!(
+            "{name} must be an array (or list) of real numbers, got {}",
+            type_name(obj)
+        ))
+    };
+    if obj.is_none()
+        || obj.is_instance_of::<PyString>()
+        || obj.is_instance_of::<PyBytes>()
+        || obj.is_instance_of::<PyDict>()
+        || obj.is_instance_of::<PyBool>()
+    {
+        return Err(refuse());
+    }
+    let py = obj.py();
+    let arr = asarray(py)?.call1((obj,)).map_err(|e| {
+        if e.is_instance_of::<PyValueError>(py) {
+            PyValueError::new_err(format!("{name}: {}", e.value(py)))
+        } else {
+            PyTypeError::new_err(format!(
+                "{name} must be an array (or list) of real numbers, got {}: {}",
+                type_name(obj),
+                e.value(py)
+            ))
+        }
+    })?;
+    let dtype = arr.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u") {
+        let what = dtype.str().map(|s| s.to_string()).unwrap_or_default();
+        return Err(PyTypeError::new_err(format!(
+            "{name} must hold real numbers, got an array of dtype {what} (from {})",
+            type_name(obj)
+        )));
+    }
+    let arr = asarray(py)?.call1((arr, "float64"))?;
+    arr.cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| PyTypeError::new_err(format!("{name}: could not convert to a float64 array")))
+}
+
+/// Copies `obj` out as float64 values with its shape; refuses NaN and infinities.
+pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Arr> {
+    let a = float_array(obj, name)?;
+    let ro = a
+        .try_readonly()
+        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+    let shape = ro.shape().to_vec();
+    // numpy's as_slice also accepts Fortran order; ndarray's only C order (row-major).
+    let view = ro.as_array();
+    let data: Vec<f64> = match view.as_slice() {
+        Some(s) => s.to_vec(),
+        None => view.iter().copied().collect(),
+    };
+    let out = Arr { shape, data };
+    finite(&out, name)?;
+    Ok(out)
+}
+
+/// `ValueError` naming the first non-finite entry, e.g. `Y[12, 0] is nan`.
+pub fn finite(a: &Arr, name: &str) -> PyResult<()> {
+    if let Some(k) = a.data.iter().position(|v| !v.is_finite()) {
+        let mut idx = vec![0usize; a.shape.len()];
+        let mut rest = k;
+        for (i, &n) in a.shape.iter().enumerate().rev() {
+            if n > 0 {
+                idx[i] = rest % n;
+                rest /= n;
+            }
+        }
+        let at = if idx.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "[{}]",
+                idx.iter()
+                    .map(|v| v.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        return Err(PyValueError::new_err(format!(
+            "{name}{at} is {}: values must be finite",
+            a.data[k]
+        )));
+    }
+    Ok(())
+}
+
+/// One value per DOF: shape `(d,)`, or a scalar when `d == 1`.
+pub fn vector(obj: &Bound<'_, PyAny>, name: &str, d: usize) -> PyResult<Vec<f64>> {
+    let a = array(obj, name)?;
+    let ok = a.shape == [d] || (d == 1 && a.shape.is_empty());
+    if !ok {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape ({d},) (one value per DOF), got shape {}",
+            shape_str(&a.shape)
+        )));
+    }
+    Ok(a.data)
+}
+
+/// Fills `buf` with one value per DOF from `obj` without allocating when `obj` is a
+/// contiguous float64 array (the fast path of `step`).
+pub fn vector_into(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    buf: &mut Vec<f64>,
+    d: usize,
+) -> PyResult<()> {
+    if let Ok(a) = obj.cast::<numpy::PyArray1<f64>>() {
+        if let Ok(ro) = a.try_readonly() {
+            if let Some(s) = ro.as_array().as_slice() {
+                if s.len() != d {
+                    return Err(PyValueError::new_err(format!(
+                        "{name} must have shape ({d},) (one value per DOF), got shape ({},)",
+                        s.len()
+                    )));
+                }
+                if let Some(k) = s.iter().position(|v| !v.is_finite()) {
+                    return Err(PyValueError::new_err(format!(
+                        "{name}[{k}] is {}: values must be finite",
+                        s[k]
+                    )));
+                }
+                buf.clear();
+                buf.extend_from_slice(s);
+                return Ok(());
+            }
+        }
+    }
+    let v = vector(obj, name, d)?;
+    buf.clear();
+    buf.extend_from_slice(&v);
+    Ok(())
+}
+
+/// A strictly positive, finite scalar.
+pub fn positive(name: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} must be finite and > 0, got {v}"
+        )))
+    }
+}
+
+/// A count in `1..=max` from a Python int (`TypeError` for other types; out-of-range and
+/// huge ints give `ValueError`, never `OverflowError`).
+pub fn count(obj: &Bound<'_, PyAny>, name: &str, max: usize) -> PyResult<usize> {
+    let py = obj.py();
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be an int, got bool"
+        )));
+    }
+    let v: i64 = match obj.extract::<i64>() {
+        Ok(v) => v,
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(py) => i64::MAX,
+        Err(_) => {
+            return Err(PyTypeError::new_err(format!(
+                "{name} must be an int, got {}",
+                type_name(obj)
+            )))
+        }
+    };
+    if v < 1 || v as u64 > max as u64 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be between 1 and {max}, got {obj}"
+        )));
+    }
+    Ok(v as usize)
+}

@@ -1,0 +1,1351 @@
+//! Python bindings of dmpkit: `DiscreteDMP` and `RhythmicDMP`, a thin layer over the Rust
+//! core with movement_primitives-style verbs (`imitate`, `configure`, `reset`, `step`,
+//! `open_loop`). Each object keeps a Rust `State`, so `step` runs the core's
+//! allocation-free step and only creates the three numpy arrays it returns.
+
+use std::f64::consts::TAU as TWO_PI;
+
+use dmpkit_core::{
+    Basis, CanonicalSystem, Coupling, DiscreteDmp, Dmp, Integrator, LearnOptions, Model,
+    Regression, RhythmicDmp, RolloutOptions, State, Trajectory,
+};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+
+mod convert;
+use convert::{array, count, positive, shape_str, vector, vector_into};
+
+/// Most DOFs a model may have.
+const MAX_DIMS: usize = 100_000;
+/// Most kernels per DOF (the core's limit).
+const MAX_BASIS: usize = 100_000;
+/// Kernels per DOF when none are asked for (the paper's 20).
+const DEFAULT_BASIS: usize = 20;
+
+fn lib_err(e: dmpkit_core::Error) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+// ---------------------------------------------------------------------------------------
+// Options given to the constructor
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Fit {
+    Lwr,
+    LeastSquares,
+}
+
+#[derive(Debug, Clone)]
+struct Options {
+    n_dims: usize,
+    n_basis: usize,
+    dt: f64,
+    alpha_z: f64,
+    beta_z: Option<f64>,
+    alpha_x: Option<f64>,
+    integrator: Integrator,
+    fit: Fit,
+    ridge: f64,
+}
+
+fn integrator_name(i: Integrator) -> &'static str {
+    match i {
+        Integrator::Euler => "euler",
+        Integrator::Rk4 => "rk4",
+    }
+}
+
+fn parse_integrator(s: &str) -> PyResult<Integrator> {
+    Integrator::parse(&s.to_ascii_lowercase()).ok_or_else(|| {
+        PyValueError::new_err(format!("integrator must be 'euler' or 'rk4', got {s:?}"))
+    })
+}
+
+fn parse_fit(s: &str) -> PyResult<Fit> {
+    match s.to_ascii_lowercase().as_str() {
+        "lwr" => Ok(Fit::Lwr),
+        "least_squares" | "ls" | "lstsq" => Ok(Fit::LeastSquares),
+        _ => Err(PyValueError::new_err(format!(
+            "regression must be 'lwr' or 'least_squares', got {s:?}"
+        ))),
+    }
+}
+
+impl Options {
+    #[allow(clippy::too_many_arguments)]
+    fn parse(
+        n_dims: &Bound<'_, PyAny>,
+        n_basis: Option<&Bound<'_, PyAny>>,
+        dt: f64,
+        alpha_z: f64,
+        beta_z: Option<f64>,
+        alpha_x: Option<f64>,
+        integrator: &str,
+        regression: &str,
+        ridge: f64,
+    ) -> PyResult<Self> {
+        if !(ridge.is_finite() && ridge >= 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "ridge must be finite and >= 0, got {ridge}"
+            )));
+        }
+        Ok(Options {
+            n_dims: count(n_dims, "n_dims", MAX_DIMS)?,
+            n_basis: match n_basis {
+                Some(n) if !n.is_none() => count(n, "n_basis", MAX_BASIS)?,
+                _ => DEFAULT_BASIS,
+            },
+            dt: positive("dt", dt)?,
+            alpha_z: positive("alpha_z", alpha_z)?,
+            beta_z: beta_z.map(|v| positive("beta_z", v)).transpose()?,
+            alpha_x: alpha_x.map(|v| positive("alpha_x", v)).transpose()?,
+            integrator: parse_integrator(integrator)?,
+            fit: parse_fit(regression)?,
+            ridge,
+        })
+    }
+
+    fn learn(&self, trim: bool) -> LearnOptions {
+        // Start from the core's defaults so fields added to LearnOptions keep them.
+        let mut o = LearnOptions::with_basis(self.n_basis);
+        o.alpha_z = self.alpha_z;
+        o.beta_z = self.beta_z;
+        o.alpha_x = self.alpha_x;
+        o.dt = self.dt;
+        o.integrator = self.integrator;
+        o.trim = trim;
+        o.regression = match self.fit {
+            Fit::Lwr => Regression::Lwr,
+            Fit::LeastSquares => Regression::LeastSquares { ridge: self.ridge },
+        };
+        o
+    }
+
+    fn of_model<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>, alpha_x: Option<f64>) -> Self {
+        let tr = dmp.transformation();
+        Options {
+            n_dims: dmp.dims(),
+            n_basis: dmp.n_basis(),
+            dt: dmp.dt(),
+            alpha_z: tr.alpha_z,
+            beta_z: Some(tr.beta_z),
+            alpha_x,
+            integrator: dmp.integrator(),
+            fit: Fit::Lwr,
+            ridge: 1e-9,
+        }
+    }
+
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("n_dims", self.n_dims)?;
+        d.set_item("n_basis", self.n_basis)?;
+        d.set_item("dt", self.dt)?;
+        d.set_item("alpha_z", self.alpha_z)?;
+        d.set_item("beta_z", self.beta_z)?;
+        d.set_item("alpha_x", self.alpha_x)?;
+        d.set_item("integrator", integrator_name(self.integrator))?;
+        d.set_item(
+            "regression",
+            match self.fit {
+                Fit::Lwr => "lwr",
+                Fit::LeastSquares => "least_squares",
+            },
+        )?;
+        d.set_item("ridge", self.ridge)?;
+        Ok(d)
+    }
+
+    fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let py = d.py();
+        let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+            d.get_item(k)?
+                .ok_or_else(|| PyValueError::new_err(format!("pickled state lacks options.{k}")))
+        };
+        let opt = |k: &str| -> PyResult<Option<f64>> {
+            match d.get_item(k)? {
+                Some(v) if !v.is_none() => Ok(Some(v.extract()?)),
+                _ => Ok(None),
+            }
+        };
+        let _ = py;
+        Options::parse(
+            &get("n_dims")?,
+            Some(&get("n_basis")?),
+            get("dt")?.extract()?,
+            get("alpha_z")?.extract()?,
+            opt("beta_z")?,
+            opt("alpha_x")?,
+            &get("integrator")?.extract::<String>()?,
+            &get("regression")?.extract::<String>()?,
+            get("ridge")?.extract()?,
+        )
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// A learned model with its run-time configuration and running state
+
+struct Live<C, B> {
+    dmp: Dmp<C, B>,
+    /// The running state that `step` advances.
+    st: State,
+    /// Configured start, goal, amplitude and τ (what `reset` and `open_loop` use).
+    start: Vec<f64>,
+    goal: Vec<f64>,
+    amplitude: Vec<f64>,
+    tau: f64,
+}
+
+impl<C: CanonicalSystem, B: Basis> Live<C, B> {
+    fn new(dmp: Dmp<C, B>) -> Self {
+        let st = dmp.start();
+        Live {
+            start: dmp.y0().to_vec(),
+            goal: dmp.goal().to_vec(),
+            amplitude: st.amplitude.clone(),
+            tau: dmp.tau(),
+            st,
+            dmp,
+        }
+    }
+
+    fn dims(&self) -> usize {
+        self.dmp.dims()
+    }
+
+    /// Back to rest at the configured start, phase 0, time 0; allocates nothing.
+    fn reset(&mut self) {
+        let st = &mut self.st;
+        st.t = 0.0;
+        st.tau = self.tau;
+        st.phase = self.dmp.canonical().initial_state();
+        st.y.copy_from_slice(&self.start);
+        st.z.fill(0.0);
+        st.yd.fill(0.0);
+        st.ydd.fill(0.0);
+        st.goal.copy_from_slice(&self.goal);
+        st.goal_target.copy_from_slice(&self.goal);
+        st.start.copy_from_slice(&self.start);
+        st.amplitude.copy_from_slice(&self.amplitude);
+    }
+
+    fn configure(
+        &mut self,
+        start: Option<Vec<f64>>,
+        goal: Option<Vec<f64>>,
+        tau: Option<f64>,
+        amplitude: Option<Vec<f64>>,
+    ) {
+        if let Some(v) = start {
+            self.st.start.copy_from_slice(&v);
+            if self.st.t == 0.0 {
+                self.st.y.copy_from_slice(&v);
+            }
+            self.start = v;
+        }
+        if let Some(v) = goal {
+            self.st.goal.copy_from_slice(&v);
+            self.st.goal_target.copy_from_slice(&v);
+            self.goal = v;
+        }
+        if let Some(v) = amplitude {
+            self.st.amplitude.copy_from_slice(&v);
+            self.amplitude = v;
+        }
+        if let Some(v) = tau {
+            self.st.tau = v;
+            self.tau = v;
+        }
+    }
+
+    fn rollout_options(&self, dt: Option<f64>, duration: Option<f64>) -> RolloutOptions {
+        RolloutOptions {
+            dt,
+            duration,
+            start: Some(self.start.clone()),
+            goal: Some(self.goal.clone()),
+            tau: Some(self.tau),
+            amplitude: Some(self.amplitude.clone()),
+            integrator: None,
+        }
+    }
+
+    fn state_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("start_y", self.start.clone())?;
+        d.set_item("goal_y", self.goal.clone())?;
+        d.set_item("amplitude", self.amplitude.clone())?;
+        d.set_item("tau", self.tau)?;
+        d.set_item("t", self.st.t)?;
+        d.set_item("phase", self.st.phase.to_vec())?;
+        d.set_item("y", self.st.y.clone())?;
+        d.set_item("z", self.st.z.clone())?;
+        d.set_item("yd", self.st.yd.clone())?;
+        d.set_item("ydd", self.st.ydd.clone())?;
+        Ok(d)
+    }
+
+    fn restore(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let n = self.dims();
+        let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+            d.get_item(k)?
+                .ok_or_else(|| PyValueError::new_err(format!("pickled state lacks {k}")))
+        };
+        let vec = |k: &str| -> PyResult<Vec<f64>> { vector(&get(k)?, k, n) };
+        let tau = positive("tau", get("tau")?.extract()?)?;
+        self.configure(
+            Some(vec("start_y")?),
+            Some(vec("goal_y")?),
+            Some(tau),
+            Some(vec("amplitude")?),
+        );
+        self.reset();
+        let t: f64 = get("t")?.extract()?;
+        let phase: [f64; 2] = get("phase")?.extract()?;
+        if !(t.is_finite() && phase.iter().all(|v| v.is_finite())) {
+            return Err(PyValueError::new_err(
+                "pickled state: non-finite time or phase",
+            ));
+        }
+        self.st.t = t;
+        self.st.phase = phase;
+        self.st.y = vec("y")?;
+        self.st.z = vec("z")?;
+        self.st.yd = vec("yd")?;
+        self.st.ydd = vec("ydd")?;
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Shared method bodies
+
+fn not_learned(class: &str) -> PyErr {
+    PyValueError::new_err(format!(
+        "this {class} has not learned anything yet: call imitate(T, Y) first \
+         (or load a model with {class}.from_json)"
+    ))
+}
+
+/// The demonstrations of `imitate(T, Y)` or `imitate([(T1, Y1), …])`.
+#[allow(non_snake_case)]
+fn demos(
+    T: &Bound<'_, PyAny>,
+    Y: Option<&Bound<'_, PyAny>>,
+    d: usize,
+) -> PyResult<Vec<Trajectory>> {
+    match Y {
+        Some(Y) => Ok(vec![demo(T, Y, d, None)?]),
+        None => {
+            let items: Vec<Bound<'_, PyAny>> = if let Ok(l) = T.cast::<PyList>() {
+                l.iter().collect()
+            } else if let Ok(t) = T.cast::<PyTuple>() {
+                t.iter().collect()
+            } else {
+                return Err(PyTypeError::new_err(
+                    "imitate() needs Y: call imitate(T, Y) with T of shape (P,) and Y of \
+                     shape (P, n_dims), or imitate([(T1, Y1), (T2, Y2), ...])",
+                ));
+            };
+            if items.is_empty() {
+                return Err(PyValueError::new_err(
+                    "imitate() got an empty list: no demonstration given",
+                ));
+            }
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, item)| {
+                    let pair: Vec<Bound<'_, PyAny>> =
+                        match (item.cast::<PyTuple>(), item.cast::<PyList>()) {
+                            (Ok(t), _) => t.iter().collect(),
+                            (_, Ok(l)) => l.iter().collect(),
+                            _ => Vec::new(),
+                        };
+                    if pair.len() != 2 {
+                        return Err(PyTypeError::new_err(format!(
+                            "demonstration {} must be a (T, Y) pair",
+                            i + 1
+                        )));
+                    }
+                    demo(&pair[0], &pair[1], d, Some(i))
+                })
+                .collect()
+        }
+    }
+}
+
+#[allow(non_snake_case)]
+fn demo(
+    T: &Bound<'_, PyAny>,
+    Y: &Bound<'_, PyAny>,
+    d: usize,
+    index: Option<usize>,
+) -> PyResult<Trajectory> {
+    let tag = |s: &str| match index {
+        Some(i) => format!("demonstration {}: {s}", i + 1),
+        None => s.to_string(),
+    };
+    let t = array(T, &tag("T"))?;
+    let y = array(Y, &tag("Y"))?;
+    if t.shape.len() != 1 {
+        return Err(PyValueError::new_err(tag(&format!(
+            "T must have shape (P,) (one time per sample), got shape {}",
+            shape_str(&t.shape)
+        ))));
+    }
+    let p = t.shape[0];
+    let ok = match y.shape.as_slice() {
+        [rows, cols] => *rows == p && *cols == d,
+        [rows] => d == 1 && *rows == p,
+        _ => false,
+    };
+    if !ok {
+        let cols_hint = match y.shape.as_slice() {
+            [_, c] if *c != d => format!(" (this DMP has n_dims={d})"),
+            _ => String::new(),
+        };
+        return Err(PyValueError::new_err(tag(&format!(
+            "Y must have shape ({p}, {d}) to match T of shape ({p},), got shape {}{cols_hint}",
+            shape_str(&y.shape)
+        ))));
+    }
+    Trajectory::new(t.data, y.data, d).map_err(|e| PyValueError::new_err(tag(&e.to_string())))
+}
+
+fn weights_array<'py, C: CanonicalSystem, B: Basis>(
+    py: Python<'py>,
+    dmp: &Dmp<C, B>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    PyArray1::from_slice(py, dmp.weights_flat()).reshape([dmp.dims(), dmp.n_basis()])
+}
+
+fn set_weights<C: CanonicalSystem, B: Basis>(
+    dmp: &mut Dmp<C, B>,
+    value: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    let (d, n) = (dmp.dims(), dmp.n_basis());
+    let a = array(value, "weights")?;
+    let ok = a.shape == [d, n] || (d == 1 && a.shape == [n]);
+    if !ok {
+        return Err(PyValueError::new_err(format!(
+            "weights must have shape ({d}, {n}) (n_dims × n_basis), got shape {}",
+            shape_str(&a.shape)
+        )));
+    }
+    dmp.set_weights(&a.data).map_err(lib_err)
+}
+
+type StepOut<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
+fn step_live<'py, C: CanonicalSystem, B: Basis>(
+    py: Python<'py>,
+    live: &mut Live<C, B>,
+    ct_buf: &mut Vec<f64>,
+    dt: f64,
+    coupling_t: Option<&Bound<'py, PyAny>>,
+    coupling_c: f64,
+    flush_phase: bool,
+) -> PyResult<StepOut<'py>> {
+    if !coupling_c.is_finite() {
+        return Err(PyValueError::new_err(format!(
+            "coupling_c must be finite, got {coupling_c}"
+        )));
+    }
+    let ct: &[f64] = match coupling_t {
+        None => &[],
+        Some(obj) => {
+            vector_into(obj, "coupling_t", ct_buf, live.dims())?;
+            ct_buf
+        }
+    };
+    live.dmp
+        .step(&mut live.st, dt, &Coupling { ct, cc: coupling_c })
+        .map_err(lib_err)?;
+    // Work-around for the core: the decaying phase x of a discrete DMP that keeps running
+    // long after its end (t ≳ 85 τ) reaches the subnormal range and stays there (Euler's
+    // x·(1 − α_x dt/τ) rounds back to the smallest subnormal), which makes every later
+    // step ~4× slower. Below 1e-300 the forcing term x·f is far under one ulp of any
+    // position, so flushing x to 0 changes no result.
+    if flush_phase && live.st.phase[0].abs() < 1e-300 {
+        live.st.phase[0] = 0.0;
+    }
+    let st = &live.st;
+    Ok((
+        PyArray1::from_slice(py, &st.y),
+        PyArray1::from_slice(py, &st.yd),
+        PyArray1::from_slice(py, &st.ydd),
+    ))
+}
+
+fn open_loop_live<'py, C, B>(
+    py: Python<'py>,
+    live: &Live<C, B>,
+    dt: Option<f64>,
+    duration: Option<f64>,
+    derivatives: bool,
+) -> PyResult<Bound<'py, PyTuple>>
+where
+    C: CanonicalSystem + Sync,
+    B: Basis + Sync,
+{
+    if let Some(v) = dt {
+        positive("dt", v)?;
+    }
+    if let Some(v) = duration {
+        positive("duration", v)?;
+    }
+    let o = live.rollout_options(dt, duration);
+    let dmp = &live.dmp;
+    let tr = py.detach(|| dmp.rollout(&o)).map_err(lib_err)?;
+    let (p, d) = (tr.len(), tr.dims());
+    let t = PyArray1::from_vec(py, tr.t).into_any();
+    let mat = |v: Vec<f64>| -> PyResult<Bound<'py, PyAny>> {
+        Ok(PyArray1::from_vec(py, v).reshape([p, d])?.into_any())
+    };
+    let y = mat(tr.y)?;
+    if derivatives {
+        let yd = mat(tr.yd.unwrap_or_else(|| vec![0.0; p * d]))?;
+        let ydd = mat(tr.ydd.unwrap_or_else(|| vec![0.0; p * d]))?;
+        PyTuple::new(py, [t, y, yd, ydd])
+    } else {
+        PyTuple::new(py, [t, y])
+    }
+}
+
+fn vec_arg(obj: Option<&Bound<'_, PyAny>>, name: &str, d: usize) -> PyResult<Option<Vec<f64>>> {
+    obj.filter(|o| !o.is_none())
+        .map(|o| vector(o, name, d))
+        .transpose()
+}
+
+fn reduce<'py, T: pyo3::PyTypeInfo>(
+    py: Python<'py>,
+    opts: &Options,
+    model_json: Option<String>,
+    state: Option<Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let st = PyDict::new(py);
+    st.set_item("options", opts.to_dict(py)?)?;
+    st.set_item("model", model_json)?;
+    st.set_item("state", state)?;
+    let cls = py.get_type::<T>().into_any();
+    let args = PyTuple::new(py, [opts.n_dims])?.into_any();
+    PyTuple::new(py, [cls, args, st.into_any()])
+}
+
+/// Options, model JSON and running state out of a pickled state dict.
+type Unpickled<'py> = (Options, Option<String>, Option<Bound<'py, PyDict>>);
+
+fn unpickle<'py>(state: &Bound<'py, PyAny>) -> PyResult<Unpickled<'py>> {
+    let d = state
+        .cast::<PyDict>()
+        .map_err(|_| PyTypeError::new_err("__setstate__ expects the dict made by __reduce__"))?;
+    let item = |k: &str| -> PyResult<Option<Bound<'_, PyAny>>> {
+        Ok(d.get_item(k)?.filter(|v| !v.is_none()))
+    };
+    let opts_obj =
+        item("options")?.ok_or_else(|| PyValueError::new_err("pickled state lacks options"))?;
+    let opts = Options::from_dict(
+        opts_obj
+            .cast::<PyDict>()
+            .map_err(|_| PyTypeError::new_err("pickled options must be a dict"))?,
+    )?;
+    let model = item("model")?.map(|m| m.extract::<String>()).transpose()?;
+    let run = match item("state")? {
+        Some(s) => Some(
+            s.cast_into::<PyDict>()
+                .map_err(|_| PyTypeError::new_err("pickled running state must be a dict"))?,
+        ),
+        None => None,
+    };
+    Ok((opts, model, run))
+}
+
+/// The two kinds of model this binding runs.
+enum Loaded {
+    Discrete(DiscreteDmp),
+    Rhythmic(RhythmicDmp),
+}
+
+/// Parses a model file; kinds other than discrete and rhythmic are refused by name.
+fn load_model(s: &str) -> PyResult<Loaded> {
+    let m = Model::from_json(s).map_err(lib_err)?;
+    let kind = m.kind();
+    #[allow(unreachable_patterns)]
+    match m {
+        Model::Discrete(d) => Ok(Loaded::Discrete(d)),
+        Model::Rhythmic(r) => Ok(Loaded::Rhythmic(r)),
+        _ => Err(PyValueError::new_err(format!(
+            "the model file holds a {kind:?} model: the Python package runs discrete and \
+             rhythmic DMPs only"
+        ))),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// DiscreteDMP
+
+/// Discrete (point-attractor) DMP, Ijspeert et al. 2013 eqs. 2.1–2.4.
+///
+/// DiscreteDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="euler",
+///             regression="lwr", *, beta_z=None, alpha_x=None, ridge=1e-9)
+///
+/// n_dims: number of degrees of freedom D. n_basis: Gaussian kernels per DOF N.
+/// dt: integration step (s); demonstrations are resampled to it. alpha_z: spring gain
+/// (beta_z defaults to alpha_z / 4, alpha_x to alpha_z / 3). integrator: "euler" (the
+/// paper's) or "rk4". regression: "lwr" (locally weighted regression, eq. 2.14) or
+/// "least_squares" (global least squares with relative ridge `ridge`).
+///
+/// Learn with imitate(T, Y), change start/goal/duration with configure(...), then either
+/// run the whole movement with open_loop() or drive it step by step with reset() and
+/// step().
+#[pyclass(module = "dmpkit", name = "DiscreteDMP")]
+pub struct PyDiscrete {
+    opts: Options,
+    live: Option<Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>>,
+    ct_buf: Vec<f64>,
+}
+
+impl PyDiscrete {
+    fn live(&self) -> PyResult<&Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>> {
+        self.live.as_ref().ok_or_else(|| not_learned("DiscreteDMP"))
+    }
+    fn live_mut(
+        &mut self,
+    ) -> PyResult<&mut Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>> {
+        self.live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))
+    }
+    fn with_model(dmp: DiscreteDmp) -> Self {
+        let opts = Options::of_model(&dmp, Some(dmp.canonical().alpha_x));
+        PyDiscrete {
+            ct_buf: Vec::with_capacity(opts.n_dims),
+            opts,
+            live: Some(Live::new(dmp)),
+        }
+    }
+}
+
+#[pymethods]
+impl PyDiscrete {
+    #[new]
+    #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("euler"),
+                        regression=String::from("lwr"), *, beta_z=None, alpha_x=None, ridge=1e-9))]
+    #[pyo3(
+        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='euler', regression='lwr', *, beta_z=None, alpha_x=None, ridge=1e-9)"
+    )]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        n_dims: &Bound<'_, PyAny>,
+        n_basis: Option<&Bound<'_, PyAny>>,
+        dt: f64,
+        alpha_z: f64,
+        integrator: String,
+        regression: String,
+        beta_z: Option<f64>,
+        alpha_x: Option<f64>,
+        ridge: f64,
+    ) -> PyResult<Self> {
+        let opts = Options::parse(
+            n_dims,
+            n_basis,
+            dt,
+            alpha_z,
+            beta_z,
+            alpha_x,
+            &integrator,
+            &regression,
+            ridge,
+        )?;
+        Ok(PyDiscrete {
+            ct_buf: Vec::with_capacity(opts.n_dims),
+            opts,
+            live: None,
+        })
+    }
+
+    /// imitate(T, Y, trim=False)
+    ///
+    /// Learns the weights from a demonstration: T of shape (P,) (strictly increasing
+    /// times, s) and Y of shape (P, n_dims) (or (P,) when n_dims == 1). Also accepts a
+    /// list of (T, Y) demonstrations of the same movement, pooled in one fit. Start, goal
+    /// and tau come from the (first) demonstration: y(first), y(last) and its duration.
+    /// trim=True detects onset and end at 2 % of peak speed and uses tau = 1.05 × the
+    /// trimmed duration. Resets the configuration and the running state.
+    #[pyo3(signature = (T, Y=None, trim=false))]
+    #[allow(non_snake_case)]
+    fn imitate(
+        &mut self,
+        py: Python<'_>,
+        T: &Bound<'_, PyAny>,
+        Y: Option<&Bound<'_, PyAny>>,
+        trim: bool,
+    ) -> PyResult<()> {
+        let demos = demos(T, Y, self.opts.n_dims)?;
+        let o = self.opts.learn(trim);
+        let dmp = py
+            .detach(|| DiscreteDmp::learn(&demos, &o))
+            .map_err(lib_err)?;
+        self.live = Some(Live::new(dmp));
+        Ok(())
+    }
+
+    /// configure(*, start_y=None, goal_y=None, tau=None)
+    ///
+    /// Sets the start y0, the goal g (one value per DOF) and the temporal scaling tau
+    /// (the movement duration, s) used by reset(), step() and open_loop(). Goal and tau
+    /// act on the running movement from the next step on; a new start also moves the
+    /// position while the movement has not started (t == 0), otherwise call reset().
+    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None))]
+    fn configure(
+        &mut self,
+        start_y: Option<&Bound<'_, PyAny>>,
+        goal_y: Option<&Bound<'_, PyAny>>,
+        tau: Option<f64>,
+    ) -> PyResult<()> {
+        let live = self.live_mut()?;
+        let d = live.dims();
+        let start = vec_arg(start_y, "start_y", d)?;
+        let goal = vec_arg(goal_y, "goal_y", d)?;
+        let tau = tau.map(|v| positive("tau", v)).transpose()?;
+        live.configure(start, goal, tau, None);
+        Ok(())
+    }
+
+    /// reset()
+    ///
+    /// Puts the running state back at rest at start_y, phase x = 1, t = 0.
+    fn reset(&mut self) -> PyResult<()> {
+        self.live_mut()?.reset();
+        Ok(())
+    }
+
+    /// step(coupling_t=None, coupling_c=0.0, dt=None) -> (y, yd, ydd)
+    ///
+    /// Advances the running state by one step of dt (default: the model's dt) and
+    /// returns position and velocity after the step and the acceleration the step
+    /// applied (at its start), as float64 arrays of shape (n_dims,). coupling_t: spatial
+    /// coupling C_t added to the transformation system (eq. 3.1), one value per DOF;
+    /// coupling_c: temporal coupling C_c of the canonical system.
+    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        coupling_t: Option<&Bound<'py, PyAny>>,
+        coupling_c: f64,
+        dt: Option<f64>,
+    ) -> PyResult<StepOut<'py>> {
+        let dt = dt.unwrap_or(self.opts.dt);
+        let PyDiscrete { live, ct_buf, .. } = self;
+        let live = live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))?;
+        let ct = coupling_t.filter(|o| !o.is_none());
+        step_live(py, live, ct_buf, dt, ct, coupling_c, true)
+    }
+
+    /// open_loop(dt=None, duration=None, derivatives=False) -> (T, Y) or (T, Y, YD, YDD)
+    ///
+    /// Integrates the whole movement from start_y with the configured goal and tau on the
+    /// grid 0, dt, …, duration (defaults: the model's dt and duration = tau). Y, YD, YDD
+    /// have shape (P, n_dims). Does not touch the running state of step().
+    #[pyo3(signature = (dt=None, duration=None, derivatives=false))]
+    fn open_loop<'py>(
+        &self,
+        py: Python<'py>,
+        dt: Option<f64>,
+        duration: Option<f64>,
+        derivatives: bool,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        open_loop_live(py, self.live()?, dt, duration, derivatives)
+    }
+
+    /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
+    #[getter]
+    fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        weights_array(py, &self.live()?.dmp)
+    }
+    #[setter]
+    fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        set_weights(&mut self.live_mut()?.dmp, value)
+    }
+
+    /// Temporal scaling tau = movement duration, s (configured value; settable).
+    #[getter]
+    fn get_tau(&self) -> PyResult<f64> {
+        Ok(self.live()?.tau)
+    }
+    #[setter]
+    fn set_tau(&mut self, v: f64) -> PyResult<()> {
+        let v = positive("tau", v)?;
+        self.live_mut()?.configure(None, None, Some(v), None);
+        Ok(())
+    }
+
+    /// Goal g per DOF, shape (n_dims,) (configured value; settable).
+    #[getter]
+    fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.goal))
+    }
+    #[setter]
+    fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        let live = self.live_mut()?;
+        let g = vector(v, "goal_y", live.dims())?;
+        live.configure(None, Some(g), None, None);
+        Ok(())
+    }
+
+    /// Start y0 per DOF, shape (n_dims,) (configured value; settable).
+    #[getter]
+    fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.start))
+    }
+    #[setter]
+    fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        let live = self.live_mut()?;
+        let s = vector(v, "start_y", live.dims())?;
+        live.configure(Some(s), None, None, None);
+        Ok(())
+    }
+
+    /// Position of the running state, shape (n_dims,).
+    #[getter]
+    fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.st.y))
+    }
+    /// Velocity of the running state, shape (n_dims,).
+    #[getter]
+    fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.st.yd))
+    }
+    /// Time of the running state since reset(), s.
+    #[getter]
+    fn t(&self) -> PyResult<f64> {
+        Ok(self.live()?.st.t)
+    }
+    /// Phase x of the canonical system (1 at the start, decays to 0).
+    #[getter]
+    fn phase(&self) -> PyResult<f64> {
+        Ok(self.live()?.st.phase[0])
+    }
+
+    /// Number of DOFs.
+    #[getter]
+    fn n_dims(&self) -> usize {
+        self.opts.n_dims
+    }
+    /// Kernels per DOF.
+    #[getter]
+    fn n_basis(&self) -> usize {
+        self.opts.n_basis
+    }
+    /// Integration step, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.opts.dt
+    }
+    /// "euler" or "rk4" (settable). The weights were fitted with the phase of the integrator
+    /// given at imitate() time; to learn for RK4, pass integrator="rk4" to the constructor.
+    #[getter]
+    fn get_integrator(&self) -> &'static str {
+        integrator_name(self.opts.integrator)
+    }
+    #[setter]
+    fn set_integrator(&mut self, v: String) -> PyResult<()> {
+        let i = parse_integrator(&v)?;
+        self.opts.integrator = i;
+        if let Some(l) = self.live.as_mut() {
+            l.dmp.set_integrator(i);
+        }
+        Ok(())
+    }
+    /// Whether a model has been learned (imitate) or loaded (from_json).
+    #[getter]
+    fn imitated(&self) -> bool {
+        self.live.is_some()
+    }
+
+    /// to_json() -> str
+    ///
+    /// The learned model as a dmpkit model file (JSON, the format of the `dmp` command
+    /// line tool). Holds the learned start, goal and tau, not configure()'d values.
+    fn to_json(&self) -> PyResult<String> {
+        Ok(Model::Discrete(self.live()?.dmp.clone()).to_json())
+    }
+
+    /// DiscreteDMP.from_json(s) -> DiscreteDMP
+    ///
+    /// Loads a model file written by to_json() (or the `dmp` tool); validates it.
+    #[staticmethod]
+    fn from_json(s: String) -> PyResult<Self> {
+        match load_model(&s)? {
+            Loaded::Discrete(d) => Ok(Self::with_model(d)),
+            Loaded::Rhythmic(_) => Err(PyValueError::new_err(
+                "the model file holds a rhythmic DMP: load it with RhythmicDMP.from_json",
+            )),
+        }
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let json = self
+            .live
+            .as_ref()
+            .map(|l| Model::Discrete(l.dmp.clone()).to_json());
+        let state = self.live.as_ref().map(|l| l.state_dict(py)).transpose()?;
+        reduce::<Self>(py, &self.opts, json, state)
+    }
+
+    fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (opts, model, run) = unpickle(state)?;
+        let live = match model {
+            None => None,
+            Some(s) => match load_model(&s)? {
+                Loaded::Discrete(d) => {
+                    let mut l = Live::new(d);
+                    if let Some(r) = &run {
+                        l.restore(r)?;
+                    }
+                    Some(l)
+                }
+                Loaded::Rhythmic(_) => {
+                    return Err(PyValueError::new_err(
+                        "pickled DiscreteDMP holds a rhythmic model",
+                    ))
+                }
+            },
+        };
+        self.ct_buf = Vec::with_capacity(opts.n_dims);
+        self.opts = opts;
+        self.live = live;
+        Ok(())
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.live {
+            Some(l) => format!(
+                "DiscreteDMP(n_dims={}, n_basis={}, dt={}, tau={}, integrator='{}')",
+                self.opts.n_dims,
+                self.opts.n_basis,
+                self.opts.dt,
+                l.tau,
+                integrator_name(self.opts.integrator)
+            ),
+            None => format!(
+                "DiscreteDMP(n_dims={}, n_basis={}, dt={}, integrator='{}', not imitated)",
+                self.opts.n_dims,
+                self.opts.n_basis,
+                self.opts.dt,
+                integrator_name(self.opts.integrator)
+            ),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// RhythmicDMP
+
+/// Rhythmic (limit-cycle) DMP, Ijspeert et al. 2013 eqs. 2.1, 2.5–2.7.
+///
+/// RhythmicDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="euler",
+///             regression="lwr", *, beta_z=None, ridge=1e-9)
+///
+/// von Mises kernels on the phase φ ∈ [0, 2π); tau = period / 2π. imitate(T, Y) finds the
+/// period by Fourier analysis and sets the anchor goal_y = (min + max) / 2 of each DOF and
+/// amplitude 1. configure(amplitude=...) scales the forcing term per DOF (eq. 2.6),
+/// configure(period=...) or tau=... changes the frequency.
+#[pyclass(module = "dmpkit", name = "RhythmicDMP")]
+pub struct PyRhythmic {
+    opts: Options,
+    live: Option<Live<dmpkit_core::PhaseOscillator, dmpkit_core::VonMisesBasis>>,
+    ct_buf: Vec<f64>,
+}
+
+impl PyRhythmic {
+    fn live(&self) -> PyResult<&Live<dmpkit_core::PhaseOscillator, dmpkit_core::VonMisesBasis>> {
+        self.live.as_ref().ok_or_else(|| not_learned("RhythmicDMP"))
+    }
+    fn live_mut(
+        &mut self,
+    ) -> PyResult<&mut Live<dmpkit_core::PhaseOscillator, dmpkit_core::VonMisesBasis>> {
+        self.live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))
+    }
+    fn with_model(dmp: RhythmicDmp) -> Self {
+        let opts = Options::of_model(&dmp, None);
+        PyRhythmic {
+            ct_buf: Vec::with_capacity(opts.n_dims),
+            opts,
+            live: Some(Live::new(dmp)),
+        }
+    }
+}
+
+#[pymethods]
+impl PyRhythmic {
+    #[new]
+    #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("euler"),
+                        regression=String::from("lwr"), *, beta_z=None, ridge=1e-9))]
+    #[pyo3(
+        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='euler', regression='lwr', *, beta_z=None, ridge=1e-9)"
+    )]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        n_dims: &Bound<'_, PyAny>,
+        n_basis: Option<&Bound<'_, PyAny>>,
+        dt: f64,
+        alpha_z: f64,
+        integrator: String,
+        regression: String,
+        beta_z: Option<f64>,
+        ridge: f64,
+    ) -> PyResult<Self> {
+        let opts = Options::parse(
+            n_dims,
+            n_basis,
+            dt,
+            alpha_z,
+            beta_z,
+            None,
+            &integrator,
+            &regression,
+            ridge,
+        )?;
+        Ok(PyRhythmic {
+            ct_buf: Vec::with_capacity(opts.n_dims),
+            opts,
+            live: None,
+        })
+    }
+
+    /// imitate(T, Y)
+    ///
+    /// Learns the weights from a periodic demonstration: T of shape (P,) and Y of shape
+    /// (P, n_dims) (or (P,) when n_dims == 1), holding at least one full period; or a
+    /// list of (T, Y) demonstrations. The period is found by Fourier analysis; the phase
+    /// is 0 at the first sample. Resets the configuration and the running state.
+    #[pyo3(signature = (T, Y=None))]
+    #[allow(non_snake_case)]
+    fn imitate(
+        &mut self,
+        py: Python<'_>,
+        T: &Bound<'_, PyAny>,
+        Y: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let demos = demos(T, Y, self.opts.n_dims)?;
+        let o = self.opts.learn(false);
+        let dmp = py
+            .detach(|| RhythmicDmp::learn(&demos, &o))
+            .map_err(lib_err)?;
+        self.live = Some(Live::new(dmp));
+        Ok(())
+    }
+
+    /// configure(*, start_y=None, goal_y=None, tau=None, amplitude=None, period=None)
+    ///
+    /// start_y: initial position (used by reset() and open_loop(); moves the position
+    /// while t == 0). goal_y: anchor of the oscillation per DOF. amplitude: forcing-term
+    /// scale r per DOF (eq. 2.6; 1 reproduces the demonstration). tau or period
+    /// (= 2π·tau, s): frequency. All but start_y act on the running movement at once.
+    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, period=None))]
+    fn configure(
+        &mut self,
+        start_y: Option<&Bound<'_, PyAny>>,
+        goal_y: Option<&Bound<'_, PyAny>>,
+        tau: Option<f64>,
+        amplitude: Option<&Bound<'_, PyAny>>,
+        period: Option<f64>,
+    ) -> PyResult<()> {
+        let live = self.live_mut()?;
+        let d = live.dims();
+        let start = vec_arg(start_y, "start_y", d)?;
+        let goal = vec_arg(goal_y, "goal_y", d)?;
+        let amplitude = vec_arg(amplitude, "amplitude", d)?;
+        let tau = match (tau, period) {
+            (Some(_), Some(_)) => {
+                return Err(PyValueError::new_err("give tau or period, not both"))
+            }
+            (Some(t), None) => Some(positive("tau", t)?),
+            (None, Some(p)) => Some(positive("period", p)? / TWO_PI),
+            (None, None) => None,
+        };
+        live.configure(start, goal, tau, amplitude);
+        Ok(())
+    }
+
+    /// reset()
+    ///
+    /// Puts the running state back at rest at start_y, phase φ = 0, t = 0.
+    fn reset(&mut self) -> PyResult<()> {
+        self.live_mut()?.reset();
+        Ok(())
+    }
+
+    /// step(coupling_t=None, coupling_c=0.0, dt=None) -> (y, yd, ydd)
+    ///
+    /// Advances the running state by one step of dt (default: the model's dt); returns
+    /// position and velocity after the step and the acceleration the step applied, as
+    /// float64 arrays of shape (n_dims,). coupling_t: C_t per DOF; coupling_c: C_c of the
+    /// phase oscillator (tau φ' = 1 + C_c).
+    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        coupling_t: Option<&Bound<'py, PyAny>>,
+        coupling_c: f64,
+        dt: Option<f64>,
+    ) -> PyResult<StepOut<'py>> {
+        let dt = dt.unwrap_or(self.opts.dt);
+        let PyRhythmic { live, ct_buf, .. } = self;
+        let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
+        let ct = coupling_t.filter(|o| !o.is_none());
+        step_live(py, live, ct_buf, dt, ct, coupling_c, false)
+    }
+
+    /// open_loop(dt=None, duration=None, derivatives=False) -> (T, Y) or (T, Y, YD, YDD)
+    ///
+    /// Integrates from start_y with the configured anchor, amplitude and tau on the grid
+    /// 0, dt, …, duration (defaults: the model's dt, two periods). Y, YD, YDD have shape
+    /// (P, n_dims). Does not touch the running state of step().
+    #[pyo3(signature = (dt=None, duration=None, derivatives=false))]
+    fn open_loop<'py>(
+        &self,
+        py: Python<'py>,
+        dt: Option<f64>,
+        duration: Option<f64>,
+        derivatives: bool,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        open_loop_live(py, self.live()?, dt, duration, derivatives)
+    }
+
+    /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
+    #[getter]
+    fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        weights_array(py, &self.live()?.dmp)
+    }
+    #[setter]
+    fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        set_weights(&mut self.live_mut()?.dmp, value)
+    }
+
+    /// Temporal scaling tau = period / 2π, s (configured value; settable).
+    #[getter]
+    fn get_tau(&self) -> PyResult<f64> {
+        Ok(self.live()?.tau)
+    }
+    #[setter]
+    fn set_tau(&mut self, v: f64) -> PyResult<()> {
+        let v = positive("tau", v)?;
+        self.live_mut()?.configure(None, None, Some(v), None);
+        Ok(())
+    }
+
+    /// Period of the limit cycle = 2π·tau, s (configured value; settable).
+    #[getter]
+    fn get_period(&self) -> PyResult<f64> {
+        Ok(TWO_PI * self.live()?.tau)
+    }
+    #[setter]
+    fn set_period(&mut self, v: f64) -> PyResult<()> {
+        let v = positive("period", v)?;
+        self.live_mut()?
+            .configure(None, None, Some(v / TWO_PI), None);
+        Ok(())
+    }
+
+    /// Anchor (centre of the oscillation) per DOF, shape (n_dims,) (settable).
+    #[getter]
+    fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.goal))
+    }
+    #[setter]
+    fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        let live = self.live_mut()?;
+        let g = vector(v, "goal_y", live.dims())?;
+        live.configure(None, Some(g), None, None);
+        Ok(())
+    }
+
+    /// Initial position per DOF, shape (n_dims,) (settable).
+    #[getter]
+    fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.start))
+    }
+    #[setter]
+    fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        let live = self.live_mut()?;
+        let s = vector(v, "start_y", live.dims())?;
+        live.configure(Some(s), None, None, None);
+        Ok(())
+    }
+
+    /// Forcing-term amplitude r per DOF, shape (n_dims,) (settable).
+    #[getter]
+    fn get_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.amplitude))
+    }
+    #[setter]
+    fn set_amplitude(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        let live = self.live_mut()?;
+        let a = vector(v, "amplitude", live.dims())?;
+        live.configure(None, None, None, Some(a));
+        Ok(())
+    }
+
+    /// Position of the running state, shape (n_dims,).
+    #[getter]
+    fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.st.y))
+    }
+    /// Velocity of the running state, shape (n_dims,).
+    #[getter]
+    fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.st.yd))
+    }
+    /// Time of the running state since reset(), s.
+    #[getter]
+    fn t(&self) -> PyResult<f64> {
+        Ok(self.live()?.st.t)
+    }
+    /// Phase φ of the oscillator, in [0, 2π).
+    #[getter]
+    fn phase(&self) -> PyResult<f64> {
+        Ok(self.live()?.st.phase[0])
+    }
+
+    /// Number of DOFs.
+    #[getter]
+    fn n_dims(&self) -> usize {
+        self.opts.n_dims
+    }
+    /// Kernels per DOF.
+    #[getter]
+    fn n_basis(&self) -> usize {
+        self.opts.n_basis
+    }
+    /// Integration step, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.opts.dt
+    }
+    /// "euler" or "rk4" (settable). The weights were fitted with the phase of the integrator
+    /// given at imitate() time; to learn for RK4, pass integrator="rk4" to the constructor.
+    #[getter]
+    fn get_integrator(&self) -> &'static str {
+        integrator_name(self.opts.integrator)
+    }
+    #[setter]
+    fn set_integrator(&mut self, v: String) -> PyResult<()> {
+        let i = parse_integrator(&v)?;
+        self.opts.integrator = i;
+        if let Some(l) = self.live.as_mut() {
+            l.dmp.set_integrator(i);
+        }
+        Ok(())
+    }
+    /// Whether a model has been learned (imitate) or loaded (from_json).
+    #[getter]
+    fn imitated(&self) -> bool {
+        self.live.is_some()
+    }
+
+    /// to_json() -> str
+    ///
+    /// The learned model as a dmpkit model file (JSON). Holds the learned anchor and tau,
+    /// not configure()'d values.
+    fn to_json(&self) -> PyResult<String> {
+        Ok(Model::Rhythmic(self.live()?.dmp.clone()).to_json())
+    }
+
+    /// RhythmicDMP.from_json(s) -> RhythmicDMP
+    ///
+    /// Loads a model file written by to_json() (or the `dmp` tool); validates it.
+    #[staticmethod]
+    fn from_json(s: String) -> PyResult<Self> {
+        match load_model(&s)? {
+            Loaded::Rhythmic(r) => Ok(Self::with_model(r)),
+            Loaded::Discrete(_) => Err(PyValueError::new_err(
+                "the model file holds a discrete DMP: load it with DiscreteDMP.from_json",
+            )),
+        }
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let json = self
+            .live
+            .as_ref()
+            .map(|l| Model::Rhythmic(l.dmp.clone()).to_json());
+        let state = self.live.as_ref().map(|l| l.state_dict(py)).transpose()?;
+        reduce::<Self>(py, &self.opts, json, state)
+    }
+
+    fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (opts, model, run) = unpickle(state)?;
+        let live = match model {
+            None => None,
+            Some(s) => match load_model(&s)? {
+                Loaded::Rhythmic(r) => {
+                    let mut l = Live::new(r);
+                    if let Some(st) = &run {
+                        l.restore(st)?;
+                    }
+                    Some(l)
+                }
+                Loaded::Discrete(_) => {
+                    return Err(PyValueError::new_err(
+                        "pickled RhythmicDMP holds a discrete model",
+                    ))
+                }
+            },
+        };
+        self.ct_buf = Vec::with_capacity(opts.n_dims);
+        self.opts = opts;
+        self.live = live;
+        Ok(())
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.live {
+            Some(l) => format!(
+                "RhythmicDMP(n_dims={}, n_basis={}, dt={}, period={}, integrator='{}')",
+                self.opts.n_dims,
+                self.opts.n_basis,
+                self.opts.dt,
+                TWO_PI * l.tau,
+                integrator_name(self.opts.integrator)
+            ),
+            None => format!(
+                "RhythmicDMP(n_dims={}, n_basis={}, dt={}, integrator='{}', not imitated)",
+                self.opts.n_dims,
+                self.opts.n_basis,
+                self.opts.dt,
+                integrator_name(self.opts.integrator)
+            ),
+        }
+    }
+}
+
+/// from_json(s) -> DiscreteDMP | RhythmicDMP
+///
+/// Loads a dmpkit model file of either kind.
+#[pyfunction]
+fn from_json(py: Python<'_>, s: String) -> PyResult<Py<PyAny>> {
+    match load_model(&s)? {
+        Loaded::Discrete(d) => Ok(Py::new(py, PyDiscrete::with_model(d))?.into_any()),
+        Loaded::Rhythmic(r) => Ok(Py::new(py, PyRhythmic::with_model(r))?.into_any()),
+    }
+}
+
+/// Dynamical Movement Primitives (Ijspeert, Nakanishi, Hoffmann, Pastor & Schaal 2013) on
+/// the Rust core of dmpkit: DiscreteDMP (point attractor) and RhythmicDMP (limit cycle).
+#[pymodule]
+fn dmpkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyDiscrete>()?;
+    m.add_class::<PyRhythmic>()?;
+    m.add_function(wrap_pyfunction!(from_json, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
