@@ -750,3 +750,201 @@ fn help_lists_every_flag() {
     assert!(ok(&dir, &["demo", "--help"]).contains("--out"));
     let _ = fs::remove_dir_all(&dir);
 }
+
+/// Online modulation from the command line (issue: coupling terms, variants, frames).
+#[test]
+fn modulation_flags() {
+    let dir = scratch("modulation");
+    discrete_model(&dir);
+    // 2-D obstacle at the middle of the path: the path keeps out of the disc and ends at g
+    ok(&dir, &["rollout", "reach.json", "-o", "plain.csv"]);
+    let plain = Csv::read(&dir.join("plain.csv"));
+    let (px, py) = (plain.col("x"), plain.col("y"));
+    let (cx, cy) = (px[500], py[500] + 0.02);
+    let obstacle = format!("{cx},{cy},0.05");
+    ok(
+        &dir,
+        &[
+            "rollout",
+            "reach.json",
+            "-o",
+            "avoid.csv",
+            "--obstacle",
+            &obstacle,
+            "--duration",
+            "2",
+        ],
+    );
+    let av = Csv::read(&dir.join("avoid.csv"));
+    let (ax, ay) = (av.col("x"), av.col("y"));
+    let clearance = ax
+        .iter()
+        .zip(&ay)
+        .map(|(x, y)| ((x - cx).powi(2) + (y - cy).powi(2)).sqrt() - 0.05)
+        .fold(f64::INFINITY, f64::min);
+    assert!(clearance > 0.0, "entered the obstacle: {clearance}");
+    assert!((ax.last().unwrap() - px.last().unwrap()).abs() < 1e-3);
+    // goal switch at 0.5 s, filtered: reaches the new goal, no position jump
+    ok(
+        &dir,
+        &[
+            "rollout",
+            "reach.json",
+            "-o",
+            "switch.csv",
+            "--goal-at",
+            "0.5:2,1",
+            "--duration",
+            "2",
+        ],
+    );
+    let sw = Csv::read(&dir.join("switch.csv"));
+    let x = sw.col("x");
+    assert!((x.last().unwrap() - 2.0).abs() < 1e-3);
+    assert!(x.windows(2).all(|w| (w[1] - w[0]).abs() < 0.01));
+    // holding: the output has the point-mass columns and the mass stays put while held
+    ok(
+        &dir,
+        &[
+            "rollout",
+            "reach.json",
+            "-o",
+            "hold.csv",
+            "--hold",
+            "0.35:0.9",
+            "--duration",
+            "3",
+        ],
+    );
+    let h = Csv::read(&dir.join("hold.csv"));
+    assert!(h.header.contains(&"x_a".to_string()) && h.header.contains(&"y_cmd".to_string()));
+    let xa = h.col("x_a");
+    assert!(
+        (xa[400] - xa[850]).abs() < 1e-12,
+        "the mass moved while held"
+    );
+    assert!((xa.last().unwrap() - px.last().unwrap()).abs() < 5e-3);
+    // variants: second-order canonical system, amplitude scaling, local frame, Hopf
+    ok(
+        &dir,
+        &[
+            "learn",
+            "reach.csv",
+            "-o",
+            "so.json",
+            "--canonical",
+            "second-order",
+        ],
+    );
+    ok(
+        &dir,
+        &[
+            "learn",
+            "reach.csv",
+            "-o",
+            "amp.json",
+            "--scaling",
+            "amplitude",
+        ],
+    );
+    ok(
+        &dir,
+        &["rollout", "amp.json", "-o", "amp.csv", "--amplitude", "2,1"],
+    );
+    ok(
+        &dir,
+        &["learn", "reach.csv", "-o", "lf.json", "--local-frame"],
+    );
+    ok(
+        &dir,
+        &[
+            "rollout", "lf.json", "-o", "lf.csv", "--start", "0,0", "--goal", "0,3",
+        ],
+    );
+    let lf = Csv::read(&dir.join("lf.csv"));
+    assert!((lf.col("y").last().unwrap() - 3.0).abs() < 1e-2);
+    write_rhythmic_demo(&dir);
+    ok(
+        &dir,
+        &[
+            "learn",
+            "beat.csv",
+            "--kind",
+            "rhythmic",
+            "--canonical",
+            "hopf",
+            "-o",
+            "hopf.json",
+        ],
+    );
+    // errors
+    fails(
+        &dir,
+        &["rollout", "reach.json", "-o", "x.csv", "--obstacle", "1"],
+        &["--obstacle", "2 coordinates"],
+    );
+    fails(
+        &dir,
+        &[
+            "rollout",
+            "reach.json",
+            "-o",
+            "x.csv",
+            "--obstacle",
+            "1,1,-1",
+        ],
+        &["radius"],
+    );
+    fails(
+        &dir,
+        &["rollout", "reach.json", "-o", "x.csv", "--goal-at", "0.5"],
+        &["T:v"],
+    );
+    fails(
+        &dir,
+        &["rollout", "reach.json", "-o", "x.csv", "--goal-at", "0.5:1"],
+        &["--goal-at", "expected 2"],
+    );
+    fails(
+        &dir,
+        &["rollout", "reach.json", "-o", "x.csv", "--hold", "0.9:0.3"],
+        &["end after it starts"],
+    );
+    fails(
+        &dir,
+        &["rollout", "reach.json", "-o", "x.csv", "--amplitude", "1,1"],
+        &["--amplitude"],
+    );
+    fails(
+        &dir,
+        &["rollout", "lf.json", "-o", "x.csv", "--hold", "0.1:0.2"],
+        &["local frame"],
+    );
+    fails(
+        &dir,
+        &[
+            "learn",
+            "beat.csv",
+            "--kind",
+            "rhythmic",
+            "--canonical",
+            "second-order",
+            "-o",
+            "x.json",
+        ],
+        &["not a rhythmic canonical system"],
+    );
+    fails(
+        &dir,
+        &[
+            "learn",
+            "reach.csv",
+            "-o",
+            "x.json",
+            "--local-frame",
+            "--scaling",
+            "goal-offset",
+        ],
+        &["--local-frame"],
+    );
+}
