@@ -6,7 +6,7 @@ tuples. Wrong shapes, NaN/inf and bad values raise ValueError; wrong types raise
 TypeError. Library errors (e.g. an unstable dt) are ValueError.
 """
 
-from typing import Any, Literal, Optional, Sequence, Tuple, Union, overload
+from typing import Any, List, Literal, Optional, Sequence, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -17,6 +17,7 @@ _ArrayLike = npt.ArrayLike
 _FloatArray = npt.NDArray[np.float64]
 _Demo = Tuple[_ArrayLike, _ArrayLike]
 
+@final
 class DiscreteDMP:
     """Discrete (point-attractor) DMP, eqs. 2.1-2.4.
 
@@ -27,8 +28,8 @@ class DiscreteDMP:
     `ridge`).
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         n_dims: int,
         n_basis: int = 20,
         dt: float = 0.001,
@@ -39,17 +40,16 @@ class DiscreteDMP:
         beta_z: Optional[float] = None,
         alpha_x: Optional[float] = None,
         ridge: float = 1e-9,
-    ) -> None: ...
+    ) -> "DiscreteDMP": ...
     @overload
-    def imitate(self, T: _ArrayLike, Y: _ArrayLike, trim: bool = False) -> None: ...
-    @overload
-    def imitate(self, T: Sequence[_Demo], Y: None = None, trim: bool = False) -> None: ...
-    def imitate(self, T: Any, Y: Optional[_ArrayLike] = None, trim: bool = False) -> None:
+    def imitate(self, T: _ArrayLike, Y: _ArrayLike, trim: bool = False) -> None:
         """Learn from T (P,) and Y (P, n_dims), or from a list of (T, Y) demonstrations.
 
         trim=True detects onset and end at 2 % of peak speed (tau = 1.05 x the trimmed
         duration). Resets the configuration and the running state.
         """
+    @overload
+    def imitate(self, T: Sequence[_Demo], Y: None = None, trim: bool = False) -> None: ...
     def configure(
         self,
         *,
@@ -77,7 +77,9 @@ class DiscreteDMP:
         dt: Optional[float] = None,
         duration: Optional[float] = None,
         derivatives: Literal[False] = False,
-    ) -> Tuple[_FloatArray, _FloatArray]: ...
+    ) -> Tuple[_FloatArray, _FloatArray]:
+        """T (P,), Y (P, n_dims); derivatives=True adds YD, YDD. Duration defaults to tau
+        (discrete) or two periods (rhythmic); does not touch the running state."""
     @overload
     def open_loop(
         self,
@@ -86,16 +88,6 @@ class DiscreteDMP:
         *,
         derivatives: Literal[True],
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]: ...
-    def open_loop(
-        self,
-        dt: Optional[float] = None,
-        duration: Optional[float] = None,
-        derivatives: bool = False,
-    ) -> Union[
-        Tuple[_FloatArray, _FloatArray],
-        Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray],
-    ]:
-        """The whole movement: T (P,), Y (P, n_dims) [, YD, YDD]; duration defaults to tau."""
     @property
     def weights(self) -> _FloatArray:
         """(n_dims, n_basis) copy of the weights; assign an array of that shape to change."""
@@ -141,6 +133,7 @@ class DiscreteDMP:
     def __reduce__(self) -> Tuple[Any, ...]: ...
     def __setstate__(self, state: dict) -> None: ...
 
+@final
 class RhythmicDMP:
     """Rhythmic (limit-cycle) DMP, eqs. 2.1, 2.5-2.7; tau = period / 2 pi.
 
@@ -148,8 +141,8 @@ class RhythmicDMP:
     (min + max) / 2 per DOF and amplitude 1.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         n_dims: int,
         n_basis: int = 20,
         dt: float = 0.001,
@@ -159,13 +152,12 @@ class RhythmicDMP:
         *,
         beta_z: Optional[float] = None,
         ridge: float = 1e-9,
-    ) -> None: ...
+    ) -> "RhythmicDMP": ...
     @overload
-    def imitate(self, T: _ArrayLike, Y: _ArrayLike) -> None: ...
+    def imitate(self, T: _ArrayLike, Y: _ArrayLike) -> None:
+        """Learn from a periodic T (P,), Y (P, n_dims) holding at least one period."""
     @overload
     def imitate(self, T: Sequence[_Demo], Y: None = None) -> None: ...
-    def imitate(self, T: Any, Y: Optional[_ArrayLike] = None) -> None:
-        """Learn from a periodic T (P,), Y (P, n_dims) holding at least one period."""
     def configure(
         self,
         *,
@@ -189,7 +181,9 @@ class RhythmicDMP:
         dt: Optional[float] = None,
         duration: Optional[float] = None,
         derivatives: Literal[False] = False,
-    ) -> Tuple[_FloatArray, _FloatArray]: ...
+    ) -> Tuple[_FloatArray, _FloatArray]:
+        """T (P,), Y (P, n_dims); derivatives=True adds YD, YDD. Duration defaults to tau
+        (discrete) or two periods (rhythmic); does not touch the running state."""
     @overload
     def open_loop(
         self,
@@ -198,16 +192,6 @@ class RhythmicDMP:
         *,
         derivatives: Literal[True],
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]: ...
-    def open_loop(
-        self,
-        dt: Optional[float] = None,
-        duration: Optional[float] = None,
-        derivatives: bool = False,
-    ) -> Union[
-        Tuple[_FloatArray, _FloatArray],
-        Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray],
-    ]:
-        """T, Y [, YD, YDD]; duration defaults to two periods."""
     @property
     def weights(self) -> _FloatArray: ...
     @weights.setter
@@ -261,3 +245,5 @@ class RhythmicDMP:
 def from_json(s: str) -> Union[DiscreteDMP, RhythmicDMP]:
     """Load a dmpkit model file of either kind."""
 
+
+__all__ = ["DiscreteDMP", "RhythmicDMP", "from_json", "__version__"]

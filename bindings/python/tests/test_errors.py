@@ -368,3 +368,69 @@ def test_bad_pickle_state(dmp7):
         pickle.loads(bad)
     d.__setstate__(state)
     assert d.imitated
+
+
+# -- garbage in: only ValueError or TypeError, never another exception or a crash ---------
+
+GARBAGE = [
+    None,
+    "x",
+    b"x",
+    0,
+    -1,
+    7,
+    True,
+    1e308,
+    float("nan"),
+    float("inf"),
+    [],
+    [[]],
+    [1, 2, 3],
+    [[1, 2], [3]],
+    {},
+    object(),
+    np.array([]),
+    np.zeros((0, 7)),
+    np.zeros((2, 2, 2)),
+    np.zeros(7, dtype=np.float16),
+    np.arange(7, dtype=np.uint8),
+    np.array([1 + 2j]),
+    np.array(["a"]),
+    np.array([np.datetime64("2020-01-01")]),
+    np.ma.masked_array([1.0, 2.0], mask=[0, 1]),
+]
+
+USES = {
+    "step(v)": lambda d, v: d.step(v),
+    "step(coupling_c=v)": lambda d, v: d.step(coupling_c=v),
+    "step(dt=v)": lambda d, v: d.step(dt=v),
+    "configure(goal_y=v)": lambda d, v: d.configure(goal_y=v),
+    "configure(start_y=v)": lambda d, v: d.configure(start_y=v),
+    "configure(tau=v)": lambda d, v: d.configure(tau=v),
+    "open_loop(dt=v)": lambda d, v: d.open_loop(dt=v),
+    "open_loop(duration=v)": lambda d, v: d.open_loop(duration=v),
+    "open_loop(derivatives=v)": lambda d, v: d.open_loop(derivatives=v),
+    "weights = v": lambda d, v: setattr(d, "weights", v),
+    "goal_y = v": lambda d, v: setattr(d, "goal_y", v),
+    "integrator = v": lambda d, v: setattr(d, "integrator", v),
+    "imitate(v, v)": lambda d, v: d.imitate(v, v),
+    "imitate(v)": lambda d, v: d.imitate(v),
+    "imitate(T, v)": lambda d, v: d.imitate(np.linspace(0, 1, 7), v),
+    "from_json(v)": lambda d, v: type(d).from_json(v),
+    "__setstate__(v)": lambda d, v: d.__setstate__(v),
+    "constructor(v)": lambda d, v: type(d)(v),
+    "constructor(1, v)": lambda d, v: type(d)(1, v),
+}
+
+
+@pytest.mark.parametrize("use", list(USES), ids=list(USES))
+def test_garbage_never_escapes_as_another_exception(dmp7, rdmp, use):
+    for d in (dmp7, rdmp):
+        for v in GARBAGE:
+            try:
+                USES[use](d, v)
+            except (ValueError, TypeError):
+                pass
+            # the object stays usable whatever happened
+            d.reset()
+            d.step()
