@@ -7,6 +7,7 @@
 //! (exactly, by the linearity of eq. 2.1), however small the original displacement along
 //! any world axis was.
 
+use alloc::string::ToString;
 use alloc::vec;
 use alloc::vec::Vec;
 

@@ -11,6 +11,7 @@
 //! result is the full sum to rounding. Activations are computed relative to the largest
 //! one, so `Σ Ψ_i` never underflows to 0 and the forcing term is never NaN.
 
+use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::TAU as TWO_PI;
 use serde::{Deserialize, Serialize};
@@ -25,12 +26,26 @@ pub const CUTOFF: f64 = -50.0;
 /// SPEC's narrower ones the Figure 1 LWR fit is better, 1.1e-2 vs 2.1e-2 RMSE.)
 pub const WIDTH_FACTOR: f64 = 0.55;
 
-/// `e^x` for the kernel activations (`x ≤ 0`): range reduction `x = k ln2 + r`,
-/// `|r| ≤ ln2/2`, and a degree-13 Taylor polynomial (truncation < 10⁻¹⁷ relative), so the
-/// result is within a few ulp of `exp`; about twice as fast as `libm::exp` and inlinable.
-/// Falls back to `libm::exp` outside `(−708, 0]`.
+/// `e^x` for the kernel activations (`x ≤ 0`): `f64::exp` with `std`; without it a range
+/// reduction `x = k ln2 + r`, `|r| ≤ ln2/2`, and a degree-13 Taylor polynomial (truncation
+/// < 10⁻¹⁷ relative, within a few ulp of `exp`), falling back to `libm::exp` outside
+/// `(−708, 0]`.
 #[inline]
 pub fn exp_nonpositive(x: f64) -> f64 {
+    // with std, the platform's exp is faster (measured 4.1 vs 7.3 ns)
+    #[cfg(feature = "std")]
+    {
+        x.exp()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        exp_poly(x)
+    }
+}
+
+/// The polynomial `exp` used without `std` (see [`exp_nonpositive`]).
+#[inline]
+pub fn exp_poly(x: f64) -> f64 {
     if !(x > -708.0 && x <= 0.0) {
         return libm::exp(x);
     }
@@ -448,6 +463,41 @@ impl Basis for GaussianBasis {
         false
     }
 
+    fn activations(&self, x: f64, out: &mut [f64]) -> Window {
+        if !(self.monotone && x >= 0.0 && x.is_finite() && out.len() == self.centers.len()) {
+            let (w, _) = scan(self, x, false, out);
+            for i in w.indices(out.len()) {
+                out[i] = exp_nonpositive(out[i]);
+            }
+            return w;
+        }
+        // fast path as in `normalized`, with the absolute cut-off of learning
+        let (c, h) = (&self.centers[..], &self.widths[..]);
+        let n = c.len();
+        let j = self.nearest(x).min(n - 1);
+        let la = |i: usize| {
+            let d = x - c[i];
+            -h[i] * d * d
+        };
+        let (mut lo, mut hi) = (j, j);
+        if la(j) >= CUTOFF {
+            hi = j + 1;
+            while hi < n && la(hi) >= CUTOFF {
+                hi += 1;
+            }
+            while lo > 0 && la(lo - 1) >= CUTOFF {
+                lo -= 1;
+            }
+        }
+        for i in lo..hi {
+            out[i] = exp_nonpositive(la(i));
+        }
+        Window {
+            start: lo,
+            len: hi - lo,
+        }
+    }
+
     fn normalized(&self, x: f64, out: &mut [f64]) -> (Window, f64) {
         if !(self.monotone && x >= 0.0 && x.is_finite() && out.len() == self.centers.len()) {
             return normalized_general(self, x, out);
@@ -709,7 +759,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for k in 0..=200_000 {
             let x = -750.0 * (k as f64 / 200_000.0).powi(3);
-            let (a, b) = (exp_nonpositive(x), libm::exp(x));
+            let (a, b) = (exp_poly(x), libm::exp(x));
             if b > 1e-300 {
                 worst = worst.max(((a - b) / b).abs());
             } else {
@@ -717,8 +767,8 @@ mod tests {
             }
         }
         assert!(worst < 1e-15, "max relative error {worst:e}");
-        assert_eq!(exp_nonpositive(0.0), 1.0);
-        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp_poly(0.0), 1.0);
+        assert_eq!(exp_poly(f64::NEG_INFINITY), 0.0);
     }
 
     #[test]

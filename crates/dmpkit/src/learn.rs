@@ -177,7 +177,10 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     d: usize,
 ) -> (Vec<f64>, FitStats) {
     let n = basis.len();
-    let mut num = vec![0.0; d * n]; // Σ Ψ ξ f
+    // ξ = gate · amp_j with amp_j constant per demonstration, so the sums over ξ² are one
+    // per kernel (Σ Ψ gate², Σ Ψ² gate²) scaled by amp_j² per demonstration; the per-DOF
+    // sums are kept kernel-major (n × d) while a demonstration is accumulated.
+    let mut num = vec![0.0; d * n]; // Σ Ψ ξ f     (dof-major, all demos)
     let mut den = vec![0.0; d * n]; // Σ Ψ ξ²
     let mut ff = vec![0.0; d * n]; // Σ Ψ f²
     let mut p2x2 = vec![0.0; d * n]; // Σ Ψ² ξ²
@@ -185,16 +188,29 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     let mut sp2 = vec![0.0; n]; // Σ Ψ²
     let mut psi = vec![0.0; n];
     let mut ft = vec![0.0; d];
+    let mut num_k = vec![0.0; n * d]; // Σ Ψ gate f  (kernel-major, this demo)
+    let mut ff_k = vec![0.0; n * d]; // Σ Ψ f²
+    let mut g2 = vec![0.0; n]; // Σ Ψ gate²
+    let mut pg2 = vec![0.0; n]; // Σ Ψ² gate²
     for demo in demos {
+        num_k.iter_mut().for_each(|v| *v = 0.0);
+        ff_k.iter_mut().for_each(|v| *v = 0.0);
+        g2.iter_mut().for_each(|v| *v = 0.0);
+        pg2.iter_mut().for_each(|v| *v = 0.0);
         let mut s = canonical.learning_state();
         let p = demo.y.len() / d;
         for k in 0..p {
             let win = basis.activations(canonical.phase(s), &mut psi);
             let gate = canonical.gate(s);
-            for j in 0..d {
-                let i = k * d + j;
-                ft[j] =
-                    tr.forcing_target(demo.y[i], demo.yd[i], demo.ydd[i], demo.goal[j], demo.tau);
+            let row = k * d..(k + 1) * d;
+            for ((((f, y), yd), ydd), g) in ft
+                .iter_mut()
+                .zip(&demo.y[row.clone()])
+                .zip(&demo.yd[row.clone()])
+                .zip(&demo.ydd[row])
+                .zip(&demo.goal)
+            {
+                *f = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
             }
             for i in win.indices(n) {
                 let ps = psi[i];
@@ -203,17 +219,29 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
                 }
                 sp[i] += ps;
                 sp2[i] += ps * ps;
-                for j in 0..d {
-                    let xi = gate * demo.amp[j];
-                    let f = ft[j];
-                    let o = j * n + i;
-                    num[o] += ps * xi * f;
-                    den[o] += ps * xi * xi;
-                    ff[o] += ps * f * f;
-                    p2x2[o] += ps * ps * xi * xi;
+                g2[i] += ps * gate * gate;
+                pg2[i] += ps * ps * gate * gate;
+                let pg = ps * gate;
+                let (nk, fk) = (
+                    &mut num_k[i * d..(i + 1) * d],
+                    &mut ff_k[i * d..(i + 1) * d],
+                );
+                for ((nv, fv), f) in nk.iter_mut().zip(fk.iter_mut()).zip(&ft) {
+                    *nv += pg * f;
+                    *fv += ps * f * f;
                 }
             }
             s = advance_phase(canonical, s, dt, demo.tau, integrator);
+        }
+        for j in 0..d {
+            let a = demo.amp[j];
+            for i in 0..n {
+                let o = j * n + i;
+                num[o] += a * num_k[i * d + j];
+                ff[o] += ff_k[i * d + j];
+                den[o] += a * a * g2[i];
+                p2x2[o] += a * a * pg2[i];
+            }
         }
     }
     let mut w = vec![0.0; d * n];

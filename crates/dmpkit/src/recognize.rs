@@ -523,23 +523,53 @@ fn fit_with_amplitude(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp
     Ok(dmp)
 }
 
-/// Fits one DMP per demonstration ([`fit`]) and returns the feature vectors.
+/// Fits one DMP per demonstration ([`fit`]) and returns the feature vectors. The fits
+/// are independent and run on all available cores (`std::thread::scope`); the result does
+/// not depend on the number of threads.
 pub fn features(
     demos: &[Trajectory],
     learn: &LearnOptions,
     feature: Feature,
 ) -> Result<Vec<Vec<f64>>> {
-    demos
-        .iter()
-        .enumerate()
-        .map(|(i, demo)| {
-            let dmp = fit(demo, learn).map_err(|e| match e {
-                Error::Demo { reason, .. } | Error::Data(reason) => Error::demo(i, reason),
-                other => other,
-            })?;
-            Ok(dmp_feature(&dmp, demo, feature))
-        })
-        .collect()
+    par_map(demos, |i, demo| {
+        let dmp = fit(demo, learn).map_err(|e| match e {
+            Error::Demo { reason, .. } | Error::Data(reason) => Error::demo(i, reason),
+            other => other,
+        })?;
+        Ok(dmp_feature(&dmp, demo, feature))
+    })
+    .into_iter()
+    .collect()
+}
+
+/// `f(i, &items[i])` for every item, in order, spread over the available cores.
+fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(usize, &T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(items.len());
+    if threads <= 1 {
+        return items.iter().enumerate().map(|(i, x)| f(i, x)).collect();
+    }
+    let chunk = items.len().div_ceil(threads);
+    let f = &f;
+    std::thread::scope(|s| {
+        let handles: Vec<_> = items
+            .chunks(chunk)
+            .enumerate()
+            .map(|(c, part)| {
+                s.spawn(move || {
+                    part.iter()
+                        .enumerate()
+                        .map(|(k, x)| f(c * chunk + k, x))
+                        .collect::<Vec<R>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
 }
 
 /// Correlation `a·b / (|a| |b|)` (the paper's similarity); 0 when either vector is zero.
@@ -709,12 +739,24 @@ pub fn dtw_matrix(demos: &[Trajectory], o: &DtwOptions) -> Result<Matrix> {
     }
     let seqs: Vec<Vec<f64>> = demos.iter().map(|x| decimate(x, o.stride)).collect();
     let n = demos.len();
+    // Row i computes the pairs (i, j > i); rows are ordered short, long, short, … so that
+    // contiguous chunks of them carry similar work.
+    let order: Vec<usize> = (0..n)
+        .map(|k| if k % 2 == 0 { k / 2 } else { n - 1 - k / 2 })
+        .collect();
+    let rows = par_map(&order, |_, &i| {
+        (i + 1..n)
+            .map(|j| {
+                let len = (seqs[i].len().max(seqs[j].len()) / d) as f64;
+                let band = o.band.map(|b| (b * len).ceil() as usize);
+                dtw(&seqs[i], &seqs[j], d, band)
+            })
+            .collect::<Vec<f64>>()
+    });
     let mut values = vec![0.0; n * n];
-    for i in 0..n {
-        for j in i + 1..n {
-            let len = (seqs[i].len().max(seqs[j].len()) / d) as f64;
-            let band = o.band.map(|b| (b * len).ceil() as usize);
-            let v = dtw(&seqs[i], &seqs[j], d, band);
+    for (&i, row) in order.iter().zip(&rows) {
+        for (k, &v) in row.iter().enumerate() {
+            let j = i + 1 + k;
             values[i * n + j] = v;
             values[j * n + i] = v;
         }

@@ -305,7 +305,17 @@ impl Trajectory {
             (kp as f64 - 1.0) * bin,
             (kp as f64 + 1.0) * bin,
         );
-        let raw: Vec<Vec<f64>> = (0..d).map(|j| Self::column(&self.y, d, j)).collect();
+        // the least-squares refinement runs on a block-averaged copy of ≤ 1024 samples
+        let stride = p.div_ceil(1024).max(1);
+        let raw: Vec<Vec<f64>> = (0..d)
+            .map(|j| {
+                Self::column(&self.y, d, j)
+                    .chunks(stride)
+                    .map(|c| c.iter().sum::<f64>() / c.len() as f64)
+                    .collect()
+            })
+            .collect();
+        let dt_ls = dt * stride as f64;
         let total: f64 = raw
             .iter()
             .map(|c| {
@@ -314,7 +324,7 @@ impl Trajectory {
             })
             .sum();
         let rss_h =
-            |f: f64, h: usize| -> f64 { raw.iter().map(|c| harmonic_rss(c, f, dt, h)).sum() };
+            |f: f64, h: usize| -> f64 { raw.iter().map(|c| harmonic_rss(c, f, dt_ls, h)).sum() };
         let f_lowest = 1.0 / (p as f64 * dt);
         // The strongest peak may be a harmonic. Candidates fp/m (m = 1…4) are compared by
         // the residual of their Fourier series up to 2·fp; the highest candidate within 2 %
@@ -341,10 +351,13 @@ impl Trajectory {
         let steps = 20;
         let h = (hi - lo) / steps as f64;
         let best = (0..=steps)
-            .map(|k| lo + k as f64 * h)
-            .min_by(|a, b| rss(*a).total_cmp(&rss(*b)))
-            .unwrap_or(f0);
-        let f = golden_max(|f| -rss(f), best - h, best + h);
+            .map(|k| {
+                let f = lo + k as f64 * h;
+                (f, rss(f))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or(f0, |b| b.0);
+        let f = golden_max_n(|f| -rss(f), best - h, best + h, 40);
         if !(f.is_finite() && f > 0.0) {
             return Err(Error::Data("could not find a period".into()));
         }
@@ -447,7 +460,11 @@ fn harmonic_rss(y: &[f64], f: f64, dt: f64, harmonics: usize) -> f64 {
     yy - z[..nb].iter().map(|v| v * v).sum::<f64>()
 }
 
-fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    golden_max_n(f, a, b, 24)
+}
+
+fn golden_max_n(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, iterations: usize) -> f64 {
     a = a.max(1e-12);
     if b <= a {
         return a;
@@ -456,7 +473,7 @@ fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     let mut x1 = b - g * (b - a);
     let mut x2 = a + g * (b - a);
     let (mut f1, mut f2) = (f(x1), f(x2));
-    for _ in 0..32 {
+    for _ in 0..iterations {
         if f1 < f2 {
             a = x1;
             x1 = x2;

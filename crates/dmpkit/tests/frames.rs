@@ -1,4 +1,5 @@
 //! Generalization and coordinate frames (SPEC §9; Figures 14 and 5).
+#![allow(clippy::needless_range_loop)]
 mod common;
 use dmpkit::frame::LocalFrameDmp;
 use dmpkit::*;
@@ -96,7 +97,7 @@ fn figure14_cartesian_magnifies() {
         })
         .unwrap();
     // the local frame's replay to the same goal has the demo's size
-    let local = LocalFrameDmp::learn(&[demo.clone()], &LearnOptions::with_basis(30)).unwrap();
+    let local = LocalFrameDmp::learn(std::slice::from_ref(&demo), &LearnOptions::with_basis(30)).unwrap();
     let l = local
         .rollout(None, Some(&[0.0, 1.0]), &RolloutOptions::default())
         .unwrap();
@@ -120,13 +121,13 @@ fn figure5_goal_offset_factor_keeps_the_shape() {
         y[1] = 0.2 * s + 0.35 * (PI * s).sin().powi(2) * (2.0 * PI * s).cos();
     })
     .unwrap();
-    let with = DiscreteDmp::learn(&[letter.clone()], &LearnOptions::with_basis(30)).unwrap();
+    let with = DiscreteDmp::learn(std::slice::from_ref(&letter), &LearnOptions::with_basis(30)).unwrap();
     let o = LearnOptions {
         n_basis: 30,
         scaling: Some(ForcingScale::Amplitude),
         ..Default::default()
     };
-    let without = DiscreteDmp::learn(&[letter.clone()], &o).unwrap();
+    let without = DiscreteDmp::learn(std::slice::from_ref(&letter), &o).unwrap();
     let g = with.goal().to_vec();
     let size = extent(&letter.y, 2, 0).max(extent(&letter.y, 2, 1));
     let shape_error = |dmp: &DiscreteDmp, goal: &[f64]| {

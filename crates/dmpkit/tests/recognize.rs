@@ -177,6 +177,27 @@ fn dtw_is_not_scale_invariant() {
     assert_eq!(m.get(0, 2), 0.0);
     assert!(m.get(0, 1) > 1.0);
     assert_eq!(m.get(0, 1), m.get(1, 0));
+    // The matrix holds the pairwise distances (stride 1: all samples), at every position.
+    let demos: Vec<Trajectory> = (0..7)
+        .map(|c| instance(c % CLASSES, &mut Rng(c as u64 + 1)))
+        .collect();
+    let all = DtwOptions {
+        stride: 1,
+        band: None,
+    };
+    let m = dtw_matrix(&demos, &all).unwrap();
+    for i in 0..7 {
+        assert_eq!(m.get(i, i), 0.0);
+        for j in 0..7 {
+            if i != j {
+                assert_eq!(
+                    m.get(i, j),
+                    dtw(&demos[i].y, &demos[j].y, 2, None),
+                    "({i}, {j})"
+                );
+            }
+        }
+    }
 }
 
 #[test]
