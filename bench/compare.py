@@ -306,6 +306,17 @@ def run(budget):
             warnings.simplefilter("ignore")
             pd.fit(t, y)
         add("W5", "step", "pydmps", lambda: pd.sweep(1000), per=1000)
+
+    # Fixed cost of the Python layer: calls on a problem so small that the core's work is
+    # negligible (21 samples, 7 DOF, 5 kernels).
+    print("binding overhead: tiny problem (21 samples, 7 DOF, 5 kernels)", flush=True)
+    ts = np.linspace(0.0, 1.0, 21)
+    ys = np.stack([ts**2] * 7, axis=1)
+    tiny = dmpkit.DiscreteDMP(7, n_basis=5, dt=0.05)
+    tiny.imitate(ts, ys)
+    add("tiny", "imitate", "dmpkit", lambda: tiny.imitate(ts, ys))
+    add("tiny", "open_loop", "dmpkit", tiny.open_loop)
+    add("tiny", "weights", "dmpkit", lambda: tiny.weights)
     return rows, rmses
 
 
@@ -370,7 +381,7 @@ def markdown(rows, rmses, env, budget):
     ops = []
     for r in rows:
         key = (r["workload"], r["op"])
-        if key not in ops and r["lib"] in ("dmpkit",):
+        if key not in ops and r["lib"] == "dmpkit" and r["workload"] != "tiny":
             ops.append(key)
     for w, op in ops:
         dk = get(w, op, "dmpkit")
@@ -387,6 +398,40 @@ def markdown(rows, rmses, env, budget):
                 ratios.append(ratio(r["median_s"] / dk["median_s"]))
         dnote = f" ({dk['note']})" if dk["note"] else ""
         out.append(f"| {w} | {op} | {fmt(dk['median_s'])}{dnote} | {cells[0]} | {cells[1]} | {ratios[0]} | {ratios[1]} |")
+    def target(label, w, op, lib, want, other_op=None):
+        dk, ref = get(w, op, "dmpkit"), get(w, other_op or op, lib)
+        if dk is None or ref is None:
+            return f"- {label}: n/a"
+        x = ref["median_s"] / dk["median_s"]
+        ok = "met" if x >= want else "**not met**"
+        return f"- {label}: {ratio(x)} ({fmt(dk['median_s'])} vs {fmt(ref['median_s'])}; target ≥ {want}×: {ok})"
+
+    out.append("\n## Targets\n")
+    out.append(target("W2 fit, movement_primitives / dmpkit", "W2", "fit", "movement_primitives", 300))
+    out.append(
+        target(
+            "W2 rollout, movement_primitives default (rk4-cython) / dmpkit default (Euler)",
+            "W2",
+            "rollout euler",
+            "movement_primitives",
+            300,
+            other_op="rollout rk4",
+        )
+    )
+    out.append(target("W2 rollout, same integrator: Euler / Euler", "W2", "rollout euler", "movement_primitives", 300))
+    out.append(target("W2 rollout, same integrator: RK4 / RK4", "W2", "rollout rk4", "movement_primitives", 300))
+    st = get("W5", "step", "dmpkit")
+    if st:
+        ok = "met" if st["median_s"] <= 2e-6 else "**not met**"
+        out.append(f"- W5 one step() from Python: {fmt(st['median_s'])} (target ≤ 2 µs: {ok})")
+    tiny = [get("tiny", op, "dmpkit") for op in ("imitate", "open_loop", "weights")]
+    if all(tiny):
+        out.append(
+            "\nFixed cost of the Python layer (argument conversion and checks, building the "
+            "numpy results), measured on a 21-sample, 7-DOF, 5-kernel model whose core work is "
+            f"negligible: imitate {fmt(tiny[0]['median_s'])}, open_loop {fmt(tiny[1]['median_s'])}, "
+            f"weights {fmt(tiny[2]['median_s'])}. Everything above that is the Rust core."
+        )
     floor = get("W5", "loop + empty call", "python")
     if floor:
         out.append(
