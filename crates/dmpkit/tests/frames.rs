@@ -97,7 +97,8 @@ fn figure14_cartesian_magnifies() {
         })
         .unwrap();
     // the local frame's replay to the same goal has the demo's size
-    let local = LocalFrameDmp::learn(std::slice::from_ref(&demo), &LearnOptions::with_basis(30)).unwrap();
+    let local =
+        LocalFrameDmp::learn(std::slice::from_ref(&demo), &LearnOptions::with_basis(30)).unwrap();
     let l = local
         .rollout(None, Some(&[0.0, 1.0]), &RolloutOptions::default())
         .unwrap();
@@ -121,7 +122,8 @@ fn figure5_goal_offset_factor_keeps_the_shape() {
         y[1] = 0.2 * s + 0.35 * (PI * s).sin().powi(2) * (2.0 * PI * s).cos();
     })
     .unwrap();
-    let with = DiscreteDmp::learn(std::slice::from_ref(&letter), &LearnOptions::with_basis(30)).unwrap();
+    let with =
+        DiscreteDmp::learn(std::slice::from_ref(&letter), &LearnOptions::with_basis(30)).unwrap();
     let o = LearnOptions {
         n_basis: 30,
         scaling: Some(ForcingScale::Amplitude),
