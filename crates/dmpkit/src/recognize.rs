@@ -11,8 +11,9 @@
 //! * [`Feature::Gated`] — the weights times the phase gate at their own centre, `w_i c_i`.
 //! * [`Feature::Forcing`] — this crate's recognition feature: the forcing term the model
 //!   actually produces, `f_j(c_i) = (Σ_k Ψ_k(c_i) w_jk / Σ_k Ψ_k(c_i)) c_i (g_j − y0_j)`,
-//!   sampled at the `N` kernel centres, and divided per DOF by that DOF's position range
-//!   (`max y_j − min y_j` of the demonstration).
+//!   sampled at the kernel centres `c_1 … c_{N−1}` (the last kernel, centred on the end of
+//!   the recording, is left out: see [`dmp_feature`]), and divided per DOF by that DOF's
+//!   position range (`max y_j − min y_j` of the demonstration).
 //!
 //! Why not the raw weights: eq. 2.14 divides the forcing target by `ξ = x (g − y0)`. At
 //! the end of a movement `x ≈ e^{−α_x} ≈ 2.4·10⁻⁴`, so a demonstration that has not come
@@ -28,6 +29,32 @@
 //!
 //! The baseline is dynamic time warping ([`dtw`], Sakoe & Chiba 1978) with a
 //! multi-dimensional Euclidean local cost and an optional Sakoe–Chiba band.
+//!
+//! Fits and DTW rows run on all available cores (`std::thread::scope`); results do not
+//! depend on the number of threads. Results on LASA are in `RECOGNITION.md`.
+//!
+//! ```
+//! use dmpkit::recognize::{evaluate, Dataset, Feature, Method, Transform};
+//! use dmpkit::Trajectory;
+//! let mut data = Dataset::default();
+//! for k in 0..3 {
+//!     let a = 1.0 + 0.1 * k as f64;
+//!     let arc = Trajectory::from_fn(2, 0.01, 1.0, |t, y| {
+//!         y[0] = a * t;
+//!         y[1] = a * (std::f64::consts::PI * t).sin() + 0.5 * t;
+//!     })?;
+//!     let zig = Trajectory::from_fn(2, 0.01, 1.0 + 0.2 * k as f64, |t, y| {
+//!         let s = t / (1.0 + 0.2 * k as f64);
+//!         y[0] = s;
+//!         y[1] = 0.3 * (4.0 * std::f64::consts::PI * s).sin() + s;
+//!     })?;
+//!     data.push("arc", format!("arc/{k}"), arc);
+//!     data.push("zigzag", format!("zigzag/{k}"), zig);
+//! }
+//! let e = evaluate(&data, &Method::dmp(20, Feature::Forcing), Transform::RescaleAxes, false)?;
+//! assert_eq!((e.n, e.correct), (6, 6));
+//! # Ok::<(), dmpkit::Error>(())
+//! ```
 
 use std::fmt;
 use std::path::Path;
