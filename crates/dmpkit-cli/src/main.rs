@@ -7,6 +7,7 @@
 //! dmp rollout MODEL.json -o OUT.csv [--start v,...] [--goal v,...] [--tau S] [--dt S]
 //!           [--duration S] [--amplitude v,...] [--integrator euler|rk4]
 //! dmp demo [--out DIR]
+//! dmp recognize (--data DIR | --lasa) [--feature weights|gated|forcing] [--baseline dtw] [--json OUT]
 //! ```
 //!
 //! * `learn` reads one or more demonstrations (CSV with a column `t` and one column per
@@ -21,6 +22,8 @@
 //!
 //! Every failure prints exactly one line `error: <message>` on stderr and exits with
 //! status 1 (command-line usage errors detected by the parser exit with status 2).
+
+mod recognize;
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -64,6 +67,8 @@ enum Command {
     Rollout(RolloutArgs),
     /// Reproduce the paper's Figure 1 and Figure 3 examples on bundled synthetic data.
     Demo(DemoArgs),
+    /// Recognize movements: leave-one-out 1-NN on DMP features, optionally vs DTW (§3.3).
+    Recognize(recognize::RecognizeArgs),
 }
 
 /// Which kind of DMP to learn.
@@ -333,7 +338,8 @@ fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             let msg = if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                "no command given (expected learn, rollout or demo); try 'dmp --help'".to_string()
+                "no command given (expected learn, rollout, demo or recognize); try 'dmp --help'"
+                    .to_string()
             } else {
                 clap_one_line(&e)
             };
@@ -345,6 +351,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => learn(&a),
         Command::Rollout(a) => rollout(&a),
         Command::Demo(a) => demo(&a),
+        Command::Recognize(a) => recognize::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -948,3 +948,67 @@ fn modulation_flags() {
         &["--local-frame"],
     );
 }
+
+/// `dmp recognize` on a small synthetic data set (three 2-D shapes × 4 instances at other
+/// sizes and speeds), and its error paths.
+#[test]
+fn recognize_command() {
+    use std::f64::consts::PI;
+    let dir = scratch("recognize");
+    let shapes: [(&str, fn(f64) -> (f64, f64)); 3] = [
+        ("arc", |s| ((PI * s).sin(), s)),
+        ("zigzag", |s| (s, (3.0 * PI * s).sin() * 0.4 + s)),
+        ("loop", |s| {
+            (
+                s + 0.3 * (2.0 * PI * s).sin(),
+                0.3 * (1.0 - (2.0 * PI * s).cos()) + 0.5 * s,
+            )
+        }),
+    ];
+    for (name, f) in shapes {
+        let cls = dir.join("data").join(name);
+        fs::create_dir_all(&cls).unwrap();
+        for k in 0..4 {
+            let (scale, dur) = (1.0 + 0.3 * k as f64, 1.0 + 0.25 * k as f64);
+            let mut text = String::from("t,x,y\n");
+            let n = (dur * 1000.0) as usize;
+            for i in 0..=n {
+                let t = i as f64 * 0.001;
+                let u = t / dur;
+                let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+                let (x, y) = f(s);
+                text.push_str(&format!(
+                    "{t},{},{}\n",
+                    scale * x,
+                    scale * y + 0.01 * (k as f64)
+                ));
+            }
+            fs::write(cls.join(format!("{k}.csv")), text).unwrap();
+        }
+    }
+    let out = ok(
+        &dir,
+        &[
+            "recognize",
+            "--data",
+            "data",
+            "--json",
+            "r.json",
+            "--baseline",
+            "dtw",
+        ],
+    );
+    assert!(out.contains("accuracy"), "{out}");
+    let json = fs::read_to_string(dir.join("r.json")).unwrap();
+    let v: Vec<&str> = json.split(['{', '}', ',', '\n']).map(str::trim).collect();
+    assert!(v.iter().any(|l| l.starts_with("\"n\": 12")), "{json}");
+    assert!(v.iter().any(|l| l.starts_with("\"accuracy\": 1")), "{json}");
+    assert!(json.contains("\"feature\": \"forcing\""), "{json}");
+    fails(&dir, &["recognize", "--data", "nowhere"], &["nowhere"]);
+    fails(&dir, &["recognize", "--lasa"], &["fetch-lasa"]);
+    fails(
+        &dir,
+        &["recognize", "--data", "data", "--feature", "colour"],
+        &["colour"],
+    );
+}
