@@ -955,7 +955,8 @@ fn modulation_flags() {
 fn recognize_command() {
     use std::f64::consts::PI;
     let dir = scratch("recognize");
-    let shapes: [(&str, fn(f64) -> (f64, f64)); 3] = [
+    type Shape = fn(f64) -> (f64, f64);
+    let shapes: [(&str, Shape); 3] = [
         ("arc", |s| ((PI * s).sin(), s)),
         ("zigzag", |s| (s, (3.0 * PI * s).sin() * 0.4 + s)),
         ("loop", |s| {
