@@ -345,8 +345,22 @@ def cpu_name():
     return platform.processor() or "?"
 
 
+def source_revision():
+    import subprocess
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        rev = subprocess.run(
+            ["git", "-C", here, "describe", "--always", "--dirty"], capture_output=True, text=True, timeout=10
+        )
+        return rev.stdout.strip() or "?"
+    except (OSError, subprocess.SubprocessError):
+        return "?"
+
+
 def environment():
     return dict(
+        source=source_revision(),
         date=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         python=platform.python_version(),
         numpy=np.__version__,
@@ -449,6 +463,21 @@ def markdown(rows, rmses, env, budget):
     if any("period_dmpkit" in rm for rm in rmses):
         p = [rm["period_dmpkit"] for rm in rmses if "period_dmpkit" in rm][0]
         out.append(f"\nW4: dmpkit found the period {p:.5f} s (true 1 s); pydmps was given exactly one period.")
+    out.append("\n## Notes\n")
+    out.append(
+        "- The machine has 2 vCPUs and was shared with other sessions compiling (load average in the "
+        "environment line). On such a machine medians of the same measurement move by up to about "
+        "±30 % between runs, for every library, and the ratios by up to about ±40 %: read them as "
+        "approximate.\n"
+        "- Every dmpkit number is a call from Python: argument checks and copies, the Rust core, and "
+        "building the numpy results (the fixed part is in the Targets section).\n"
+        "- movement_primitives has no rhythmic DMP. pydmps has to be given exactly one period; "
+        "dmpkit's W4 fit includes finding the period by Fourier analysis, which is most of its time.\n"
+        "- The RK4 rows of dmpkit use models learned with integrator=\"rk4\" (the learned phase "
+        "follows the integrator); movement_primitives' default step function is RK4.\n"
+        "- pydmps' defaults differ most (α_x = 1, kernel widths by its own rule, first-order "
+        "differences), which is what its larger RMSE reflects."
+    )
     return "\n".join(out) + "\n"
 
 
@@ -457,7 +486,17 @@ def main():
     ap.add_argument("--budget", type=float, default=1.0, help="seconds per measurement (default 1)")
     ap.add_argument("--markdown", help="write the results as Markdown to this file")
     ap.add_argument("--json", help="write the raw results as JSON to this file")
+    ap.add_argument("--from-json", help="do not measure: rebuild the Markdown from a --json file")
     args = ap.parse_args()
+    if args.from_json:
+        with open(args.from_json) as f:
+            raw = json.load(f)
+        md = markdown(raw["times"], raw["rmse"], raw["environment"], raw.get("budget", "?"))
+        print(md)
+        if args.markdown:
+            with open(args.markdown, "w") as f:
+                f.write(md)
+        return 0
     env = environment()
     print("environment:", json.dumps(env, ensure_ascii=False), flush=True)
     rows, rmses = run(args.budget)
@@ -470,7 +509,7 @@ def main():
             f.write(md)
     if args.json:
         with open(args.json, "w") as f:
-            json.dump(dict(environment=env, times=rows, rmse=rmses), f, indent=1)
+            json.dump(dict(environment=env, budget=args.budget, times=rows, rmse=rmses), f, indent=1)
     return 0
 
 
