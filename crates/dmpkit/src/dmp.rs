@@ -107,6 +107,11 @@ pub struct State {
     /// Goal filter `τ ġ = α_g (g0 − g)` (eq. 2.15): `None` = off (a goal change is a jump);
     /// the paper uses `α_g = α_z / 2`.
     pub alpha_g: Option<f64>,
+    /// Amplitude the filter of eq. 2.20 moves `amplitude` towards (`r0`); used only when
+    /// `alpha_r` is set.
+    pub amplitude_target: Vec<f64>,
+    /// Amplitude filter `τ ṙ = α_r (r0 − r)` (eq. 2.20): `None` = off.
+    pub alpha_r: Option<f64>,
     psi: Vec<f64>,
     scratch: Vec<f64>,
     ct_buf: Vec<f64>,
@@ -337,6 +342,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             amplitude: self.amplitude.clone(),
             goal_target: self.goal.clone(),
             alpha_g: None,
+            amplitude_target: self.amplitude.clone(),
+            alpha_r: None,
             psi: vec![0.0; self.basis.len()],
             scratch: vec![0.0; 10 * d],
             ct_buf: vec![0.0; d],
@@ -442,7 +449,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             && st.goal.len() == d
             && st.start.len() == d
             && st.amplitude.len() == d
-            && st.goal_target.len() == d;
+            && st.goal_target.len() == d
+            && st.amplitude_target.len() == d;
         if !sizes_ok {
             return Err(Error::Model(
                 "state vectors must have one entry per DOF (do not resize them)".into(),
@@ -490,6 +498,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             amplitude,
             goal_target,
             alpha_g,
+            amplitude_target,
+            alpha_r,
             psi,
             scratch,
             ..
@@ -565,6 +575,13 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             let k = 1.0 - crate::kernels::exp_nonpositive(-(ag * dt / *tau).abs());
             for (g, g0) in goal.iter_mut().zip(goal_target.iter()) {
                 *g += k * (g0 - *g);
+            }
+        }
+        if let Some(ar) = *alpha_r {
+            // eq. 2.20, likewise
+            let k = 1.0 - crate::kernels::exp_nonpositive(-(ar * dt / *tau).abs());
+            for (r, r0) in amplitude.iter_mut().zip(amplitude_target.iter()) {
+                *r += k * (r0 - *r);
             }
         }
         *t += dt;
@@ -683,6 +700,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             }
             crate::error::finite_all("amplitude", a)?;
             st.amplitude.copy_from_slice(a);
+            st.amplitude_target.copy_from_slice(a);
         }
         if let Some(tau) = o.tau {
             st.tau = positive("tau", tau)?;

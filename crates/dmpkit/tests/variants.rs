@@ -169,3 +169,75 @@ fn hopf_oscillator_grows_from_rest() {
         m.to_json()
     );
 }
+
+/// Amplitude filter (eq. 2.20) and anchor filter (2.15) of a rhythmic DMP: a jump of r0
+/// or of the anchor becomes a smooth change, without an acceleration jump.
+#[test]
+fn rhythmic_amplitude_and_anchor_filters() {
+    let dmp = RhythmicDmp::learn(&[fig3_demo(0.001, 2.0)], &LearnOptions::default()).unwrap();
+    let mut jumps = Vec::new();
+    for filtered in [false, true] {
+        let r = dmp
+            .rollout_with(
+                &RolloutOptions {
+                    duration: Some(4.0),
+                    ..Default::default()
+                },
+                &mut [],
+                |k, st| {
+                    if k == 0 && filtered {
+                        st.alpha_r = Some(12.5);
+                        st.alpha_g = Some(12.5);
+                    }
+                    if k == 2000 {
+                        st.amplitude_target[0] = 2.0;
+                        st.goal_target[0] += 0.5;
+                        if !filtered {
+                            st.amplitude[0] = 2.0;
+                            st.goal[0] += 0.5;
+                        }
+                    }
+                },
+            )
+            .unwrap();
+        let ydd = r.ydd.as_ref().unwrap();
+        let normal = ydd
+            .windows(2)
+            .take(1990)
+            .skip(1000)
+            .map(|w| (w[1] - w[0]).abs())
+            .fold(0.0, f64::max);
+        let jump = ydd
+            .windows(2)
+            .skip(1995)
+            .take(10)
+            .map(|w| (w[1] - w[0]).abs())
+            .fold(0.0, f64::max);
+        // the last period oscillates about the new anchor with twice the amplitude
+        let last = &r.y[3000..];
+        let (lo, hi) = last
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let base = &r.y[1000..2000];
+        let (blo, bhi) = base
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        println!("filtered {filtered}: step change of ÿ at the switch {jump:.1} (normal {normal:.1}); range {:.3} → {:.3}", bhi - blo, hi - lo);
+        assert!(((hi - lo) / (bhi - blo) - 2.0).abs() < 0.02);
+        assert!((0.5 * (hi + lo) - 0.5 * (bhi + blo) - 0.5).abs() < 0.02);
+        jumps.push((jump, normal));
+    }
+    assert!(
+        jumps[0].0 > 5.0 * jumps[0].1,
+        "unfiltered switch should jump: {jumps:?}"
+    );
+    // the filter (time constant τ/α_r ≈ 13 ms here) spreads the change over ~13 steps
+    assert!(
+        jumps[1].0 < 0.1 * jumps[0].0,
+        "filtered switch should not: {jumps:?}"
+    );
+}
