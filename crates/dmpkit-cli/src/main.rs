@@ -34,8 +34,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use dmpkit::coupling::{CouplingTerm, Holding, Obstacle, ObstacleAvoidance, PointMass};
 use dmpkit::frame::LocalFrameDmp;
 use dmpkit::{
-    DiscreteDmp, Error, ForcingScale, HopfDmp, Integrator, LearnOptions, Model, RhythmicDmp,
-    RolloutOptions, SecondOrderDmp, Trajectory,
+    DiscreteDmp, Error, ForcingScale, FourierDmp, HopfDmp, Integrator, LearnOptions, Model,
+    RhythmicDmp, RolloutOptions, SecondOrderDmp, Trajectory,
 };
 
 /// Result of a command: the error is the one-line message printed after `error: `.
@@ -155,6 +155,9 @@ struct LearnArgs {
     /// Discrete 2-D/3-D: learn in a frame whose first axis points from start to goal (section 3.4).
     #[arg(long)]
     local_frame: bool,
+    /// Rhythmic: two-dimensional Fourier input ξ = [sin φ, cos φ] with vector weights (2.21–2.22).
+    #[arg(long)]
+    fourier: bool,
 }
 
 #[derive(Args, Debug)]
@@ -405,6 +408,9 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
             "--local-frame applies to discrete models with the exponential canonical system".into(),
         );
     }
+    if a.fourier && (a.kind != KindArg::Rhythmic || canonical != CanonicalArg::Phase) {
+        return Err("--fourier applies to rhythmic models with the phase canonical system".into());
+    }
     if a.local_frame && a.scaling.is_some_and(|s| s != ScalingArg::Amplitude) {
         return Err("--local-frame uses amplitude scaling; drop --scaling".into());
     }
@@ -417,6 +423,9 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
         }
         (KindArg::Discrete, CanonicalArg::SecondOrder) => {
             Model::SecondOrder(SecondOrderDmp::learn(&demos, &opts).map_err(named)?)
+        }
+        (KindArg::Rhythmic, CanonicalArg::Phase) if a.fourier => {
+            Model::Fourier(FourierDmp::learn(&demos, &opts).map_err(named)?)
         }
         (KindArg::Rhythmic, CanonicalArg::Phase) => {
             Model::Rhythmic(RhythmicDmp::learn(&demos, &opts).map_err(named)?)
@@ -570,7 +579,7 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     let amplitude_scaled = match &model {
         Model::Discrete(d) => d.scale() == ForcingScale::Amplitude,
         Model::SecondOrder(d) => d.scale() == ForcingScale::Amplitude,
-        Model::LocalFrame(_) | Model::Rhythmic(_) | Model::Hopf(_) => true,
+        Model::LocalFrame(_) | Model::Rhythmic(_) | Model::Hopf(_) | Model::Fourier(_) => true,
     };
     if amplitude.is_some() && !amplitude_scaled {
         return Err(
@@ -714,6 +723,7 @@ fn model_start(m: &Model) -> Vec<f64> {
         Model::Rhythmic(d) => d.y0().to_vec(),
         Model::SecondOrder(d) => d.y0().to_vec(),
         Model::Hopf(d) => d.y0().to_vec(),
+        Model::Fourier(d) => d.y0().to_vec(),
         Model::LocalFrame(l) => l.local().y0().to_vec(),
     }
 }

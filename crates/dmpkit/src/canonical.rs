@@ -57,6 +57,21 @@ impl CanonicalSystem for ExponentialDecay {
     fn default_duration(&self, tau: f64) -> f64 {
         tau
     }
+    /// Flushes a phase that decayed below 10⁻³⁰⁰ to 0 (subnormal arithmetic is slow and the
+    /// forcing term is 0 there anyway).
+    #[inline]
+    fn wrap(&self, s: &mut [f64; 2]) {
+        flush_tiny(s);
+    }
+}
+
+#[inline]
+fn flush_tiny(s: &mut [f64; 2]) {
+    for v in s.iter_mut() {
+        if v.abs() < 1e-300 {
+            *v = 0.0;
+        }
+    }
 }
 
 /// Eq. 2.5: `τ φ̇ = 1 + C_c`, φ wrapped to `[0, 2π)`; a limit cycle of period `2πτ`.
@@ -142,6 +157,10 @@ impl CanonicalSystem for SecondOrderDecay {
     }
     fn default_duration(&self, tau: f64) -> f64 {
         tau
+    }
+    #[inline]
+    fn wrap(&self, s: &mut [f64; 2]) {
+        flush_tiny(s);
     }
 }
 

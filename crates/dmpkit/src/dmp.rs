@@ -12,7 +12,7 @@ use crate::canonical::{
 };
 use crate::error::{positive, Error, Result};
 use crate::integrate::Integrator;
-use crate::kernels::{Basis, GaussianBasis, VonMisesBasis, Window};
+use crate::kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis, Window};
 use crate::learn::FitStats;
 use crate::trajectory::Trajectory;
 use crate::transformation::Transformation;
@@ -43,6 +43,8 @@ pub type RhythmicDmp = Dmp<PhaseOscillator, VonMisesBasis>;
 pub type SecondOrderDmp = Dmp<SecondOrderDecay, GaussianBasis>;
 /// Rhythmic DMP driven by a Hopf oscillator (grows smoothly from rest).
 pub type HopfDmp = Dmp<HopfOscillator, VonMisesBasis>;
+/// Rhythmic DMP with the two-dimensional Fourier input of eqs. 2.21–2.22.
+pub type FourierDmp = Dmp<PhaseOscillator, FourierBasis>;
 
 /// A dynamical movement primitive with `D` degrees of freedom.
 ///
@@ -732,9 +734,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         for k in 0..rows {
             t.push(k as f64 * dt);
             y.extend_from_slice(&st.y);
-            for zi in &st.z {
-                yd.push(zi / st.tau);
-            }
+            yd.extend_from_slice(&st.yd);
             if k < steps {
                 before_step(k, &mut st);
                 if terms.is_empty() {

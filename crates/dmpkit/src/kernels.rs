@@ -603,6 +603,100 @@ impl From<VonMisesBasis> for KernelSpec {
     }
 }
 
+/// The two-dimensional Fourier input of eqs. 2.21–2.22: von Mises kernels `Ψ_i(φ)` whose
+/// weights are vectors applied to `ξ = [sin φ, cos φ]`. As a basis it has `2N` functions,
+/// `Ψ_i sin φ` (index `i`) and `Ψ_i cos φ` (index `N + i`), normalized by `Σ Ψ_i`; the
+/// window always spans all `2N`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "KernelSpec", into = "KernelSpec")]
+pub struct FourierBasis {
+    inner: VonMisesBasis,
+    widths2: Vec<f64>,
+    centers2: Vec<f64>,
+}
+
+impl FourierBasis {
+    /// `n` von Mises kernels equally spaced on the circle (see [`VonMisesBasis::equally_spaced`]).
+    pub fn equally_spaced(n: usize) -> Result<Self> {
+        Ok(Self::from_inner(VonMisesBasis::equally_spaced(n)?))
+    }
+    fn from_inner(inner: VonMisesBasis) -> Self {
+        let mut centers2 = inner.centers.clone();
+        centers2.extend_from_slice(&inner.centers);
+        let mut widths2 = inner.widths.clone();
+        widths2.extend_from_slice(&inner.widths);
+        FourierBasis {
+            inner,
+            widths2,
+            centers2,
+        }
+    }
+    /// The von Mises kernels `Ψ_i`.
+    pub fn kernels(&self) -> &VonMisesBasis {
+        &self.inner
+    }
+}
+
+impl TryFrom<KernelSpec> for FourierBasis {
+    type Error = Error;
+    fn try_from(s: KernelSpec) -> Result<Self> {
+        Ok(Self::from_inner(VonMisesBasis::new(s.centers, s.widths)?))
+    }
+}
+impl From<FourierBasis> for KernelSpec {
+    fn from(b: FourierBasis) -> Self {
+        b.inner.into()
+    }
+}
+
+impl Basis for FourierBasis {
+    fn len(&self) -> usize {
+        2 * self.inner.len()
+    }
+    /// Centres of the `2N` functions (each kernel's centre twice).
+    fn centers(&self) -> &[f64] {
+        &self.centers2
+    }
+    fn widths(&self) -> &[f64] {
+        &self.widths2
+    }
+    fn log_activation(&self, i: usize, phi: f64) -> f64 {
+        self.inner.log_activation(i % self.inner.len(), phi)
+    }
+    fn nearest(&self, phi: f64) -> usize {
+        self.inner.nearest(phi)
+    }
+    fn bound_after(&self, _i: usize, _dir: isize, _phi: f64) -> f64 {
+        f64::INFINITY
+    }
+    fn circular(&self) -> bool {
+        true
+    }
+    fn normalized(&self, phi: f64, out: &mut [f64]) -> (Window, f64) {
+        let n = self.inner.len();
+        if out.len() != 2 * n {
+            return (Window::default(), 0.0);
+        }
+        let (lo, hi) = out.split_at_mut(n);
+        lo.iter_mut().for_each(|v| *v = 0.0);
+        hi.iter_mut().for_each(|v| *v = 0.0);
+        let (w, sum) = self.inner.normalized(phi, lo);
+        let (s, c) = (libm::sin(phi), libm::cos(phi));
+        for i in w.indices(n) {
+            let v = lo[i];
+            lo[i] = v * s;
+            hi[i] = v * c;
+        }
+        (
+            Window {
+                start: 0,
+                len: 2 * n,
+            },
+            sum,
+        )
+    }
+}
+
 /// Angular distance walking from `from` to `to` in direction `dir`, in `[0, 2π)`.
 #[inline]
 fn directed_angle(from: f64, to: f64, dir: isize) -> f64 {

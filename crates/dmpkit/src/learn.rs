@@ -9,10 +9,12 @@ use core::f64::consts::TAU as TWO_PI;
 use crate::canonical::{
     CanonicalSystem, ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay,
 };
-use crate::dmp::{DiscreteDmp, Dmp, ForcingScale, HopfDmp, RhythmicDmp, SecondOrderDmp};
+use crate::dmp::{
+    DiscreteDmp, Dmp, ForcingScale, FourierDmp, HopfDmp, RhythmicDmp, SecondOrderDmp,
+};
 use crate::error::{positive, Error, Result};
 use crate::integrate::Integrator;
-use crate::kernels::{Basis, GaussianBasis, VonMisesBasis};
+use crate::kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis};
 use crate::trajectory::Trajectory;
 use crate::transformation::Transformation;
 
@@ -37,6 +39,8 @@ pub struct LearnOptions {
     pub trim: bool,
     /// How the weights are fitted to `f_target`.
     pub regression: Regression,
+    /// Rhythmic only: the period, s, when it is known (skips the Fourier analysis).
+    pub period: Option<f64>,
     /// Forcing-term scaling; `None` = `(g − y0)` (discrete, eq. 2.3) or `r` (rhythmic).
     /// Discrete DMPs may use eq. 2.18 or 2.19 (start = goal); rhythmic ones only `Amplitude`.
     pub scaling: Option<ForcingScale>,
@@ -70,6 +74,7 @@ impl Default for LearnOptions {
             integrator: Integrator::Euler,
             trim: false,
             regression: Regression::Lwr,
+            period: None,
             scaling: None,
         }
     }
@@ -619,7 +624,7 @@ impl RhythmicDmp {
     /// Several demonstrations are pooled, each with its own `g` and `τ`.
     pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
         let basis = VonMisesBasis::equally_spaced(o.n_basis)?;
-        learn_limit_cycle(PhaseOscillator, basis, demos, o)
+        learn_limit_cycle(PhaseOscillator, basis, demos, o, fit)
     }
 
     /// Period of the learned limit cycle, s (`2πτ`).
@@ -634,7 +639,7 @@ impl HopfDmp {
     /// the oscillation and the forcing term grow smoothly.
     pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
         let basis = VonMisesBasis::equally_spaced(o.n_basis)?;
-        learn_limit_cycle(HopfOscillator::default(), basis, demos, o)
+        learn_limit_cycle(HopfOscillator::default(), basis, demos, o, fit)
     }
 
     /// Period of the learned limit cycle, s (`2πτ`).
@@ -643,13 +648,106 @@ impl HopfDmp {
     }
 }
 
+impl FourierDmp {
+    /// Learns a rhythmic DMP with the two-dimensional Fourier input of eqs. 2.21–2.22,
+    /// `f = Σ Ψ_i w_iᵀ ξ / Σ Ψ_i · r`, `ξ = [sin φ, cos φ]`: LWR becomes a 2-D weighted
+    /// regression per kernel (or global least squares with `Regression::LeastSquares`).
+    pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
+        let basis = FourierBasis::equally_spaced(o.n_basis)?;
+        learn_limit_cycle(PhaseOscillator, basis, demos, o, fit_fourier)
+    }
+
+    /// Period of the learned limit cycle, s (`2πτ`).
+    pub fn period(&self) -> f64 {
+        TWO_PI * self.tau
+    }
+}
+
+/// A weight fitter: LWR or least squares for one kind of basis.
+type Fitter<C, B> = fn(
+    &C,
+    &B,
+    &Transformation,
+    &LearnOptions,
+    f64,
+    &[Prepared],
+    usize,
+) -> Result<(Vec<f64>, Option<FitStats>)>;
+
+/// Eqs. 2.21–2.22: per kernel the 2-D weighted regression
+/// `min Σ Ψ_i (f − r w_iᵀ ξ)²`, i.e. `w_i = (Σ Ψ_i r² ξξᵀ)⁻¹ Σ Ψ_i r f ξ`.
+fn fit_fourier(
+    canonical: &PhaseOscillator,
+    basis: &FourierBasis,
+    tr: &Transformation,
+    o: &LearnOptions,
+    dt: f64,
+    demos: &[Prepared],
+    d: usize,
+) -> Result<(Vec<f64>, Option<FitStats>)> {
+    if let Regression::LeastSquares { ridge } = o.regression {
+        let w = least_squares(canonical, basis, tr, o.integrator, dt, demos, d, ridge)?;
+        return Ok((w, None));
+    }
+    let k = basis.kernels();
+    let n = k.len();
+    // per DOF and kernel: [Σ Ψ r² s², Σ Ψ r² s c, Σ Ψ r² c², Σ Ψ r f s, Σ Ψ r f c]
+    let mut acc = vec![[0.0f64; 5]; d * n];
+    let mut psi = vec![0.0; n];
+    for demo in demos {
+        let mut st = canonical.learning_state();
+        let p = demo.y.len() / d;
+        for t in 0..p {
+            let phi = canonical.phase(st);
+            let (s, c) = (libm::sin(phi), libm::cos(phi));
+            let win = k.activations(phi, &mut psi);
+            for j in 0..d {
+                let i0 = t * d + j;
+                let f = tr.forcing_target(
+                    demo.y[i0],
+                    demo.yd[i0],
+                    demo.ydd[i0],
+                    demo.goal[j],
+                    demo.tau,
+                );
+                let r = demo.amp[j];
+                for i in win.indices(n) {
+                    let ps = psi[i];
+                    let a = &mut acc[j * n + i];
+                    a[0] += ps * r * r * s * s;
+                    a[1] += ps * r * r * s * c;
+                    a[2] += ps * r * r * c * c;
+                    a[3] += ps * r * f * s;
+                    a[4] += ps * r * f * c;
+                }
+            }
+            st = advance_phase(canonical, st, dt, demo.tau, o.integrator);
+        }
+    }
+    let mut w = vec![0.0; d * 2 * n];
+    for j in 0..d {
+        for i in 0..n {
+            let a = acc[j * n + i];
+            let ridge = 1e-12 * (a[0] + a[2]);
+            let (m00, m01, m11) = (a[0] + ridge, a[1], a[2] + ridge);
+            let det = m00 * m11 - m01 * m01;
+            if det > 1e-300 {
+                w[j * 2 * n + i] = (m11 * a[3] - m01 * a[4]) / det;
+                w[j * 2 * n + n + i] = (m00 * a[4] - m01 * a[3]) / det;
+            }
+        }
+    }
+    Ok((w, None))
+}
+
 /// Rhythmic learning for any periodic canonical system (SPEC §4).
-fn learn_limit_cycle<C: CanonicalSystem>(
+fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
     canonical: C,
-    basis: VonMisesBasis,
+    basis: B,
     demos: &[Trajectory],
     o: &LearnOptions,
-) -> Result<Dmp<C, VonMisesBasis>> {
+    fitter: Fitter<C, B>,
+) -> Result<Dmp<C, B>> {
     {
         let d = check_dims(demos)?;
         if !matches!(o.scaling, None | Some(ForcingScale::Amplitude)) {
@@ -662,7 +760,10 @@ fn learn_limit_cycle<C: CanonicalSystem>(
         let mut prepared = Vec::with_capacity(demos.len());
         for (i, demo) in demos.iter().enumerate() {
             let mut u = tagged(i, uniform(demo, dt))?;
-            let period = tagged(i, u.dominant_period(dt))?;
+            let period = match o.period {
+                Some(p) => positive("period", p)?,
+                None => tagged(i, u.dominant_period(dt))?,
+            };
             let goal = (0..d)
                 .map(|j| {
                     let c = Trajectory::column(&u.y, d, j);
@@ -682,7 +783,7 @@ fn learn_limit_cycle<C: CanonicalSystem>(
             });
         }
         check_step(dt, &tr, &prepared)?;
-        let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
+        let (w, stats) = fitter(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         let first = &prepared[0];
         let n = basis.len();
         let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();

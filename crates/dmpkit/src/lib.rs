@@ -66,12 +66,12 @@ pub use canonical::{
     CanonicalSystem, ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay,
 };
 pub use dmp::{
-    Coupling, DiscreteDmp, Dmp, ForcingScale, HopfDmp, RhythmicDmp, RolloutOptions, SecondOrderDmp,
-    State,
+    Coupling, DiscreteDmp, Dmp, ForcingScale, FourierDmp, HopfDmp, RhythmicDmp, RolloutOptions,
+    SecondOrderDmp, State,
 };
 pub use error::{Error, Result};
 pub use integrate::Integrator;
-pub use kernels::{Basis, GaussianBasis, VonMisesBasis};
+pub use kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis};
 pub use learn::{FitStats, LearnOptions, Regression, Rls};
 pub use model::{Kind, Model, ModelFile};
 pub use trajectory::Trajectory;

@@ -7,11 +7,13 @@ use alloc::vec::Vec;
 use serde::{Deserialize, Serialize};
 
 use crate::canonical::{ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay};
-use crate::dmp::{DiscreteDmp, Dmp, ForcingScale, HopfDmp, RhythmicDmp, SecondOrderDmp};
+use crate::dmp::{
+    DiscreteDmp, Dmp, ForcingScale, FourierDmp, HopfDmp, RhythmicDmp, SecondOrderDmp,
+};
 use crate::error::{positive, Error, Result};
 use crate::frame::LocalFrameDmp;
 use crate::integrate::Integrator;
-use crate::kernels::{Basis, GaussianBasis, KernelSpec, VonMisesBasis};
+use crate::kernels::{Basis, FourierBasis, GaussianBasis, KernelSpec, VonMisesBasis};
 use crate::transformation::Transformation;
 
 /// Value of the `format` field.
@@ -33,6 +35,8 @@ pub enum Kind {
     RhythmicHopf,
     /// Point attractor learned in a start-to-goal frame (section 3.4).
     DiscreteLocalFrame,
+    /// Limit cycle with the 2-D Fourier input of eqs. 2.21–2.22.
+    RhythmicFourier,
 }
 
 /// Constants of the differential equations.
@@ -115,6 +119,8 @@ pub enum Model {
     Hopf(HopfDmp),
     /// Discrete DMP in a start-to-goal frame.
     LocalFrame(LocalFrameDmp),
+    /// Rhythmic DMP with the 2-D Fourier input.
+    Fourier(FourierDmp),
 }
 
 fn to_file<C, B: Basis>(dmp: &Dmp<C, B>, kind: Kind, constants: Constants) -> ModelFile {
@@ -187,6 +193,13 @@ impl From<&LocalFrameDmp> for ModelFile {
         let mut f = ModelFile::from(d.local());
         f.kind = Kind::DiscreteLocalFrame;
         f.frame_length = Some(d.length());
+        f
+    }
+}
+impl From<&FourierDmp> for ModelFile {
+    fn from(d: &FourierDmp) -> Self {
+        let mut f = to_file(d, Kind::RhythmicFourier, constants(d));
+        f.kernels = d.basis.kernels().clone().into();
         f
     }
 }
@@ -353,6 +366,12 @@ impl ModelFile {
                 forbid("gamma", c.gamma)?;
                 Ok(Model::Rhythmic(build!(PhaseOscillator, VonMisesBasis)))
             }
+            Kind::RhythmicFourier => {
+                forbid("alpha_x", c.alpha_x)?;
+                forbid("alpha_v", c.alpha_v)?;
+                forbid("gamma", c.gamma)?;
+                Ok(Model::Fourier(build!(PhaseOscillator, FourierBasis)))
+            }
             Kind::RhythmicHopf => {
                 forbid("alpha_x", c.alpha_x)?;
                 forbid("alpha_v", c.alpha_v)?;
@@ -377,6 +396,7 @@ macro_rules! each {
             Model::Rhythmic($d) => $e,
             Model::SecondOrder($d) => $e,
             Model::Hopf($d) => $e,
+            Model::Fourier($d) => $e,
             Model::LocalFrame(l) => {
                 let $d = l.local();
                 $e
@@ -412,6 +432,7 @@ impl Model {
             Model::Rhythmic(_) => "rhythmic",
             Model::SecondOrder(_) => "discrete (second-order canonical system)",
             Model::Hopf(_) => "rhythmic (Hopf oscillator)",
+            Model::Fourier(_) => "rhythmic (2-D Fourier input)",
             Model::LocalFrame(_) => "discrete (local frame)",
         }
     }
@@ -428,6 +449,7 @@ impl Model {
             Model::Rhythmic(d) => d.rollout_with(o, terms, before_step),
             Model::SecondOrder(d) => d.rollout_with(o, terms, before_step),
             Model::Hopf(d) => d.rollout_with(o, terms, before_step),
+            Model::Fourier(d) => d.rollout_with(o, terms, before_step),
             Model::LocalFrame(l) => {
                 if !terms.is_empty() {
                     return Err(Error::Model(
@@ -448,6 +470,7 @@ impl Model {
             Model::SecondOrder(d) => d.into(),
             Model::Hopf(r) => r.into(),
             Model::LocalFrame(l) => l.into(),
+            Model::Fourier(d) => d.into(),
         }
     }
     /// Kind of the model.
@@ -458,6 +481,7 @@ impl Model {
             Model::SecondOrder(_) => Kind::DiscreteSecondOrder,
             Model::Hopf(_) => Kind::RhythmicHopf,
             Model::LocalFrame(_) => Kind::DiscreteLocalFrame,
+            Model::Fourier(_) => Kind::RhythmicFourier,
         }
     }
     /// DOF names.

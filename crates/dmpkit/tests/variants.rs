@@ -241,3 +241,48 @@ fn rhythmic_amplitude_and_anchor_filters() {
         "filtered switch should not: {jumps:?}"
     );
 }
+
+/// Two-dimensional Fourier input (eqs. 2.21–2.22): a simple oscillation is fitted with
+/// very few kernels ("simple oscillations are easier to fit with this variant"), and the
+/// Figure 3 signal as well as with the scalar input; LWR and least squares both work.
+#[test]
+fn fourier_input() {
+    let sine = Trajectory::from_fn(1, 0.001, 3.0, |t, y| {
+        y[0] = (2.0 * std::f64::consts::PI * t).sin()
+    })
+    .unwrap();
+    let o = LearnOptions {
+        n_basis: 2,
+        ..Default::default()
+    };
+    let four = FourierDmp::learn(std::slice::from_ref(&sine), &o).unwrap();
+    let plain = RhythmicDmp::learn(std::slice::from_ref(&sine), &o).unwrap();
+    let run = |r: Trajectory| rmse(&sine.y[1000..3000], &r.y[1000..3000]);
+    let ro = RolloutOptions {
+        duration: Some(3.0),
+        ..Default::default()
+    };
+    let (ef, ep) = (
+        run(four.rollout(&ro).unwrap()),
+        run(plain.rollout(&ro).unwrap()),
+    );
+    println!("sine with 2 kernels: Fourier input RMSE {ef:.2e}, scalar input {ep:.2e}");
+    assert!(ef < 0.01 && ep > 5.0 * ef);
+    let demo = fig3_demo(0.001, 3.0);
+    for regression in [Regression::Lwr, Regression::LeastSquares { ridge: 1e-9 }] {
+        let o = LearnOptions {
+            regression,
+            ..Default::default()
+        };
+        let f = FourierDmp::learn(std::slice::from_ref(&demo), &o).unwrap();
+        let r = f.rollout(&ro).unwrap();
+        let e = rmse(&demo.y[1000..3000], &r.y[1000..3000]);
+        println!("Fig. 3 with the Fourier input ({regression:?}): RMSE {e:.2e}");
+        assert!(e < 0.03 * 2.6);
+        let m = Model::Fourier(f);
+        assert_eq!(
+            Model::from_json(&m.to_json()).unwrap().to_json(),
+            m.to_json()
+        );
+    }
+}
