@@ -5,11 +5,12 @@
 //! are read as its velocity and acceleration (so a rollout file can be learned again).
 //! Every error names the file, the row (1-based line number) and the column.
 
+use std::collections::HashMap;
 use std::fs;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::trajectory::{Trajectory, MIN_SAMPLES};
+use crate::trajectory::{Cleaning, Trajectory, MIN_SAMPLES};
 
 fn err(file: &str, msg: String) -> Error {
     Error::Data(format!("{file}: {msg}"))
@@ -30,6 +31,41 @@ pub fn read_csv(path: &Path) -> Result<Trajectory> {
 
 /// Parses CSV text; `file` is used in error messages.
 pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
+    let (tr, _) = parse(file, text, true)?;
+    tr.validate().map_err(|e| err(file, e.to_string()))?;
+    Ok(tr)
+}
+
+/// Reads a recorded demonstration and cleans it with [`Trajectory::cleaned`]: exact
+/// duplicate rows are dropped (and listed by sample), repeated time stamps with different
+/// values, time going back, near-duplicate time stamps and long gaps are rejected with
+/// the row. Returns the cleaned trajectory and what was done.
+pub fn read_csv_cleaned(path: &Path) -> Result<(Trajectory, Cleaning)> {
+    let name = path.display().to_string();
+    let bytes = fs::read(path).map_err(|e| err(&name, format!("cannot read: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        err(
+            &name,
+            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        )
+    })?;
+    parse_csv_cleaned(&name, &text)
+}
+
+/// [`parse_csv`] for recorded data: time stamps need not increase; the result is
+/// [`Trajectory::cleaned`] (errors name the CSV row).
+pub fn parse_csv_cleaned(file: &str, text: &str) -> Result<(Trajectory, Cleaning)> {
+    let (tr, rows) = parse(file, text, false)?;
+    tr.clean_with(|k| match rows.get(k) {
+        Some(r) => format!("row {r}"),
+        None => format!("sample {}", k + 1),
+    })
+    .map_err(|e| err(file, e.to_string()))
+}
+
+/// Parses the text; `ordered` rejects time stamps that do not increase. Returns the
+/// (unvalidated) trajectory and the 1-based line number of every sample.
+fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize>)> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .split('\n')
@@ -53,6 +89,8 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
             }
         }
     }
+    // column name → index (a map: a header of 10⁶ columns must not take 10¹² comparisons)
+    let mut index: HashMap<&str, usize> = HashMap::with_capacity(cols.len());
     for (c, name) in cols.iter().enumerate() {
         if name.is_empty() {
             return Err(err(
@@ -60,20 +98,37 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
                 format!("row 1, column {}: empty column name", c + 1),
             ));
         }
-        if let Some(prev) = cols[..c].iter().position(|p| p == name) {
+        if name.chars().any(char::is_control) {
             return Err(err(
                 file,
                 format!(
-                    "row 1, column {}: duplicate column name '{name}' (also column {})",
+                    "row 1, column {}: column name '{}' contains a control character{}",
                     c + 1,
+                    clip(&name.escape_debug().to_string()),
+                    if name.contains('\r') {
+                        " (carriage returns without line feeds? end lines with \\n or \\r\\n)"
+                    } else if name.contains('\t') {
+                        " (tab-separated? use commas)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+        if let Some(prev) = index.insert(name, c) {
+            return Err(err(
+                file,
+                format!(
+                    "row 1, column {}: duplicate column name '{}' (also column {})",
+                    c + 1,
+                    clip(name),
                     prev + 1
                 ),
             ));
         }
     }
-    let t_col = cols
-        .iter()
-        .position(|c| *c == "t")
+    let t_col = *index
+        .get("t")
         .ok_or_else(|| err(file, "row 1: no column named 't' (time in seconds)".into()))?;
     // classify columns
     let is_pos = |n: &str| n != "t";
@@ -82,13 +137,13 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
     let mut acc: Vec<Option<usize>> = Vec::new();
     let derived = |n: &str| -> bool {
         let base_d = n.strip_suffix("_dd").or_else(|| n.strip_suffix("_d"));
-        base_d.is_some_and(|b| cols.contains(&b) && b != "t")
+        base_d.is_some_and(|b| index.contains_key(b) && b != "t")
     };
     for (c, n) in cols.iter().enumerate() {
         if is_pos(n) && !derived(n) {
             pos.push(c);
-            vel.push(cols.iter().position(|x| *x == format!("{n}_d")));
-            acc.push(cols.iter().position(|x| *x == format!("{n}_dd")));
+            vel.push(index.get(format!("{n}_d").as_str()).copied());
+            acc.push(index.get(format!("{n}_dd").as_str()).copied());
         }
     }
     if pos.is_empty() {
@@ -103,6 +158,7 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
     let mut ydd = Vec::new();
     let mut fields: Vec<f64> = vec![0.0; cols.len()];
     let mut pending_blank: Option<usize> = None;
+    let mut rows = Vec::new();
     for (row, line) in lines {
         if line.trim().is_empty() {
             pending_blank.get_or_insert(row);
@@ -122,12 +178,16 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
                 err(
                     file,
                     if cell.is_empty() {
-                        format!("row {row}, column {} ('{}'): missing value", c + 1, cols[c])
+                        format!(
+                            "row {row}, column {} ('{}'): missing value",
+                            c + 1,
+                            clip(cols[c])
+                        )
                     } else {
                         format!(
                             "row {row}, column {} ('{}'): '{}' is not a number",
                             c + 1,
-                            cols[c],
+                            clip(cols[c]),
                             clip(cell)
                         )
                     },
@@ -137,9 +197,10 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
                 return Err(err(
                     file,
                     format!(
-                        "row {row}, column {} ('{}'): {cell} is not a finite number",
+                        "row {row}, column {} ('{}'): {} is not a finite number",
                         c + 1,
-                        cols[c]
+                        clip(cols[c]),
+                        clip(cell)
                     ),
                 ));
             }
@@ -155,7 +216,8 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
             ));
         }
         let tv = fields[t_col];
-        if let Some(&prev) = t.last() {
+        rows.push(row);
+        if let (true, Some(&prev)) = (ordered, t.last()) {
             if tv <= prev {
                 return Err(err(
                     file,
@@ -190,8 +252,7 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Trajectory> {
         yd: all_vel.then_some(yd),
         ydd: all_acc.then_some(ydd),
     };
-    tr.validate().map_err(|e| err(file, e.to_string()))?;
-    Ok(tr)
+    Ok((tr, rows))
 }
 
 fn clip(s: &str) -> String {

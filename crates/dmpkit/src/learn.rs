@@ -463,6 +463,66 @@ fn check_step(dt: f64, tr: &Transformation, demos: &[Prepared]) -> Result<()> {
     Ok(())
 }
 
+/// Most weights `D × N` learning fits (LWR keeps about ten `D × N` arrays: 800 MB here).
+pub const MAX_WEIGHTS: usize = 10_000_000;
+
+/// Most entries `D × N²` of the normal matrices of [`Regression::LeastSquares`] (800 MB).
+pub const MAX_NORMAL_VALUES: usize = 100_000_000;
+
+/// Rejects DOF and kernel counts whose fit would allocate absurd amounts of memory.
+fn check_size(d: usize, n: usize, r: &Regression) -> Result<()> {
+    let weights = d as f64 * n as f64;
+    if weights > MAX_WEIGHTS as f64 {
+        return Err(Error::Data(alloc::format!(
+            "{d} DOFs × {n} kernels = {weights:.3e} weights; at most {MAX_WEIGHTS} can be learned"
+        )));
+    }
+    let normal = weights * n as f64;
+    if matches!(r, Regression::LeastSquares { .. }) && normal > MAX_NORMAL_VALUES as f64 {
+        return Err(Error::Data(alloc::format!(
+            "least squares with {d} DOFs × {n}² kernels needs {normal:.3e} matrix entries \
+             (at most {MAX_NORMAL_VALUES}); use fewer kernels or LWR"
+        )));
+    }
+    Ok(())
+}
+
+/// Positions and derivatives of every prepared demonstration must be finite (finite
+/// positions of 10³⁰⁰ have infinite finite differences).
+fn check_finite(demos: &[Prepared], d: usize) -> Result<()> {
+    for (i, p) in demos.iter().enumerate() {
+        for (what, v) in [
+            ("position", &p.y),
+            ("velocity", &p.yd),
+            ("acceleration", &p.ydd),
+        ] {
+            if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+                return Err(Error::demo(
+                    i,
+                    alloc::format!(
+                        "{what} of DOF {} at sample {} (resampled and differentiated at \
+                         dt) overflows double precision: the values are too large",
+                        k % d.max(1) + 1,
+                        k / d.max(1) + 1
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The fitted weights must be finite (the forcing target of eq. 2.12 can overflow).
+fn check_weights(w: &[f64]) -> Result<()> {
+    match w.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(Error::Data(alloc::format!(
+            "a fitted weight is {v}: the forcing term of the demonstration (eq. 2.12) \
+             overflows double precision; scale the data down"
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// `(g − y0)/(|g − y0| + ε)` of eq. 2.18 on the demonstration itself (so the same goal
 /// replays it exactly); `+1` when `g = y0`, where the run-time quotient is 0 and the
 /// forcing term vanishes — use eq. 2.19 for closed movements.
@@ -476,6 +536,9 @@ fn fit_quotient(off: f64) -> f64 {
 
 /// Relative size under which `g − y0` counts as zero for eq. 2.3.
 const ZERO_OFFSET: f64 = 1e-9;
+
+/// Range, relative to `1 + max |y|`, under which a DOF counts as not moving.
+const STILL: f64 = 1e-12;
 
 impl DiscreteDmp {
     /// Learns a discrete DMP from one or several demonstrations of the same movement
@@ -528,6 +591,7 @@ fn learn_point_attractor<C: CanonicalSystem>(
 ) -> Result<Dmp<C, GaussianBasis>> {
     {
         let d = check_dims(demos)?;
+        check_size(d, basis.len(), &o.regression)?;
         let tr = o.transformation()?;
         let dt = positive("dt", o.dt)?;
         let mut prepared = Vec::with_capacity(demos.len());
@@ -548,11 +612,25 @@ fn learn_point_attractor<C: CanonicalSystem>(
                 let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                 hi - lo
             };
+            // A DOF whose range is at rounding level (a constant resampled by the spline
+            // varies by ~10⁻¹⁷) does not move: it gets zero weights, as an exactly constant one.
+            let moves: Vec<bool> = (0..d)
+                .map(|j| {
+                    let (lo, hi) =
+                        u.y.iter()
+                            .skip(j)
+                            .step_by(d.max(1))
+                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                                (lo.min(*v), hi.max(*v))
+                            });
+                    hi - lo > STILL * (1.0 + libm::fabs(lo).max(libm::fabs(hi)))
+                })
+                .collect();
             let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
             if scale == ForcingScale::GoalOffset {
                 for j in 0..d {
                     let off = goal[j] - start[j];
-                    if libm::fabs(off) <= ZERO_OFFSET * (1.0 + range(j)) && range(j) > 0.0 {
+                    if libm::fabs(off) <= ZERO_OFFSET * (1.0 + range(j)) && moves[j] {
                         return Err(Error::demo(
                             i,
                             alloc::format!(
@@ -567,6 +645,7 @@ fn learn_point_attractor<C: CanonicalSystem>(
             }
             let amp: Vec<f64> = (0..d)
                 .map(|j| match scale {
+                    _ if !moves[j] => 0.0,
                     ForcingScale::GoalOffset => goal[j] - start[j],
                     // eq. 2.18 during fitting: the quotient (≈ ±1; +1 when g = y0)
                     ForcingScale::NormalizedGoalOffset => fit_quotient(goal[j] - start[j]),
@@ -584,7 +663,9 @@ fn learn_point_attractor<C: CanonicalSystem>(
             });
         }
         check_step(dt, &tr, &prepared)?;
+        check_finite(&prepared, d)?;
         let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
+        check_weights(&w)?;
         let first = &prepared[0];
         let n = basis.len();
         let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
@@ -750,6 +831,7 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
 ) -> Result<Dmp<C, B>> {
     {
         let d = check_dims(demos)?;
+        check_size(d, basis.len(), &o.regression)?;
         if !matches!(o.scaling, None | Some(ForcingScale::Amplitude)) {
             return Err(Error::Model(
                 "rhythmic DMPs scale the forcing term by the amplitude r (eq. 2.6)".into(),
@@ -783,7 +865,9 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
             });
         }
         check_step(dt, &tr, &prepared)?;
+        check_finite(&prepared, d)?;
         let (w, stats) = fitter(&canonical, &basis, &tr, o, dt, &prepared, d)?;
+        check_weights(&w)?;
         let first = &prepared[0];
         let n = basis.len();
         let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();

@@ -238,6 +238,12 @@ impl ModelFile {
         if self.dofs.len() != d {
             return Err(Error::dim("DOF names", d, self.dofs.len()));
         }
+        check_names(&self.dofs)?;
+        let discrete_kind = matches!(
+            self.kind,
+            Kind::Discrete | Kind::DiscreteSecondOrder | Kind::DiscreteLocalFrame
+        );
+        check_kernel_range(&self.kernels, discrete_kind)?;
         let per_dof = |what: &'static str, v: Option<Vec<f64>>| -> Result<Option<Vec<f64>>> {
             match v {
                 Some(v) if v.len() != d => Err(Error::dim(what, d, v.len())),
@@ -387,6 +393,80 @@ impl ModelFile {
             }
         }
     }
+}
+
+/// DOF names must survive a rollout CSV (`t`, names, `<name>_d`, `<name>_dd`) and be read
+/// back as the same position columns by [`crate::io`]: non-empty, no commas, control
+/// characters or surrounding spaces, not `t`, and no two of the CSV's columns equal (`x`
+/// and `x_d` collide) or a name that the reader would take for a derivative (`x_d_d` next
+/// to `x`, whose velocity column is `x_d`).
+fn check_names(names: &[String]) -> Result<()> {
+    use alloc::collections::BTreeSet;
+    let bad = |n: &str, why: &str| {
+        let shown: String = n.escape_debug().take(40).collect();
+        Err(Error::Model(alloc::format!("DOF name '{shown}' {why}")))
+    };
+    let mut cols: BTreeSet<String> = BTreeSet::new();
+    cols.insert("t".into());
+    for n in names {
+        if n.is_empty() {
+            return Err(Error::Model("a DOF name is empty".into()));
+        }
+        if n.contains(',') || n.chars().any(char::is_control) {
+            return bad(n, "contains a comma or a control character");
+        }
+        if n.trim() != n {
+            return bad(n, "has leading or trailing spaces");
+        }
+        for c in [n.clone(), alloc::format!("{n}_d"), alloc::format!("{n}_dd")] {
+            if !cols.insert(c) {
+                return bad(
+                    n,
+                    "collides with another column of the rollout CSV (t, the names, <name>_d, <name>_dd)",
+                );
+            }
+        }
+    }
+    for n in names {
+        let base = n.strip_suffix("_dd").or_else(|| n.strip_suffix("_d"));
+        if base.is_some_and(|b| b != "t" && cols.contains(b)) {
+            return bad(
+                n,
+                "would be read back from a rollout CSV as a derivative column",
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Kernel count and widths a model can run with: at most [`crate::kernels::MAX_KERNELS`]
+/// kernels, and widths small enough that every log-activation in the phase range stays
+/// finite (Gaussian: `h (1 + |c|)²` for `x ∈ [0, 1]`; von Mises: `2h`) — an infinite one
+/// would turn the normalized kernels into NaN.
+fn check_kernel_range(k: &KernelSpec, gaussian: bool) -> Result<()> {
+    let n = k.centers.len().max(k.widths.len());
+    if n > crate::kernels::MAX_KERNELS {
+        return Err(Error::Model(alloc::format!(
+            "{n} kernels; at most {}",
+            crate::kernels::MAX_KERNELS
+        )));
+    }
+    for (c, h) in k.centers.iter().zip(&k.widths) {
+        let reach = if gaussian {
+            let r = 1.0 + libm::fabs(*c);
+            h * r * r
+        } else {
+            2.0 * h
+        };
+        if !reach.is_finite() && c.is_finite() && h.is_finite() {
+            return Err(Error::param(
+                "kernel width",
+                *h,
+                "too large: its log-activation overflows in the phase range",
+            ));
+        }
+    }
+    Ok(())
 }
 
 macro_rules! each {

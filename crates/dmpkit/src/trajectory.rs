@@ -29,6 +29,35 @@ pub struct Trajectory {
 /// Fewest samples a demonstration may have.
 pub const MIN_SAMPLES: usize = 3;
 
+/// Most samples × DOFs that [`Trajectory::from_fn`] creates (the bound of a rollout,
+/// [`crate::dmp::MAX_ROLLOUT_VALUES`]).
+pub const MAX_VALUES: usize = crate::dmp::MAX_ROLLOUT_VALUES;
+
+/// Most samples × DOFs that [`Trajectory::resample`] creates: resampling is where a small
+/// file becomes a large array (three rows whose last time stamp is 10⁶ s would be 10⁹
+/// samples at 1 ms), and learning from a resampled demonstration peaks at about 90 bytes
+/// per value (`tests/memory.rs`), so this bound keeps it under 2 GB.
+pub const MAX_RESAMPLED_VALUES: usize = 20_000_000;
+
+/// Largest gap [`Trajectory::cleaned`] accepts, as a multiple of the median spacing.
+pub const MAX_GAP_FACTOR: f64 = 10.0;
+
+/// Smallest spacing [`Trajectory::cleaned`] accepts, as a fraction of the median spacing.
+pub const MIN_SPACING_FRACTION: f64 = 0.01;
+
+/// What [`Trajectory::cleaned`] did and found.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Cleaning {
+    /// Samples (0-based, in the input) dropped as exact duplicates of the sample before.
+    pub dropped: Vec<usize>,
+    /// Smallest spacing of the cleaned time stamps, s.
+    pub min_dt: f64,
+    /// Median spacing, s.
+    pub median_dt: f64,
+    /// Largest spacing, s.
+    pub max_dt: f64,
+}
+
 impl Trajectory {
     /// Positions `y` (`P × D`, sample-major) at times `t`; names default to `y1, y2, …`.
     pub fn new(t: Vec<f64>, y: Vec<f64>, dims: usize) -> Result<Self> {
@@ -53,7 +82,16 @@ impl Trajectory {
     ) -> Result<Self> {
         let dt = crate::error::positive("dt", dt)?;
         let duration = crate::error::positive("duration", duration)?;
-        let n = libm::round(duration / dt) as usize + 1;
+        // sized in f64 first: `as usize` saturates and `n * dims` could wrap
+        let steps = libm::round(duration / dt);
+        let values = (steps + 1.0) * dims as f64;
+        if values.is_nan() || values > MAX_VALUES as f64 {
+            return Err(Error::Data(format!(
+                "duration {duration} s at dt = {dt} s for {dims} DOFs gives {values:.3e} values \
+                 (at most {MAX_VALUES})"
+            )));
+        }
+        let n = steps as usize + 1;
         let mut t = Vec::with_capacity(n);
         let mut y = vec![0.0; n * dims];
         for k in 0..n {
@@ -152,6 +190,161 @@ impl Trajectory {
         Ok(())
     }
 
+    /// Cleans a recorded demonstration whose time stamps [`Trajectory::validate`] would
+    /// reject or whose sampling would make resampling invent motion. It
+    ///
+    /// * **drops** a sample that repeats the one before it exactly (same time, same
+    ///   positions and derivatives: loggers that re-send their last sample), and lists it
+    ///   in [`Cleaning::dropped`];
+    /// * **rejects**, naming the samples: a repeated time stamp with different values (which
+    ///   one is right cannot be known), time going back, non-finite values, fewer than
+    ///   [`MIN_SAMPLES`] distinct samples, two samples closer than [`MIN_SPACING_FRACTION`]
+    ///   of the median spacing (the spline through them gets the slope of their difference
+    ///   over a near-zero time), and a gap longer than [`MAX_GAP_FACTOR`] × the median
+    ///   spacing (a spline across it would make up the missing movement).
+    ///
+    /// Irregular sampling within these bounds is kept: learning resamples it with a
+    /// not-a-knot spline. Nothing else is changed (no sorting, smoothing or averaging).
+    pub fn cleaned(&self) -> Result<(Self, Cleaning)> {
+        self.clean_with(|k| format!("sample {}", k + 1))
+    }
+
+    /// [`Trajectory::cleaned`] with `label(k)` naming input sample `k` (0-based) in errors.
+    pub(crate) fn clean_with(&self, label: impl Fn(usize) -> String) -> Result<(Self, Cleaning)> {
+        let d = self.dims();
+        let p = self.t.len();
+        if d == 0 {
+            return Err(Error::Data("no DOF columns".into()));
+        }
+        let sized = |what: &str, v: Option<&Vec<f64>>| match v {
+            Some(v) if v.len() != p * d => Err(Error::Data(format!(
+                "{what} has {} values, expected {p} samples × {d} DOFs",
+                v.len()
+            ))),
+            _ => Ok(()),
+        };
+        sized("position", Some(&self.y))?;
+        sized("velocity", self.yd.as_ref())?;
+        sized("acceleration", self.ydd.as_ref())?;
+        if let Some(k) = self.t.iter().position(|x| !x.is_finite()) {
+            return Err(Error::Data(format!(
+                "time at {} is {}",
+                label(k),
+                self.t[k]
+            )));
+        }
+        let arrays = [Some(&self.y), self.yd.as_ref(), self.ydd.as_ref()];
+        let same_values = |a: usize, b: usize| {
+            arrays
+                .iter()
+                .flatten()
+                .all(|v| v.get(a * d..(a + 1) * d) == v.get(b * d..(b + 1) * d))
+        };
+        let mut keep: Vec<usize> = Vec::with_capacity(p);
+        let mut dropped = Vec::new();
+        for k in 0..p {
+            if let Some(&last) = keep.last() {
+                let (ta, tb) = (self.t[last], self.t[k]);
+                if tb == ta {
+                    if same_values(last, k) {
+                        dropped.push(k);
+                        continue;
+                    }
+                    return Err(Error::Data(format!(
+                        "{} and {} have the same time {tb} s but different values \
+                         (cannot tell which is right)",
+                        label(last),
+                        label(k)
+                    )));
+                }
+                if tb < ta {
+                    return Err(Error::Data(format!(
+                        "time goes back at {}: {tb} s after {ta} s (sort or split the recording)",
+                        label(k)
+                    )));
+                }
+            }
+            keep.push(k);
+        }
+        let pick = |v: &Vec<f64>| -> Vec<f64> {
+            keep.iter()
+                .flat_map(|&k| v[k * d..(k + 1) * d].iter().copied())
+                .collect()
+        };
+        let out = Trajectory {
+            names: self.names.clone(),
+            t: keep.iter().map(|&k| self.t[k]).collect(),
+            y: pick(&self.y),
+            yd: self.yd.as_ref().map(pick),
+            ydd: self.ydd.as_ref().map(pick),
+        };
+        if out.len() < MIN_SAMPLES {
+            return Err(Error::Data(format!(
+                "{} distinct samples; at least {MIN_SAMPLES} are needed",
+                out.len()
+            )));
+        }
+        if let Some(k) = out.y.iter().position(|x| !x.is_finite()) {
+            return Err(Error::Data(format!(
+                "position of DOF '{}' at {} is {}",
+                self.names[k % d],
+                label(keep[k / d]),
+                out.y[k]
+            )));
+        }
+        out.validate()?;
+        let h: Vec<f64> = out.t.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut sorted = h.clone();
+        sorted.sort_by(f64::total_cmp);
+        let mid = sorted.len() / 2;
+        let median = if sorted.len() % 2 == 1 {
+            sorted[mid]
+        } else {
+            0.5 * (sorted[mid - 1] + sorted[mid])
+        };
+        let (kmin, &min_dt) = h
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .ok_or_else(|| Error::Data("too few samples".into()))?;
+        let (kmax, &max_dt) = h
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .ok_or_else(|| Error::Data("too few samples".into()))?;
+        if min_dt < MIN_SPACING_FRACTION * median {
+            return Err(Error::Data(format!(
+                "{} and {} are only {min_dt} s apart, less than {} % of the median spacing \
+                 {median} s: near-duplicate time stamps give the interpolating spline the slope \
+                 of their difference over a near-zero time; drop one of them",
+                label(keep[kmin]),
+                label(keep[kmin + 1]),
+                100.0 * MIN_SPACING_FRACTION
+            )));
+        }
+        if max_dt > MAX_GAP_FACTOR * median {
+            return Err(Error::Data(format!(
+                "gap of {max_dt} s between {} and {} (t = {} … {} s), {:.0}× the median spacing \
+                 {median} s (at most {MAX_GAP_FACTOR}×): a spline across it would invent the \
+                 missing movement; fill or cut the gap",
+                label(keep[kmax]),
+                label(keep[kmax + 1]),
+                out.t[kmax],
+                out.t[kmax + 1],
+                max_dt / median
+            )));
+        }
+        Ok((
+            out,
+            Cleaning {
+                dropped,
+                min_dt,
+                median_dt: median,
+                max_dt,
+            },
+        ))
+    }
+
     /// Whether samples are spaced by `dt` (to 10⁻⁶ relative).
     pub fn is_uniform(&self, dt: f64) -> bool {
         self.t
@@ -171,6 +364,16 @@ impl Trajectory {
             return Err(Error::Data(format!(
                 "duration {} s at dt = {dt} s gives {steps} steps (need 2 … 5·10⁸)",
                 t1 - t0
+            )));
+        }
+        let values = (steps + 1.0) * self.dims() as f64;
+        if values > MAX_RESAMPLED_VALUES as f64 {
+            return Err(Error::Data(format!(
+                "duration {} s at dt = {dt} s gives {} samples × {} DOFs = {values:.3e} \
+                 values after resampling (at most {MAX_RESAMPLED_VALUES}); use a larger dt",
+                t1 - t0,
+                steps + 1.0,
+                self.dims()
             )));
         }
         let rows = steps as usize + 1;
@@ -214,6 +417,7 @@ impl Trajectory {
     /// `fraction` (the paper: 2 %) of the peak speed. Returns the trimmed piece (time
     /// shifted to start at 0) and τ = 1.05 × its duration. Needs velocities.
     pub fn trim(&self, fraction: f64) -> Result<(Self, f64)> {
+        self.validate()?;
         let d = self.dims();
         let yd = self
             .yd
@@ -259,6 +463,8 @@ impl Trajectory {
     /// at least 5 % of the peak power, then refined by maximizing the power of the first
     /// five harmonics. Needs at least one full period in the demonstration.
     pub fn dominant_period(&self, dt: f64) -> Result<f64> {
+        self.validate()?;
+        let dt = crate::error::positive("dt", dt)?;
         let d = self.dims();
         let p = self.len();
         let cols: Vec<Vec<f64>> = (0..d)
