@@ -8,6 +8,8 @@
 //!           [--duration S] [--amplitude v,...] [--integrator euler|rk4]
 //! dmp demo [--out DIR]
 //! dmp recognize (--data DIR | --lasa) [--feature weights|gated|forcing] [--baseline dtw] [--json OUT]
+//! dmp plot ROLLOUT.csv [--demo DEMO.csv] -o FIG.png|FIG.svg
+//! dmp figures --out DIR
 //! ```
 //!
 //! * `learn` reads one or more demonstrations (CSV with a column `t` and one column per
@@ -23,6 +25,7 @@
 //! Every failure prints exactly one line `error: <message>` on stderr and exits with
 //! status 1 (command-line usage errors detected by the parser exit with status 2).
 
+mod plot;
 mod recognize;
 
 use std::fmt::Write as _;
@@ -69,6 +72,10 @@ enum Command {
     Demo(DemoArgs),
     /// Recognize movements: leave-one-out 1-NN on DMP features, optionally vs DTW (§3.3).
     Recognize(recognize::RecognizeArgs),
+    /// Plot a rollout (and a demonstration) over time as PNG or SVG.
+    Plot(plot::PlotArgs),
+    /// Regenerate the paper's figures (PNG + SVG) and check their numbers.
+    Figures(plot::FiguresArgs),
 }
 
 /// Which kind of DMP to learn.
@@ -341,7 +348,7 @@ fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             let msg = if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                "no command given (expected learn, rollout, demo or recognize); try 'dmp --help'"
+                "no command given (expected learn, rollout, demo, recognize, plot or figures); try 'dmp --help'"
                     .to_string()
             } else {
                 clap_one_line(&e)
@@ -355,6 +362,8 @@ fn main() -> ExitCode {
         Command::Rollout(a) => rollout(&a),
         Command::Demo(a) => demo(&a),
         Command::Recognize(a) => recognize::run(&a),
+        Command::Plot(a) => plot::run_plot(&a),
+        Command::Figures(a) => plot::run_figures(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

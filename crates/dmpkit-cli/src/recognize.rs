@@ -60,6 +60,9 @@ pub struct RecognizeArgs {
     /// Evaluate all features (and the baseline) on all sets and transforms; print a table.
     #[arg(long)]
     pub table: bool,
+    /// Draw the similarity matrix of the chosen feature in grey levels (Fig. 13) as PNG or SVG.
+    #[arg(long, value_name = "FIG.png")]
+    pub matrix: Option<PathBuf>,
     /// Gain α_z of the fitted DMPs (β_z = α_z/4, α_x = α_z/3).
     #[arg(long, value_name = "A", default_value_t = 25.0, value_parser = parse_positive)]
     pub alpha_z: f64,
@@ -194,6 +197,52 @@ fn pct(e: &Evaluation) -> String {
     format!("{:.1} % ({}/{})", 100.0 * e.accuracy, e.correct, e.n)
 }
 
+/// The Fig. 13 picture: the similarity matrix in grey levels (black = 1, white ≤ 0), with
+/// thin lines between classes.
+fn draw_matrix(
+    path: &std::path::Path,
+    e: &dmpkit::recognize::Evaluation,
+    m: &dmpkit::recognize::Matrix,
+    source: &str,
+) -> Result<(), String> {
+    use dmpkit_plot::chart::{Figure, Heatmap, Panel, Row};
+    dmpkit_plot::register_font()?;
+    let groups = (1..e.labels.len())
+        .filter(|&i| e.labels[i] != e.labels[i - 1])
+        .collect();
+    let mut p = Panel::new(
+        format!(
+            "{} feature: leave-one-out 1-NN {:.1} %",
+            e.feature,
+            100.0 * e.accuracy
+        ),
+        "instance",
+        "instance",
+    );
+    p.heatmap = Some(Heatmap {
+        n: m.n,
+        values: m.values.clone(),
+        black: 1.0,
+        white: 0.0,
+        groups,
+    });
+    let mut bar = Panel::new("correlation", "", "");
+    bar.colorbar = Some((0.0, 1.0));
+    let fig = Figure {
+        caption: format!(
+            "Fig. 13 — similarity of {} instances ({source}) in grey levels (black = 1, white ≤ 0)",
+            e.n
+        ),
+        width: 760,
+        height: 680,
+        rows: vec![Row {
+            weights: vec![0.88, 0.12],
+            ..Row::new(vec![p, bar])
+        }],
+    };
+    dmpkit_plot::chart::save(&fig, path)
+}
+
 /// Runs `dmp recognize`.
 pub fn run(args: &RecognizeArgs) -> Result<(), String> {
     let (all, source) = load(args)?;
@@ -202,8 +251,16 @@ pub fn run(args: &RecognizeArgs) -> Result<(), String> {
     }
     let ds = select(&all, args);
     check(&ds, &source)?;
-    let e = evaluate(&ds, &args.method(args.feature), args.transform, false)
-        .map_err(|e| e.to_string())?;
+    if let Some(p) = &args.matrix {
+        dmpkit_plot::Format::from_path(p)?;
+    }
+    let e = evaluate(
+        &ds,
+        &args.method(args.feature),
+        args.transform,
+        args.matrix.is_some(),
+    )
+    .map_err(|e| e.to_string())?;
     say!(
         "{source}: {} classes, {} instances, transform {}",
         e.classes,
@@ -218,6 +275,10 @@ pub fn run(args: &RecognizeArgs) -> Result<(), String> {
         e.fit_seconds,
         e.classify_seconds
     );
+    if let (Some(path), Some(m)) = (&args.matrix, &e.matrix) {
+        draw_matrix(path, &e, m, &source)?;
+        say!("similarity matrix -> {}", path.display());
+    }
     let baseline = match args.baseline {
         Some(Baseline::Dtw) => {
             let b = evaluate(&ds, &args.dtw(), args.transform, false).map_err(|e| e.to_string())?;

@@ -1005,6 +1005,9 @@ fn recognize_command() {
     assert!(v.iter().any(|l| l.starts_with("\"n\": 12")), "{json}");
     assert!(v.iter().any(|l| l.starts_with("\"accuracy\": 1")), "{json}");
     assert!(json.contains("\"feature\": \"forcing\""), "{json}");
+    ok(&dir, &["recognize", "--data", "data", "--matrix", "m.png"]);
+    assert!(fs::read(dir.join("m.png")).unwrap().starts_with(b"\x89PNG"));
+    fails(&dir, &["recognize", "--data", "data", "--matrix", "m.bmp"], &["m.bmp"]);
     fails(&dir, &["recognize", "--data", "nowhere"], &["nowhere"]);
     fails(&dir, &["recognize", "--lasa"], &["fetch-lasa"]);
     fails(
@@ -1012,4 +1015,47 @@ fn recognize_command() {
         &["recognize", "--data", "data", "--feature", "colour"],
         &["colour"],
     );
+}
+
+/// `dmp plot`, `dmp figures` and `dmp recognize --matrix` write real pictures.
+#[test]
+fn pictures() {
+    let dir = scratch("pictures");
+    discrete_model(&dir);
+    ok(&dir, &["rollout", "reach.json", "-o", "r.csv"]);
+    ok(
+        &dir,
+        &["plot", "r.csv", "--demo", "reach.csv", "-o", "r.png"],
+    );
+    ok(&dir, &["plot", "r.csv", "-o", "r.svg"]);
+    let png = fs::read(dir.join("r.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG") && png.len() > 5000);
+    assert!(fs::read_to_string(dir.join("r.svg"))
+        .unwrap()
+        .contains("<svg"));
+    fails(
+        &dir,
+        &["plot", "r.csv", "-o", "r.jpg"],
+        &["r.jpg", ".png or .svg"],
+    );
+    fails(
+        &dir,
+        &["plot", "missing.csv", "-o", "r.png"],
+        &["missing.csv"],
+    );
+    let out = ok(&dir, &["figures", "--out", "figs", "--only", "1,5"]);
+    assert!(
+        out.contains("Fig. 1") && out.contains("pass") && !out.contains("FAIL"),
+        "{out}"
+    );
+    for f in [
+        "fig01_discrete.png",
+        "fig01_discrete.svg",
+        "fig05_letter.png",
+    ] {
+        assert!(
+            fs::metadata(dir.join("figs").join(f)).unwrap().len() > 5000,
+            "{f}"
+        );
+    }
 }
