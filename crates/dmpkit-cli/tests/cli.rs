@@ -1007,7 +1007,11 @@ fn recognize_command() {
     assert!(json.contains("\"feature\": \"forcing\""), "{json}");
     ok(&dir, &["recognize", "--data", "data", "--matrix", "m.png"]);
     assert!(fs::read(dir.join("m.png")).unwrap().starts_with(b"\x89PNG"));
-    fails(&dir, &["recognize", "--data", "data", "--matrix", "m.bmp"], &["m.bmp"]);
+    fails(
+        &dir,
+        &["recognize", "--data", "data", "--matrix", "m.bmp"],
+        &["m.bmp"],
+    );
     fails(&dir, &["recognize", "--data", "nowhere"], &["nowhere"]);
     fails(&dir, &["recognize", "--lasa"], &["fetch-lasa"]);
     fails(
