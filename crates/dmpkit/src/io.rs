@@ -104,7 +104,7 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
                 format!(
                     "row 1, column {}: column name '{}' contains a control character{}",
                     c + 1,
-                    clip(&name.escape_debug().to_string()),
+                    clip(name),
                     if name.contains('\r') {
                         " (carriage returns without line feeds? end lines with \\n or \\r\\n)"
                     } else if name.contains('\t') {
@@ -255,12 +255,22 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
     Ok((tr, rows))
 }
 
+/// At most 40 characters of user text for a message, control characters escaped (a cell
+/// may hold a NUL, a carriage return or a terminal escape sequence).
 fn clip(s: &str) -> String {
-    if s.chars().count() > 40 {
-        format!("{}…", s.chars().take(40).collect::<String>())
-    } else {
-        s.to_string()
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i == 40 {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
     }
+    out
 }
 
 /// CSV text: `t`, positions, then `<name>_d` and `<name>_dd` when present.

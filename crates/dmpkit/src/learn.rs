@@ -446,18 +446,42 @@ pub(crate) fn advance_phase<C: CanonicalSystem>(
     out
 }
 
-/// The learned model must be able to run at its own step: Euler needs `dt ≤ 2τ/α_z`.
-fn check_step(dt: f64, tr: &Transformation, demos: &[Prepared]) -> Result<()> {
+/// The learned model must be able to run at its own step. Euler is stable for the
+/// transformation system when `dt ≤ 2τ/α_z` and `dt ≤ τ/β_z` (the second matters when
+/// `β_z > α_z/4`, an underdamped spring), and for a decaying canonical system when
+/// `dt·rate ≤ k τ` for each of its `rates` `(name, rate, k)`.
+fn check_step(
+    dt: f64,
+    tr: &Transformation,
+    demos: &[Prepared],
+    rates: &[(&str, f64, f64)],
+) -> Result<()> {
     for (i, p) in demos.iter().enumerate() {
         if dt * tr.alpha_z > 2.0 * p.tau {
             return Err(Error::demo(
                 i,
                 alloc::format!(
-                    "dt = {dt} s is too large for τ = {:.4} s (stable integration needs dt ≤ 2τ/α_z = {:.4} s)",
+                    "dt = {} s is too large for τ = {:.4} s (stable integration needs dt ≤ 2τ/α_z = {:.4} s)",
+                    crate::trajectory::short(dt),
                     p.tau,
                     2.0 * p.tau / tr.alpha_z
                 ),
             ));
+        }
+        for &(name, rate, k) in [("β_z", tr.beta_z, 1.0)].iter().chain(rates) {
+            if dt * rate > k * p.tau {
+                return Err(Error::demo(
+                    i,
+                    alloc::format!(
+                        "dt = {} s is too large for τ = {:.4} s and {name} = {} (stable \
+                         integration needs dt ≤ {k}τ/{name} = {:.4e} s)",
+                        crate::trajectory::short(dt),
+                        p.tau,
+                        crate::trajectory::short(rate),
+                        k * p.tau / rate
+                    ),
+                ));
+            }
         }
     }
     Ok(())
@@ -561,7 +585,7 @@ impl DiscreteDmp {
         let alpha_x = positive("alpha_x", o.alpha_x.unwrap_or(tr.alpha_z / 3.0))?;
         let canonical = ExponentialDecay { alpha_x };
         let basis = GaussianBasis::equally_spaced_in_time(o.n_basis, alpha_x)?;
-        learn_point_attractor(canonical, basis, demos, o)
+        learn_point_attractor(canonical, basis, demos, o, &[("α_x", alpha_x, 2.0)])
     }
 }
 
@@ -578,7 +602,8 @@ impl SecondOrderDmp {
             beta_v: alpha_v / 4.0,
         };
         let basis = GaussianBasis::equally_spaced_along(o.n_basis, |s| canonical.phase_at(s))?;
-        learn_point_attractor(canonical, basis, demos, o)
+        let rates = [("α_v", alpha_v, 2.0), ("β_v", alpha_v / 4.0, 1.0)];
+        learn_point_attractor(canonical, basis, demos, o, &rates)
     }
 }
 
@@ -588,6 +613,7 @@ fn learn_point_attractor<C: CanonicalSystem>(
     basis: GaussianBasis,
     demos: &[Trajectory],
     o: &LearnOptions,
+    rates: &[(&str, f64, f64)],
 ) -> Result<Dmp<C, GaussianBasis>> {
     {
         let d = check_dims(demos)?;
@@ -662,7 +688,7 @@ fn learn_point_attractor<C: CanonicalSystem>(
                 amp,
             });
         }
-        check_step(dt, &tr, &prepared)?;
+        check_step(dt, &tr, &prepared, rates)?;
         check_finite(&prepared, d)?;
         let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         check_weights(&w)?;
@@ -864,7 +890,7 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
                 amp: vec![1.0; d],
             });
         }
-        check_step(dt, &tr, &prepared)?;
+        check_step(dt, &tr, &prepared, &[])?;
         check_finite(&prepared, d)?;
         let (w, stats) = fitter(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         check_weights(&w)?;

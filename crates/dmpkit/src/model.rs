@@ -278,6 +278,7 @@ impl ModelFile {
             }};
         }
         let c = self.constants;
+        check_stable(&c, dt, self.tau)?;
         let need = |name: &'static str, v: Option<f64>| -> Result<f64> {
             let v = v.ok_or_else(|| Error::Model(alloc::format!("missing constants.{name}")))?;
             positive(name, v)
@@ -439,6 +440,59 @@ fn check_names(names: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// The model must run at its own step `dt` and `τ` (for either integrator; the bounds are
+/// Euler's): `dt ≤ 2τ/α_z` and `dt ≤ τ/β_z` for the transformation system (the second
+/// bites for an underdamped `β_z > α_z/4`), `dt ≤ 2τ/α_x`, `dt ≤ 2τ/α_v`, `dt ≤ τ/β_v` for
+/// the discrete canonical systems and `dt ≤ τ/γ` for the Hopf oscillator. Anything else
+/// makes the model's own default rollout diverge to infinity.
+fn check_stable(c: &Constants, dt: f64, tau: f64) -> Result<()> {
+    if !(tau.is_finite() && tau > 0.0) {
+        return Ok(()); // reported with its own message when the model is built
+    }
+    let rates = [
+        ("alpha_z", Some(c.alpha_z), 2.0),
+        ("beta_z", Some(c.beta_z), 1.0),
+        ("alpha_x", c.alpha_x, 2.0),
+        ("alpha_v", c.alpha_v, 2.0),
+        ("beta_v", c.beta_v, 1.0),
+        ("gamma", c.gamma, 1.0),
+    ];
+    for (name, rate, k) in rates {
+        if let Some(r) = rate {
+            if dt * r > k * tau {
+                return Err(Error::Model(alloc::format!(
+                    "constants.{name} = {} with dt = {} s and tau = {} s: the model cannot \
+                     run at its own step (stable integration needs dt·{name} ≤ {k}·tau)",
+                    crate::trajectory::short(r),
+                    crate::trajectory::short(dt),
+                    crate::trajectory::short(tau)
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A rollout must be finite: a model whose weights are finite but enormous (10³⁰⁰) would
+/// otherwise overflow to infinity while integrating.
+fn finite_rollout(tr: crate::Trajectory) -> Result<crate::Trajectory> {
+    let d = tr.dims().max(1);
+    for v in [Some(&tr.y), tr.yd.as_ref(), tr.ydd.as_ref()]
+        .into_iter()
+        .flatten()
+    {
+        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            let t = tr.t.get(k / d).copied().unwrap_or(f64::NAN);
+            return Err(Error::Model(alloc::format!(
+                "the rollout overflows double precision at t = {} s: the model's weights \
+                 or the goal and amplitude are too large",
+                crate::trajectory::short(t)
+            )));
+        }
+    }
+    Ok(tr)
+}
+
 /// Kernel count and widths a model can run with: at most [`crate::kernels::MAX_KERNELS`]
 /// kernels, and widths small enough that every log-activation in the phase range stays
 /// finite (Gaussian: `h (1 + |c|)²` for `x ∈ [0, 1]`; von Mises: `2h`) — an infinite one
@@ -517,14 +571,14 @@ impl Model {
         }
     }
     /// Rollout with coupling terms (see [`Dmp::rollout_with`]); local-frame models take no
-    /// coupling terms.
+    /// coupling terms. A rollout that overflows to a non-finite value is an error.
     pub fn rollout_with(
         &self,
         o: &crate::RolloutOptions,
         terms: &mut [&mut dyn crate::coupling::CouplingTerm],
         before_step: impl FnMut(usize, &mut crate::State),
     ) -> Result<crate::Trajectory> {
-        match self {
+        let tr = match self {
             Model::Discrete(d) => d.rollout_with(o, terms, before_step),
             Model::Rhythmic(d) => d.rollout_with(o, terms, before_step),
             Model::SecondOrder(d) => d.rollout_with(o, terms, before_step),
@@ -539,7 +593,8 @@ impl Model {
                 }
                 l.rollout(o.start.as_deref(), o.goal.as_deref(), o)
             }
-        }
+        }?;
+        finite_rollout(tr)
     }
 
     /// The on-disk form.

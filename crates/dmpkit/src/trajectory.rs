@@ -45,6 +45,17 @@ pub const MAX_GAP_FACTOR: f64 = 10.0;
 /// Smallest spacing [`Trajectory::cleaned`] accepts, as a fraction of the median spacing.
 pub const MIN_SPACING_FRACTION: f64 = 0.01;
 
+/// `v` for a message: plain when moderate, in exponent notation when tiny or huge (the
+/// plain form of 10⁻³⁰⁰ has 300 zeros).
+pub(crate) fn short(v: f64) -> String {
+    let a = libm::fabs(v);
+    if a == 0.0 || (1e-4..1e15).contains(&a) || !a.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// What [`Trajectory::cleaned`] did and found.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Cleaning {
@@ -87,8 +98,10 @@ impl Trajectory {
         let values = (steps + 1.0) * dims as f64;
         if values.is_nan() || values > MAX_VALUES as f64 {
             return Err(Error::Data(format!(
-                "duration {duration} s at dt = {dt} s for {dims} DOFs gives {values:.3e} values \
-                 (at most {MAX_VALUES})"
+                "duration {} s at dt = {} s for {dims} DOFs gives {values:.3e} values \
+                 (at most {MAX_VALUES})",
+                short(duration),
+                short(dt)
             )));
         }
         let n = steps as usize + 1;
@@ -362,16 +375,19 @@ impl Trajectory {
         let steps = libm::round((t1 - t0) / dt);
         if !(2.0..5e8).contains(&steps) {
             return Err(Error::Data(format!(
-                "duration {} s at dt = {dt} s gives {steps} steps (need 2 … 5·10⁸)",
-                t1 - t0
+                "duration {} s at dt = {} s gives {} steps (need 2 … 5·10⁸)",
+                short(t1 - t0),
+                short(dt),
+                short(steps)
             )));
         }
         let values = (steps + 1.0) * self.dims() as f64;
         if values > MAX_RESAMPLED_VALUES as f64 {
             return Err(Error::Data(format!(
-                "duration {} s at dt = {dt} s gives {} samples × {} DOFs = {values:.3e} \
+                "duration {} s at dt = {} s gives {} samples × {} DOFs = {values:.3e} \
                  values after resampling (at most {MAX_RESAMPLED_VALUES}); use a larger dt",
-                t1 - t0,
+                short(t1 - t0),
+                short(dt),
                 steps + 1.0,
                 self.dims()
             )));

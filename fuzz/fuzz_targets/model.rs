@@ -1,0 +1,18 @@
+//! Arbitrary bytes as a model file: whatever loads runs (briefly, finitely) and saves to a
+//! file that loads to the same model.
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+
+mod common;
+
+fuzz_target!(|data: &[u8]| {
+    let text = String::from_utf8_lossy(data);
+    match dmpkit::Model::from_json(&text) {
+        Ok(m) => {
+            common::run(&m);
+            let back = dmpkit::Model::from_json(&m.to_json()).expect("a loaded model saves");
+            assert_eq!(back.to_file(), m.to_file());
+        }
+        Err(e) => assert!(!e.to_string().contains('\n')),
+    }
+});
