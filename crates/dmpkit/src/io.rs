@@ -300,7 +300,8 @@ pub fn to_csv(tr: &Trajectory) -> String {
             .into_iter()
             .flatten()
         {
-            for x in &v[k * d..(k + 1) * d] {
+            // `get`: an inconsistent hand-made trajectory gives short rows, not a panic
+            for x in v.get(k * d..(k + 1) * d).unwrap_or(&[]) {
                 let _ = write!(s, ",{x}");
             }
         }
@@ -309,8 +310,11 @@ pub fn to_csv(tr: &Trajectory) -> String {
     s
 }
 
-/// Writes [`to_csv`] to `path`.
+/// Writes [`to_csv`] to `path`; the trajectory must be valid ([`Trajectory::validate`]).
 pub fn write_csv(path: &Path, tr: &Trajectory) -> Result<()> {
+    let name = path.display().to_string();
+    tr.validate()
+        .map_err(|e| err(&name, format!("not written: {e}")))?;
     fs::write(path, to_csv(tr))
         .map_err(|e| err(&path.display().to_string(), format!("cannot write: {e}")))
 }

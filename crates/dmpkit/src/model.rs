@@ -401,7 +401,7 @@ impl ModelFile {
 /// characters or surrounding spaces, not `t`, and no two of the CSV's columns equal (`x`
 /// and `x_d` collide) or a name that the reader would take for a derivative (`x_d_d` next
 /// to `x`, whose velocity column is `x_d`).
-fn check_names(names: &[String]) -> Result<()> {
+pub(crate) fn check_names(names: &[String]) -> Result<()> {
     use alloc::collections::BTreeSet;
     let bad = |n: &str, why: &str| {
         let shown: String = n.escape_debug().take(40).collect();

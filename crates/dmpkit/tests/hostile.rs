@@ -449,6 +449,13 @@ fn trajectory_constructors_and_preprocessing() {
         assert!(no_panic(what, || DiscreteDmp::learn(std::slice::from_ref(tr), &o)).is_err());
         assert!(no_panic(what, || RhythmicDmp::learn(std::slice::from_ref(tr), &o)).is_err());
     }
+    // writing one: to_csv does not panic, write_csv refuses
+    let text = no_panic("to_csv", || io::to_csv(&short_y));
+    assert!(text.starts_with("t,a,a_d\n"), "{text:?}");
+    let path = std::env::temp_dir().join(format!("dmp-hostile-{}.csv", std::process::id()));
+    let r = no_panic("write_csv", || io::write_csv(&path, &short_y));
+    expect_err("write_csv", r, "not written: position has 2 values");
+    assert!(!path.exists());
     let r = no_panic("new", || {
         Trajectory::new(vec![0.0, 1.0, 2.0], vec![0.0; 5], 2)
     });
@@ -927,4 +934,156 @@ fn hostile_steps() {
         d.step(&mut st, 0.001, &c).unwrap();
     }
     assert!(st.y.iter().all(|v| v.is_finite()));
+}
+
+// ---------------------------------------------------------------------------------------
+// recorded (messy) demonstrations: cleaned and learned, or rejected with the reason
+
+/// A 2 s, 2-DOF reach "recorded" at 120 Hz with ±20 % timing jitter, sensor noise of
+/// 10⁻⁴, `dups` frames re-sent by the logger (exact duplicate rows), and dropped
+/// frames (`drop` consecutive frames missing after frame 100).
+fn recording(dups: &[usize], drop: usize) -> String {
+    let mut s = String::from("t,x,y\n");
+    let mut rng = 12345u64;
+    let mut rand = move || {
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for k in 0..=240 {
+        if (101..101 + drop).contains(&k) {
+            continue;
+        }
+        let t = if k == 0 || k == 240 {
+            k as f64 / 120.0
+        } else {
+            (k as f64 + 0.4 * (rand() - 0.5)) / 120.0
+        };
+        let s_ = min_jerk(t / 2.0);
+        let row = format!(
+            "{t:.6},{:.6},{:.6}\n",
+            s_ + 1e-4 * (rand() - 0.5),
+            0.5 - 0.5 * s_ + 1e-4 * (rand() - 0.5)
+        );
+        s.push_str(&row);
+        if dups.contains(&k) {
+            s.push_str(&row);
+        }
+    }
+    s
+}
+
+/// RMSE of a rollout of `d` against the noise-free reach.
+fn reach_error(d: &DiscreteDmp) -> f64 {
+    let out = d.rollout(&RolloutOptions::default()).unwrap();
+    let mut sum = 0.0;
+    for (k, &t) in out.t.iter().enumerate() {
+        let s = min_jerk((t / 2.0).min(1.0));
+        let e = [out.y[2 * k] - s, out.y[2 * k + 1] - (0.5 - 0.5 * s)];
+        sum += e[0] * e[0] + e[1] * e[1];
+    }
+    (sum / (2 * out.len()) as f64).sqrt()
+}
+
+#[test]
+fn recorded_demonstrations_cleaned_or_rejected() {
+    let o = LearnOptions::with_basis(30);
+    // 1. jitter only: learned as it is (resampled by the spline), and cleaning changes nothing
+    let clean = recording(&[], 0);
+    let tr = io::parse_csv("rec.csv", &clean).unwrap();
+    let (c, report) = io::parse_csv_cleaned("rec.csv", &clean).unwrap();
+    assert_eq!(c, tr);
+    assert!(report.dropped.is_empty());
+    assert!(report.max_dt / report.median_dt < 1.5, "{report:?}");
+    let base = reach_error(&DiscreteDmp::learn(&[tr], &o).unwrap());
+    assert!(base < 5e-3, "jittered recording: RMSE {base}");
+
+    // 2. the logger re-sent frames 7, 50 and 199: the strict reader refuses, cleaning drops
+    //    them (and says which input rows) and gives exactly the clean recording
+    let dup = recording(&[7, 50, 199], 0);
+    let e = io::parse_csv("rec.csv", &dup).unwrap_err().to_string();
+    assert!(
+        e.contains("row 10, column 1 ('t')") && e.contains("is not after"),
+        "{e}"
+    );
+    let (c, report) = io::parse_csv_cleaned("rec.csv", &dup).unwrap();
+    assert_eq!(
+        report.dropped,
+        vec![8, 52, 202],
+        "samples after the re-sent ones"
+    );
+    let reference = io::parse_csv("rec.csv", &clean).unwrap();
+    assert_eq!(c, reference);
+    let err = reach_error(&DiscreteDmp::learn(&[c], &o).unwrap());
+    assert!((err - base).abs() < 1e-12);
+
+    // 3. three dropped frames (a gap of 4 frame times, under the 10× limit): learned, the
+    //    spline bridges it with little error
+    let gap3 = recording(&[], 3);
+    let (c, report) = io::parse_csv_cleaned("rec.csv", &gap3).unwrap();
+    assert!(report.max_dt / report.median_dt > 3.0);
+    let err = reach_error(&DiscreteDmp::learn(&[c], &o).unwrap());
+    assert!(
+        err < 2.0 * base + 1e-3,
+        "3 dropped frames: RMSE {err} (clean {base})"
+    );
+
+    // 4. 30 dropped frames (0.25 s): rejected by cleaning, naming the rows and the gap
+    let gap30 = recording(&[], 30);
+    let e = io::parse_csv_cleaned("rec.csv", &gap30)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("gap of 0.2") && e.contains("between row 102 and row 103"),
+        "{e}"
+    );
+    assert!(e.contains("at most 10×"), "{e}");
+
+    // 5. a re-sent frame whose values changed (two samples, one time stamp): rejected
+    let mut conflict = recording(&[], 0);
+    let line = conflict.lines().nth(60).unwrap().to_string();
+    let changed = line.replacen(',', ",9", 1);
+    conflict = conflict.replacen(&format!("{line}\n"), &format!("{line}\n{changed}\n"), 1);
+    let e = io::parse_csv_cleaned("rec.csv", &conflict)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 61 and row 62 have the same time"), "{e}");
+
+    // 6. time going back (two frames swapped): rejected, not sorted behind the user's back
+    let lines: Vec<&str> = clean.lines().collect();
+    let mut swapped = lines.clone();
+    swapped.swap(120, 121);
+    let e = io::parse_csv_cleaned("rec.csv", &(swapped.join("\n") + "\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("time goes back at row 122"), "{e}");
+
+    // 7. a frame stamped 1 µs after the previous one (a timing glitch): cleaning rejects it;
+    //    the strict path learns what the data says — a 2 mm jump in 1 µs — and is far off
+    let mut glitch: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+    let cells: Vec<f64> = glitch[100].split(',').map(|c| c.parse().unwrap()).collect();
+    glitch.insert(
+        101,
+        format!(
+            "{:.7},{:.6},{:.6}",
+            cells[0] + 1e-6,
+            cells[1] + 2e-3,
+            cells[2]
+        ),
+    );
+    let glitch = glitch.join("\n") + "\n";
+    let e = io::parse_csv_cleaned("rec.csv", &glitch)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 101 and row 102 are only"), "{e}");
+    let strict = io::parse_csv("rec.csv", &glitch).unwrap();
+    let err = reach_error(&DiscreteDmp::learn(&[strict], &o).unwrap());
+    assert!(
+        err > 10.0 * base,
+        "the glitch should show: RMSE {err} vs {base}"
+    );
+    println!(
+        "recorded reach: RMSE {base:.2e} clean, {err:.2e} with a 1 µs time-stamp glitch learned as is"
+    );
 }
