@@ -145,11 +145,15 @@ struct LearnArgs {
     basis: usize,
     /// Integration step in seconds (demonstrations are resampled to it).
     #[arg(long, value_name = "S", default_value_t = 0.001, value_parser = parse_positive,
-          allow_negative_numbers = true)]
+          allow_hyphen_values = true)]
     dt: f64,
     /// Discrete only: cut the demonstration at 2 % of peak speed and use τ = 1.05 × duration.
     #[arg(long)]
     trim: bool,
+    /// Clean recorded data first: drop exact duplicate rows; reject conflicting duplicates,
+    /// time going back and large gaps with the row and the reason.
+    #[arg(long)]
+    clean: bool,
     /// Integrator the model will run with.
     #[arg(long, value_enum, default_value_t = IntegratorArg::Euler)]
     integrator: IntegratorArg,
@@ -182,13 +186,13 @@ struct RolloutArgs {
     #[arg(long, value_name = "v,...", value_parser = parse_values, allow_hyphen_values = true)]
     goal: Option<Values>,
     /// Temporal scaling τ in seconds (discrete: duration; rhythmic: period / 2π).
-    #[arg(long, value_name = "S", value_parser = parse_positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", value_parser = parse_positive, allow_hyphen_values = true)]
     tau: Option<f64>,
     /// Integration step in seconds (default: the model's learning step).
-    #[arg(long, value_name = "S", value_parser = parse_positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", value_parser = parse_positive, allow_hyphen_values = true)]
     dt: Option<f64>,
     /// Duration in seconds (default: τ for discrete, two periods for rhythmic models).
-    #[arg(long, value_name = "S", value_parser = parse_positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", value_parser = parse_positive, allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Rhythmic amplitude r, one value per DOF (default 1).
     #[arg(long, value_name = "v,...", value_parser = parse_values, allow_hyphen_values = true)]
@@ -381,10 +385,27 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
     if a.trim && a.kind == KindArg::Rhythmic {
         return Err("--trim applies only to --kind discrete".into());
     }
+    let mut cleaning = Vec::new();
     let demos = a
         .demos
         .iter()
-        .map(|p| dmpkit::io::read_csv(p).map_err(|e| e.to_string()))
+        .map(|p| {
+            if a.clean {
+                let (tr, c) = dmpkit::io::read_csv_cleaned(p).map_err(|e| e.to_string())?;
+                if !c.dropped.is_empty() {
+                    let rows: Vec<String> = c.dropped.iter().map(|k| (k + 2).to_string()).collect();
+                    cleaning.push(format!(
+                        "{}: dropped row{} {} (exact duplicates)",
+                        p.display(),
+                        if rows.len() == 1 { "" } else { "s" },
+                        rows.join(", ")
+                    ));
+                }
+                Ok(tr)
+            } else {
+                dmpkit::io::read_csv(p).map_err(|e| e.to_string())
+            }
+        })
         .collect::<CliResult<Vec<_>>>()?;
     let opts = LearnOptions {
         n_basis: a.basis,
@@ -459,6 +480,9 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
     })?;
     let err = rmse_common(&reference, &replay);
     write_model(&a.out, &model)?;
+    for c in &cleaning {
+        say!("{c}");
+    }
     say!("{}", summary(&model, err, &a.out));
     Ok(())
 }

@@ -1063,3 +1063,31 @@ fn pictures() {
         );
     }
 }
+
+/// `dmp learn --clean` drops exact duplicate rows of recorded data and says which.
+#[test]
+fn learn_clean_drops_duplicates() {
+    let dir = scratch("clean");
+    let mut s = String::from("t,x\n");
+    for k in 0..=1000 {
+        let t = k as f64 * 0.001;
+        let row = format!("{t},{}\n", min_jerk_dip(t));
+        s.push_str(&row);
+        if k == 300 {
+            s.push_str(&row); // recorded twice
+        }
+    }
+    fs::write(dir.join("rec.csv"), s).unwrap();
+    fails(
+        &dir,
+        &["learn", "rec.csv", "-o", "m.json"],
+        &["rec.csv", "row 303", "not after"],
+    );
+    let out = ok(&dir, &["learn", "rec.csv", "-o", "m.json", "--clean"]);
+    assert!(out.contains("dropped row 303 (exact duplicates)"), "{out}");
+    fails(
+        &dir,
+        &["rollout", "m.json", "-o", "x.csv", "--tau", "-inf"],
+        &["--tau", "finite number > 0"],
+    );
+}

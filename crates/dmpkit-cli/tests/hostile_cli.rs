@@ -314,12 +314,12 @@ fn absurd_sizes_are_refused_at_once() {
         }
         fails_with(&dir, 2, &a, flag.split('=').next().unwrap_or(flag));
     }
-    // `--tau -inf` is taken for the flags -i, -n, -f: a usage error, if an odd one
+    // `--tau -inf` reaches the value parser (allow_hyphen_values): a usage error naming the rule
     fails_with(
         &dir,
         2,
         &["rollout", "m.json", "-o", "r.csv", "--tau", "-inf"],
-        "'-i'",
+        "must be a finite number > 0",
     );
     assert!(!dir.join("r.csv").exists());
     // far goals are fine: the system is linear in them

@@ -20,6 +20,11 @@ pub trait CanonicalSystem {
     fn gate(&self, s: [f64; 2]) -> f64;
     /// Duration of a rollout when none is asked for: τ (discrete), two periods (rhythmic).
     fn default_duration(&self, tau: f64) -> f64;
+    /// Largest rate constant of the system (`α_x`, `α_v`, `γ`; 0 for the phase
+    /// oscillator): explicit Euler needs `dt · max_rate ≤ 2τ`.
+    fn max_rate(&self) -> f64 {
+        0.0
+    }
     /// State the phase follows while learning (default: `initial_state`; a Hopf oscillator
     /// learns on its limit cycle).
     fn learning_state(&self) -> [f64; 2] {
@@ -56,6 +61,9 @@ impl CanonicalSystem for ExponentialDecay {
     }
     fn default_duration(&self, tau: f64) -> f64 {
         tau
+    }
+    fn max_rate(&self) -> f64 {
+        self.alpha_x
     }
     /// Flushes a phase that decayed below 10⁻³⁰⁰ to 0 (subnormal arithmetic is slow and the
     /// forcing term is 0 there anyway).
@@ -158,6 +166,9 @@ impl CanonicalSystem for SecondOrderDecay {
     fn default_duration(&self, tau: f64) -> f64 {
         tau
     }
+    fn max_rate(&self) -> f64 {
+        self.alpha_v
+    }
     #[inline]
     fn wrap(&self, s: &mut [f64; 2]) {
         flush_tiny(s);
@@ -208,6 +219,9 @@ impl CanonicalSystem for HopfOscillator {
     }
     fn default_duration(&self, tau: f64) -> f64 {
         2.0 * TWO_PI * tau
+    }
+    fn max_rate(&self) -> f64 {
+        2.0 * self.gamma
     }
 }
 

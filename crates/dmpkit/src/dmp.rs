@@ -319,6 +319,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         if names.len() != self.dims() {
             return Err(Error::dim("DOF names", self.dims(), names.len()));
         }
+        crate::model::check_names(&names)?;
         self.names = names;
         Ok(())
     }
@@ -442,6 +443,20 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 "dt",
                 dt,
                 "too large for stable integration (need dt ≤ 2τ/α_z)",
+            ));
+        }
+        if dt * self.transformation.beta_z > st.tau {
+            return Err(Error::param(
+                "dt",
+                dt,
+                "too large for stable integration (need dt ≤ τ/β_z)",
+            ));
+        }
+        if dt * self.canonical.max_rate() > 2.0 * st.tau {
+            return Err(Error::param(
+                "dt",
+                dt,
+                "too large for stable integration of the canonical system (need dt · rate ≤ 2τ)",
             ));
         }
         let sizes_ok = st.y.len() == d
@@ -708,9 +723,12 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             st.tau = positive("tau", tau)?;
         }
         let dt = positive("dt", o.dt.unwrap_or(self.dt))?;
-        let duration = match o.duration {
-            Some(v) => positive("duration", v)?,
-            None => self.canonical.default_duration(st.tau),
+        let (duration, what) = match o.duration {
+            Some(v) => (positive("duration", v)?, "duration"),
+            None => (
+                self.canonical.default_duration(st.tau),
+                "default duration (from τ)",
+            ),
         };
         let steps = libm::round(duration / dt);
         if !(steps.is_finite()
@@ -718,7 +736,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             && (steps + 1.0) * (d as f64) < MAX_ROLLOUT_VALUES as f64)
         {
             return Err(Error::param(
-                "duration",
+                what,
                 duration,
                 "gives no step or more samples than a rollout may hold (2·10⁸ values)",
             ));

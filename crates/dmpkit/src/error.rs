@@ -68,7 +68,11 @@ impl fmt::Display for Error {
                 name,
                 value,
                 reason,
-            } => write!(f, "invalid {name} = {value}: {reason}"),
+            } => write!(
+                f,
+                "invalid {name} = {}: {reason}",
+                crate::trajectory::short(*value)
+            ),
             Error::Dimension {
                 what,
                 expected,

@@ -146,6 +146,13 @@ pub trait Basis {
 /// [`Basis::normalized`] for any basis, from [`Basis::bound_after`].
 pub fn normalized_general<B: Basis + ?Sized>(b: &B, phase: f64, out: &mut [f64]) -> (Window, f64) {
     let (w, m) = scan(b, phase, true, out);
+    if m == f64::NEG_INFINITY && w.len > 0 {
+        // so far from every centre that h (x − c)² overflows: the limit of the normalized
+        // activations is the nearest kernel alone
+        let j = b.nearest(phase).min(out.len() - 1);
+        out[j] = 1.0;
+        return (Window { start: j, len: 1 }, 1.0);
+    }
     let mut sum = 0.0;
     for i in w.indices(out.len()) {
         if let Some(o) = out.get_mut(i) {
@@ -512,6 +519,11 @@ impl Basis for GaussianBasis {
             -h[i] * d * d
         };
         let mut m = la(j);
+        if m == f64::NEG_INFINITY {
+            // see `normalized_general`: the nearest kernel alone
+            out[j] = 1.0;
+            return (Window { start: j, len: 1 }, 1.0);
+        }
         out[j] = m;
         let mut hi = j + 1;
         while hi < n {

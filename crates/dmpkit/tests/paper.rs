@@ -541,3 +541,21 @@ fn learning_rejects_a_step_the_model_cannot_run() {
         "{e}"
     );
 }
+
+/// A phase written far outside every kernel gives a finite step (the nearest kernel alone),
+/// an underdamped-Euler step is refused, and invalid DOF names are refused.
+#[test]
+fn far_phase_stiff_step_and_names() {
+    let (_, mut dmp) = fig1_model(20, Regression::Lwr);
+    for x in [-1e160, 1e160, -1e3] {
+        let mut st = dmp.start();
+        st.phase[0] = x;
+        dmp.step(&mut st, 0.001, &Coupling::default()).unwrap();
+        assert!(st.ydd[0].is_finite() && st.y[0].is_finite(), "x = {x}");
+    }
+    let mut st = dmp.start();
+    st.tau = 0.0009 * 6.25 * 0.9; // dt·β_z > τ while dt·α_z ≤ 2τ fails first: check both orders
+    assert!(dmp.step(&mut st, 0.0009, &Coupling::default()).is_err());
+    assert!(dmp.set_names(vec!["a,b".into()]).is_err());
+    assert!(dmp.set_names(vec!["ok".into()]).is_ok());
+}
