@@ -13,6 +13,16 @@ use crate::error::{Error, Result};
 use crate::trajectory::{Cleaning, Trajectory, MIN_SAMPLES};
 
 fn err(file: &str, msg: String) -> Error {
+    // a file name may hold a newline: messages stay one line
+    let file: String = file
+        .chars()
+        .flat_map(|c| {
+            let esc = c.is_control().then(|| c.escape_default());
+            esc.into_iter()
+                .flatten()
+                .chain((!c.is_control()).then_some(c))
+        })
+        .collect();
     Error::Data(format!("{file}: {msg}"))
 }
 

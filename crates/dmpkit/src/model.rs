@@ -629,6 +629,33 @@ impl Model {
     }
 }
 
+/// serde's message for `e` as one short line: it quotes keys and values from the file
+/// (an unknown field name may hold newlines or be megabytes long), so control characters
+/// are escaped and the quote is cut at 200 characters; the position is kept.
+#[cfg(feature = "std")]
+fn json_error(e: &serde_json::Error) -> String {
+    let full = e.to_string();
+    let at = alloc::format!(" at line {} column {}", e.line(), e.column());
+    let (body, suffix) = match full.strip_suffix(at.as_str()) {
+        Some(b) => (b, at.as_str()),
+        None => (full.as_str(), ""),
+    };
+    let mut out = String::new();
+    for (i, c) in body.chars().enumerate() {
+        if i == 200 {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out.push_str(suffix);
+    out
+}
+
 #[cfg(feature = "std")]
 impl Model {
     /// Pretty JSON of the model file.
@@ -644,7 +671,7 @@ impl Model {
             version: Option<serde_json::Value>,
         }
         let head: Header = serde_json::from_str(text)
-            .map_err(|e| Error::Model(alloc::format!("not a model file: {e}")))?;
+            .map_err(|e| Error::Model(alloc::format!("not a model file: {}", json_error(&e))))?;
         if head.format.as_deref() != Some(FORMAT) {
             return Err(Error::Model(alloc::format!(
                 "no \"format\": \"{FORMAT}\" field: not a dmpkit model file"
@@ -660,7 +687,7 @@ impl Model {
             None => return Err(Error::Model("missing or non-integer \"version\"".into())),
         }
         let file: ModelFile =
-            serde_json::from_str(text).map_err(|e| Error::Model(alloc::format!("{e}")))?;
+            serde_json::from_str(text).map_err(|e| Error::Model(json_error(&e)))?;
         file.into_model()
     }
 }

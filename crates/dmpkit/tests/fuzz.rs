@@ -491,3 +491,18 @@ proptest! {
         }
     }
 }
+
+/// The seeds themselves (one learned model of every kind) load and run.
+#[test]
+fn seed_models_load() {
+    for text in seed_models() {
+        let m = Model::from_json(text).unwrap_or_else(|e| panic!("seed does not load: {e}"));
+        let out = m
+            .rollout(&RolloutOptions {
+                duration: Some(0.3),
+                ..Default::default()
+            })
+            .unwrap();
+        assert!(all_finite(&out));
+    }
+}

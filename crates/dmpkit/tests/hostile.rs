@@ -247,6 +247,15 @@ fn ten_megabyte_lines() {
 }
 
 #[test]
+fn messages_stay_one_line() {
+    // a file name with a newline, a cell with a terminal escape sequence
+    let r = io::parse_csv("bad\nname.csv", "");
+    expect_err("file name", r, "bad\\nname.csv: empty file");
+    let r = io::parse_csv("x.csv", "t,x\n0,\u{1b}[2J\n1,1\n2,2\n");
+    expect_err("escape", r, "'\\u{1b}[2J' is not a number");
+}
+
+#[test]
 fn a_million_columns_are_parsed_in_linear_time() {
     // 10⁶ distinct names (≈ 7 MB): a quadratic duplicate check would take hours
     let n = 1_000_000;
@@ -333,6 +342,11 @@ fn models_with_huge_arrays() {
     let text = v.to_string();
     let r = no_panic("2e5 kernels", || Model::from_json(&text));
     expect_err("2e5 kernels", r, "200001 kernels; at most 100000");
+    // an unknown field whose name is a megabyte of newlines: one short line
+    let mut v: serde_json::Value = serde_json::from_str(&base.to_json()).unwrap();
+    v["constants"]["x\n".repeat(500_000)] = 1.0.into();
+    let r = no_panic("1 MB field name", || Model::from_json(&v.to_string()));
+    expect_err("1 MB field name", r, "unknown field `x\\nx\\n");
     // 10⁵ DOFs of one kernel each: a valid (if silly) model that runs, bounded by the
     // rollout size limit
     let mut v: serde_json::Value = serde_json::from_str(&base.to_json()).unwrap();
@@ -923,6 +937,61 @@ fn hostile_steps() {
     let mut none: [&mut dyn CouplingTerm; 0] = [];
     st.ydd.pop();
     assert!(no_panic("coupled", || d.step_coupled(&mut st, 0.001, &mut none)).is_err());
+    // a phase far outside every kernel (user-written, or driven by strong temporal
+    // coupling): finite, the forcing term of the nearest kernel
+    for x in [-1e160, 1e160, -1e300] {
+        let mut st = d.start();
+        st.phase[0] = x;
+        no_panic("far phase", || d.step(&mut st, 0.001, &c)).unwrap();
+        assert!(
+            st.ydd.iter().all(|v| v.is_finite()),
+            "phase {x}: {:?}",
+            st.ydd
+        );
+    }
+    // a model assembled by hand with an underdamped spring too stiff for the step, and one
+    // whose canonical system is too fast: step refuses (Euler would diverge)
+    let kernels = GaussianBasis::equally_spaced_in_time(3, 8.0).unwrap();
+    let stiff = Dmp::from_parts(
+        ExponentialDecay { alpha_x: 8.0 },
+        kernels.clone(),
+        Transformation {
+            alpha_z: 25.0,
+            beta_z: 5000.0,
+        },
+        ForcingScale::GoalOffset,
+        vec![vec![0.0; 3]],
+        vec![0.0],
+        vec![1.0],
+        1.0,
+    )
+    .unwrap();
+    let mut st = stiff.start();
+    expect_err("stiff", stiff.step(&mut st, 0.001, &c), "τ/β_z");
+    let fast = Dmp::from_parts(
+        ExponentialDecay { alpha_x: 5000.0 },
+        kernels,
+        Transformation::default(),
+        ForcingScale::GoalOffset,
+        vec![vec![0.0; 3]],
+        vec![0.0],
+        vec![1.0],
+        1.0,
+    )
+    .unwrap();
+    let mut st = fast.start();
+    expect_err("fast", fast.step(&mut st, 0.001, &c), "canonical system");
+    // names a model file could not hold are refused where they are set
+    let mut named = d.clone();
+    for bad in [
+        ["x", "x", "y"],
+        ["t", "a", "b"],
+        ["a,b", "c", "d"],
+        ["a", "a_d", "b"],
+    ] {
+        let names = bad.iter().map(|s| s.to_string()).collect();
+        assert!(named.set_names(names).is_err(), "{bad:?}");
+    }
     // NaN inside the state is the caller's: it propagates, but nothing panics and the
     // next valid state recovers
     let mut st = d.start();
