@@ -25,6 +25,9 @@
 //! Every failure prints exactly one line `error: <message>` on stderr and exits with
 //! status 1 (command-line usage errors detected by the parser exit with status 2).
 
+// No unwrap/expect/panic on any path of the binary: every failure is a one-line error.
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 mod plot;
 mod recognize;
 

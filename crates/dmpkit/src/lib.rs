@@ -38,6 +38,11 @@
 #![warn(missing_docs)]
 // Numeric kernels index several arrays in lock-step; ranges read clearer than zips there.
 #![allow(clippy::needless_range_loop)]
+// No unwrap/expect/panic on any path of the library (tests may use them).
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 extern crate alloc;
 
