@@ -44,6 +44,15 @@ use dmpkit::{
     RhythmicDmp, RolloutOptions, SecondOrderDmp, Trajectory,
 };
 
+/// A spinner on stderr for long-running work; indicatif draws nothing when stderr is not
+/// a terminal.
+fn spinner(msg: String) -> indicatif::ProgressBar {
+    let s = indicatif::ProgressBar::new_spinner();
+    s.set_message(msg);
+    s.enable_steady_tick(std::time::Duration::from_millis(120));
+    s
+}
+
 /// Result of a command: the error is the one-line message printed after `error: `.
 type CliResult<T> = Result<T, String>;
 
@@ -389,9 +398,14 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
         return Err("--trim applies only to --kind discrete".into());
     }
     let mut cleaning = Vec::new();
+    let bar = indicatif::ProgressBar::new(a.demos.len() as u64);
+    if a.demos.len() < 5 {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
     let demos = a
         .demos
         .iter()
+        .inspect(|_| bar.inc(1))
         .map(|p| {
             if a.clean {
                 let (tr, c) = dmpkit::io::read_csv_cleaned(p).map_err(|e| e.to_string())?;
@@ -409,7 +423,9 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
                 dmpkit::io::read_csv(p).map_err(|e| e.to_string())
             }
         })
-        .collect::<CliResult<Vec<_>>>()?;
+        .collect::<CliResult<Vec<_>>>();
+    bar.finish_and_clear();
+    let demos = demos?;
     let opts = LearnOptions {
         n_basis: a.basis,
         dt: a.dt,

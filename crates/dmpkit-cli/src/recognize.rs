@@ -167,8 +167,10 @@ fn load(args: &RecognizeArgs) -> Result<(Dataset, String), String> {
     if !dir.is_dir() {
         return Err(format!("{}: not a directory", dir.display()));
     }
-    let ds = Dataset::load_dir(&dir).map_err(|e| e.to_string())?;
-    Ok((ds, dir.display().to_string()))
+    let spin = crate::spinner(format!("reading {}", dir.display()));
+    let ds = Dataset::load_dir(&dir).map_err(|e| e.to_string());
+    spin.finish_and_clear();
+    Ok((ds?, dir.display().to_string()))
 }
 
 fn select(ds: &Dataset, args: &RecognizeArgs) -> Dataset {
@@ -254,13 +256,19 @@ pub fn run(args: &RecognizeArgs) -> Result<(), String> {
     if let Some(p) = &args.matrix {
         dmpkit_plot::Format::from_path(p)?;
     }
+    let spin = crate::spinner(format!(
+        "fitting {} demonstrations, leave-one-out",
+        ds.len()
+    ));
     let e = evaluate(
         &ds,
         &args.method(args.feature),
         args.transform,
         args.matrix.is_some(),
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| e.to_string());
+    spin.finish_and_clear();
+    let e = e?;
     say!(
         "{source}: {} classes, {} instances, transform {}",
         e.classes,
@@ -281,7 +289,10 @@ pub fn run(args: &RecognizeArgs) -> Result<(), String> {
     }
     let baseline = match args.baseline {
         Some(Baseline::Dtw) => {
-            let b = evaluate(&ds, &args.dtw(), args.transform, false).map_err(|e| e.to_string())?;
+            let spin = crate::spinner("dynamic time warping".into());
+            let b = evaluate(&ds, &args.dtw(), args.transform, false).map_err(|e| e.to_string());
+            spin.finish_and_clear();
+            let b = b?;
             say!(
                 "dtw (stride {}, band {}): leave-one-out 1-NN accuracy {}; {:.3} s",
                 args.dtw_stride,
