@@ -733,11 +733,6 @@ impl RhythmicDmp {
         let basis = VonMisesBasis::equally_spaced(o.n_basis)?;
         learn_limit_cycle(PhaseOscillator, basis, demos, o, fit)
     }
-
-    /// Period of the learned limit cycle, s (`2πτ`).
-    pub fn period(&self) -> f64 {
-        TWO_PI * self.tau
-    }
 }
 
 impl HopfDmp {
@@ -747,11 +742,6 @@ impl HopfDmp {
     pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
         let basis = VonMisesBasis::equally_spaced(o.n_basis)?;
         learn_limit_cycle(HopfOscillator::default(), basis, demos, o, fit)
-    }
-
-    /// Period of the learned limit cycle, s (`2πτ`).
-    pub fn period(&self) -> f64 {
-        TWO_PI * self.tau
     }
 }
 
@@ -763,12 +753,19 @@ impl FourierDmp {
         let basis = FourierBasis::equally_spaced(o.n_basis)?;
         learn_limit_cycle(PhaseOscillator, basis, demos, o, fit_fourier)
     }
-
-    /// Period of the learned limit cycle, s (`2πτ`).
-    pub fn period(&self) -> f64 {
-        TWO_PI * self.tau
-    }
 }
+
+macro_rules! period_of_limit_cycles {
+    ($($t:ty),*) => {$(
+        impl $t {
+            /// Period of the learned limit cycle, s (`2πτ`).
+            pub fn period(&self) -> f64 {
+                TWO_PI * self.tau
+            }
+        }
+    )*};
+}
+period_of_limit_cycles!(RhythmicDmp, HopfDmp, FourierDmp);
 
 /// A weight fitter: LWR or least squares for one kind of basis.
 type Fitter<C, B> = fn(
