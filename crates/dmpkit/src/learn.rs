@@ -136,6 +136,15 @@ pub(crate) struct Prepared {
     pub amp: Vec<f64>,
 }
 
+impl Prepared {
+    /// `f_target` (eq. 2.12) of sample `k`, DOF `j` (`d` DOFs).
+    #[inline]
+    fn target(&self, tr: &Transformation, k: usize, j: usize, d: usize) -> f64 {
+        let i = k * d + j;
+        tr.forcing_target(self.y[i], self.yd[i], self.ydd[i], self.goal[j], self.tau)
+    }
+}
+
 fn uniform(demo: &Trajectory, dt: f64) -> Result<Trajectory> {
     demo.validate()?;
     let mut tr = if demo.is_uniform(dt) {
@@ -319,25 +328,17 @@ pub(crate) fn least_squares<C: CanonicalSystem, B: Basis>(
         for k in 0..p {
             let (win, sum) = basis.normalized(canonical.phase(s), &mut psi);
             let gate = canonical.gate(s) / sum;
-            let idx: Vec<usize> = win.indices(n).collect();
             for j in 0..d {
-                let i0 = k * d + j;
-                let f = tr.forcing_target(
-                    demo.y[i0],
-                    demo.yd[i0],
-                    demo.ydd[i0],
-                    demo.goal[j],
-                    demo.tau,
-                );
+                let f = demo.target(tr, k, j, d);
                 let xi = gate * demo.amp[j];
                 let (aj, bj) = (
                     &mut a[j * n * n..(j + 1) * n * n],
                     &mut b[j * n..(j + 1) * n],
                 );
-                for &r in &idx {
+                for r in win.indices(n) {
                     let pr = psi[r] * xi;
                     bj[r] += pr * f;
-                    for &c in &idx {
+                    for c in win.indices(n) {
                         aj[r * n + c] += pr * psi[c] * xi;
                     }
                 }
@@ -806,14 +807,7 @@ fn fit_fourier(
             let (s, c) = (libm::sin(phi), libm::cos(phi));
             let win = k.activations(phi, &mut psi);
             for j in 0..d {
-                let i0 = t * d + j;
-                let f = tr.forcing_target(
-                    demo.y[i0],
-                    demo.yd[i0],
-                    demo.ydd[i0],
-                    demo.goal[j],
-                    demo.tau,
-                );
+                let f = demo.target(tr, t, j, d);
                 let r = demo.amp[j];
                 for i in win.indices(n) {
                     let ps = psi[i];
