@@ -439,6 +439,29 @@ fn set_weights<C: CanonicalSystem, B: Basis>(
     dmp.set_weights(&a.data).map_err(lib_err)
 }
 
+/// A number for a message: plain in [1e-4, 1e15), else in exponent notation.
+fn short(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A step or rollout that left the range of double precision (the core returns it as is);
+/// the words of `Model::rollout`'s error.
+fn overflow(what: &str, t: f64, hint: &str) -> PyErr {
+    let t = short(if t.abs() < 1e9 {
+        (t * 1e6).round() / 1e6
+    } else {
+        t
+    });
+    PyValueError::new_err(format!(
+        "the {what} overflows double precision at t = {t} s: the model's weights or the goal \
+         and amplitude are too large{hint}"
+    ))
+}
+
 type StepOut<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -478,6 +501,15 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
         live.st.phase[0] = 0.0;
     }
     let st = &live.st;
+    if !st
+        .y
+        .iter()
+        .chain(&st.yd)
+        .chain(&st.ydd)
+        .all(|v| v.is_finite())
+    {
+        return Err(overflow("step", st.t, " (reset() to start over)"));
+    }
     Ok((
         PyArray1::from_slice(py, &st.y),
         PyArray1::from_slice(py, &st.yd),
@@ -505,6 +537,16 @@ where
     let o = live.rollout_options(dt, duration);
     let dmp = &live.dmp;
     let tr = py.detach(|| dmp.rollout(&o)).map_err(lib_err)?;
+    // Dmp::rollout (unlike Model::rollout) does not refuse an overflowing rollout.
+    let bad = [Some(&tr.y), tr.yd.as_ref(), tr.ydd.as_ref()]
+        .into_iter()
+        .flatten()
+        .filter_map(|v| v.iter().position(|x| !x.is_finite()))
+        .min();
+    if let Some(k) = bad {
+        let t = tr.t.get(k / tr.dims().max(1)).copied().unwrap_or(0.0);
+        return Err(overflow("rollout", t, ""));
+    }
     let (p, d) = (tr.len(), tr.dims());
     let t = PyArray1::from_vec(py, tr.t).into_any();
     let mat = |v: Vec<f64>| -> PyResult<Bound<'py, PyAny>> {
@@ -567,6 +609,29 @@ fn unpickle<'py>(state: &Bound<'py, PyAny>) -> PyResult<Unpickled<'py>> {
         None => None,
     };
     Ok((opts, model, run))
+}
+
+/// The pickled options must describe the pickled model (else `n_dims`, `n_basis`, `dt`
+/// and `integrator` would report other values than the model runs with).
+fn same_shape<C: CanonicalSystem, B: Basis>(o: &Options, dmp: &Dmp<C, B>) -> PyResult<()> {
+    let m = (dmp.dims(), dmp.n_basis(), dmp.dt(), dmp.integrator());
+    // dt went through JSON text: equal up to rounding
+    let same_dt = (o.dt - m.2).abs() <= 1e-12 * m.2;
+    if (o.n_dims, o.n_basis, o.integrator) != (m.0, m.1, m.3) || !same_dt {
+        return Err(PyValueError::new_err(format!(
+            "pickled options (n_dims={}, n_basis={}, dt={}, integrator={}) do not match the \
+             pickled model (n_dims={}, n_basis={}, dt={}, integrator={})",
+            o.n_dims,
+            o.n_basis,
+            short(o.dt),
+            integrator_name(o.integrator),
+            m.0,
+            m.1,
+            short(m.2),
+            integrator_name(m.3)
+        )));
+    }
+    Ok(())
 }
 
 /// The two kinds of model this binding runs.
@@ -906,6 +971,7 @@ impl PyDiscrete {
             None => None,
             Some(s) => match load_model(&s)? {
                 Loaded::Discrete(d) => {
+                    same_shape(&opts, &d)?;
                     let mut l = Live::new(d);
                     if let Some(r) = &run {
                         l.restore(r)?;
@@ -1288,6 +1354,7 @@ impl PyRhythmic {
             None => None,
             Some(s) => match load_model(&s)? {
                 Loaded::Rhythmic(r) => {
+                    same_shape(&opts, &r)?;
                     let mut l = Live::new(r);
                     if let Some(st) = &run {
                         l.restore(st)?;
