@@ -564,8 +564,25 @@ where
 
 fn vec_arg(obj: Option<&Bound<'_, PyAny>>, name: &str, d: usize) -> PyResult<Option<Vec<f64>>> {
     obj.filter(|o| !o.is_none())
-        .map(|o| vector(o, name, d))
+        .map(|o| setting(o, name, d))
         .transpose()
+}
+
+/// Largest |start|, |goal| or amplitude accepted: beyond it the spring term
+/// α_z·β_z·(g − y) overflows double precision and every step would fail.
+const MAX_SETTING: f64 = 1e300;
+
+/// A start, goal or amplitude: one value per DOF, each at most `MAX_SETTING` in magnitude.
+fn setting(obj: &Bound<'_, PyAny>, name: &str, d: usize) -> PyResult<Vec<f64>> {
+    let v = vector(obj, name, d)?;
+    if let Some(k) = v.iter().position(|x| x.abs() > MAX_SETTING) {
+        return Err(PyValueError::new_err(format!(
+            "{name}[{k}] = {} is too large: at most 1e300 in magnitude (the DMP's spring \
+             term would overflow double precision)",
+            short(v[k])
+        )));
+    }
+    Ok(v)
 }
 
 fn reduce<'py, T: pyo3::PyTypeInfo>(
@@ -860,7 +877,7 @@ impl PyDiscrete {
     #[setter]
     fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let live = self.live_mut()?;
-        let g = vector(v, "goal_y", live.dims())?;
+        let g = setting(v, "goal_y", live.dims())?;
         live.configure(None, Some(g), None, None);
         Ok(())
     }
@@ -873,7 +890,7 @@ impl PyDiscrete {
     #[setter]
     fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let live = self.live_mut()?;
-        let s = vector(v, "start_y", live.dims())?;
+        let s = setting(v, "start_y", live.dims())?;
         live.configure(Some(s), None, None, None);
         Ok(())
     }
@@ -1230,7 +1247,7 @@ impl PyRhythmic {
     #[setter]
     fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let live = self.live_mut()?;
-        let g = vector(v, "goal_y", live.dims())?;
+        let g = setting(v, "goal_y", live.dims())?;
         live.configure(None, Some(g), None, None);
         Ok(())
     }
@@ -1243,7 +1260,7 @@ impl PyRhythmic {
     #[setter]
     fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let live = self.live_mut()?;
-        let s = vector(v, "start_y", live.dims())?;
+        let s = setting(v, "start_y", live.dims())?;
         live.configure(Some(s), None, None, None);
         Ok(())
     }
@@ -1256,7 +1273,7 @@ impl PyRhythmic {
     #[setter]
     fn set_amplitude(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let live = self.live_mut()?;
-        let a = vector(v, "amplitude", live.dims())?;
+        let a = setting(v, "amplitude", live.dims())?;
         live.configure(None, None, None, Some(a));
         Ok(())
     }
