@@ -27,6 +27,8 @@
 
 // No unwrap/expect/panic on any path of the binary: every failure is a one-line error.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+// No indexing that could panic, in every module of the binary (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 mod plot;
 mod recognize;
@@ -490,7 +492,8 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
             ))
         }
     };
-    let reference = reference_demo(&demos[0], &opts).map_err(named)?;
+    let first = demos.first().ok_or("no demonstration given")?;
+    let reference = reference_demo(first, &opts).map_err(named)?;
     let replay = model.rollout(&RolloutOptions::default()).map_err(|e| {
         format!(
             "{}: not written: the default rollout of the learned model fails: {e}",
@@ -565,19 +568,19 @@ fn rmse_common(demo: &Trajectory, roll: &Trajectory) -> Option<(f64, usize)> {
     if d == 0 || roll.dims() != d || demo.is_empty() || roll.is_empty() {
         return None;
     }
-    let t0 = demo.t[0];
+    let t0 = *demo.t.first()?;
     let t_end = *roll.t.last()?;
     let mut sum = 0.0;
     let mut n = 0usize;
     let mut buf = vec![0.0; d];
-    for k in 0..demo.len() {
-        let t = demo.t[k] - t0;
+    for (&tk, yk) in demo.t.iter().zip(demo.y.chunks_exact(d)) {
+        let t = tk - t0;
         if t > t_end + 1e-9 {
             break;
         }
         interp(roll, t, &mut buf);
-        for (j, b) in buf.iter().enumerate() {
-            let e = demo.y[k * d + j] - b;
+        for (y, b) in yk.iter().zip(&buf) {
+            let e = y - b;
             sum += e * e;
         }
         n += 1;
@@ -587,19 +590,17 @@ fn rmse_common(demo: &Trajectory, roll: &Trajectory) -> Option<(f64, usize)> {
 
 /// Positions of `tr` at time `t` by linear interpolation (clamped at the ends).
 fn interp(tr: &Trajectory, t: f64, out: &mut [f64]) {
-    let d = tr.dims();
     let p = tr.len();
     let i = tr.t.partition_point(|&x| x <= t);
-    let (a, b, w) = if i == 0 {
-        (0, 0, 0.0)
-    } else if i >= p {
-        (p - 1, p - 1, 0.0)
-    } else {
-        let (ta, tb) = (tr.t[i - 1], tr.t[i]);
-        (i - 1, i, (t - ta) / (tb - ta))
+    let (a, b, w) = match (i.checked_sub(1).and_then(|k| tr.t.get(k)), tr.t.get(i)) {
+        (Some(&ta), Some(&tb)) => (i - 1, i, (t - ta) / (tb - ta)),
+        // before the first sample
+        (None, _) => (0, 0, 0.0),
+        // after the last one (`i = p ≥ 1`)
+        (Some(_), None) => (p - 1, p - 1, 0.0),
     };
-    for (j, o) in out.iter_mut().enumerate() {
-        let (ya, yb) = (tr.y[a * d + j], tr.y[b * d + j]);
+    let rows = out.iter_mut().zip(tr.position(a)).zip(tr.position(b));
+    for ((o, &ya), &yb) in rows {
         *o = ya + w * (yb - ya);
     }
 }
@@ -662,8 +663,11 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
             ));
         }
         let mut center = [0.0; 3];
-        center[..d].copy_from_slice(&v[..d]);
-        let radius = if v.len() == d + 1 { v[d] } else { 0.0 };
+        for (c, &x) in center.iter_mut().zip(v.iter().take(d)) {
+            *c = x;
+        }
+        // `v` has `d` or `d + 1` values
+        let radius = v.get(d).copied().unwrap_or(0.0);
         if radius < 0.0 {
             return Err(format!("--obstacle: radius {radius} must be ≥ 0"));
         }
@@ -713,10 +717,10 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
                 st.alpha_g = alpha_g;
             }
             let t = k as f64 * dt_run;
-            while next < switches.len() && switches[next].t <= t + 1e-12 {
-                st.goal_target.copy_from_slice(&switches[next].goal);
+            while let Some(s) = switches.get(next).filter(|s| s.t <= t + 1e-12) {
+                st.goal_target.copy_from_slice(&s.goal);
                 if alpha_g.is_none() {
-                    st.goal.copy_from_slice(&switches[next].goal);
+                    st.goal.copy_from_slice(&s.goal);
                 }
                 next += 1;
             }
@@ -737,12 +741,14 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
                         let _ = write!(text, ",{n}_cmd");
                     }
                 } else {
+                    // a log row is the plant's `d` positions, then its `d` commands
                     let row = p.log.get(i - 1).or(p.log.last());
+                    let value = |k: usize| row.and_then(|r| r.get(k)).map_or(f64::NAN, |v| *v);
                     for j in 0..d {
-                        let _ = write!(text, ",{}", row.map_or(f64::NAN, |r| r[j]));
+                        let _ = write!(text, ",{}", value(j));
                     }
                     for j in 0..d {
-                        let _ = write!(text, ",{}", row.map_or(f64::NAN, |r| r[d + j]));
+                        let _ = write!(text, ",{}", value(d + j));
                     }
                 }
                 text.push('\n');
@@ -876,7 +882,12 @@ fn demo(a: &DemoArgs) -> CliResult<()> {
     };
 
     // ---- Figure 1: discrete ----------------------------------------------------------
-    let mut demo1 = Trajectory::from_fn(1, dt, 1.0, |t, y| y[0] = fig1(t)).map_err(lib)?;
+    let mut demo1 = Trajectory::from_fn(1, dt, 1.0, |t, y| {
+        if let [y] = y {
+            *y = fig1(t);
+        }
+    })
+    .map_err(lib)?;
     demo1.names = vec!["y".into()];
     demo1.differentiate(dt);
     save_csv("fig1_demo.csv", &demo1, &mut files)?;
@@ -886,7 +897,10 @@ fn demo(a: &DemoArgs) -> CliResult<()> {
         ..Default::default()
     };
     let dmp1 = DiscreteDmp::learn(std::slice::from_ref(&demo1), &opts).map_err(lib)?;
-    let (y0, g0, tau0) = (dmp1.y0()[0], dmp1.goal()[0], dmp1.tau());
+    let (Some(&y0), Some(&g0)) = (dmp1.y0().first(), dmp1.goal().first()) else {
+        return Err("figure 1: the learned model has no DOF".into());
+    };
+    let tau0 = dmp1.tau();
     let model1 = Model::Discrete(dmp1);
     let p = dir.join("fig1_model.json");
     write_model(&p, &model1)?;
@@ -946,12 +960,20 @@ fn demo(a: &DemoArgs) -> CliResult<()> {
     }
 
     // ---- Figure 3: rhythmic ----------------------------------------------------------
-    let mut demo3 = Trajectory::from_fn(1, dt, 3.0, |t, y| y[0] = fig3(t)).map_err(lib)?;
+    let mut demo3 = Trajectory::from_fn(1, dt, 3.0, |t, y| {
+        if let [y] = y {
+            *y = fig3(t);
+        }
+    })
+    .map_err(lib)?;
     demo3.names = vec!["y".into()];
     demo3.differentiate(dt);
     save_csv("fig3_demo.csv", &demo3, &mut files)?;
     let dmp3 = RhythmicDmp::learn(std::slice::from_ref(&demo3), &opts).map_err(lib)?;
-    let (anchor, tau3, period) = (dmp3.goal()[0], dmp3.tau(), dmp3.period());
+    let Some(&anchor) = dmp3.goal().first() else {
+        return Err("figure 3: the learned model has no DOF".into());
+    };
+    let (tau3, period) = (dmp3.tau(), dmp3.period());
     let model3 = Model::Rhythmic(dmp3);
     let p = dir.join("fig3_model.json");
     write_model(&p, &model3)?;

@@ -13,6 +13,8 @@
 //!   library's tests) and fails when a check fails. Figure 13 uses the LASA data in
 //!   `data/lasa` when it is there (`scripts/fetch-lasa`), the synthetic strokes otherwise.
 //!   A progress bar is drawn on stderr when it is a terminal.
+// No indexing that could panic (unit tests may index); also denied at the crate root.
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use std::io::Write as _;
 use std::path::PathBuf;

@@ -13,6 +13,8 @@
 //! `--table` evaluates every method on the whole set, the single-pattern classes and
 //! their first five instances, each under every transform, and prints a Markdown table.
 //! (A `--matrix FIG.png` image of the similarity matrix is left to the plotting work.)
+// No indexing that could panic (unit tests may index); also denied at the crate root.
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -209,8 +211,14 @@ fn draw_matrix(
 ) -> Result<(), String> {
     use dmpkit_plot::chart::{Figure, Heatmap, Panel, Row};
     dmpkit_plot::register_font()?;
-    let groups = (1..e.labels.len())
-        .filter(|&i| e.labels[i] != e.labels[i - 1])
+    // the instances that start a new class
+    let groups = e
+        .labels
+        .iter()
+        .zip(e.labels.iter().skip(1))
+        .enumerate()
+        .filter(|(_, (a, b))| a != b)
+        .map(|(i, _)| i + 1)
         .collect();
     let mut p = Panel::new(
         format!(

@@ -4,6 +4,8 @@
 //! with positions. Columns `<name>_d` and `<name>_dd` next to a position column `<name>`
 //! are read as its velocity and acceleration (so a rollout file can be learned again).
 //! Every error names the file, the row (1-based line number) and the column.
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use std::collections::HashMap;
 use std::fs;
@@ -142,6 +144,7 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
         .ok_or_else(|| err(file, "row 1: no column named 't' (time in seconds)".into()))?;
     // classify columns
     let is_pos = |n: &str| n != "t";
+    let mut names: Vec<String> = Vec::new();
     let mut pos: Vec<usize> = Vec::new();
     let mut vel: Vec<Option<usize>> = Vec::new();
     let mut acc: Vec<Option<usize>> = Vec::new();
@@ -151,6 +154,7 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
     };
     for (c, n) in cols.iter().enumerate() {
         if is_pos(n) && !derived(n) {
+            names.push(n.to_string());
             pos.push(c);
             vel.push(index.get(format!("{n}_d").as_str()).copied());
             acc.push(index.get(format!("{n}_dd").as_str()).copied());
@@ -159,7 +163,6 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
     if pos.is_empty() {
         return Err(err(file, "row 1: no position column besides 't'".into()));
     }
-    let d = pos.len();
     let all_vel = vel.iter().all(Option::is_some);
     let all_acc = acc.iter().all(Option::is_some);
     let mut t = Vec::new();
@@ -180,9 +183,10 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
         let mut n = 0;
         for (c, cell) in line.split(',').enumerate() {
             n += 1;
-            if c >= cols.len() {
+            // longer rows are counted (and rejected below), not stored
+            let (Some(col), Some(slot)) = (cols.get(c), fields.get_mut(c)) else {
                 continue;
-            }
+            };
             let cell = cell.trim();
             let v: f64 = cell.parse().map_err(|_| {
                 err(
@@ -191,13 +195,13 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
                         format!(
                             "row {row}, column {} ('{}'): missing value",
                             c + 1,
-                            clip(cols[c])
+                            clip(col)
                         )
                     } else {
                         format!(
                             "row {row}, column {} ('{}'): '{}' is not a number",
                             c + 1,
-                            clip(cols[c]),
+                            clip(col),
                             clip(cell)
                         )
                     },
@@ -209,12 +213,12 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
                     format!(
                         "row {row}, column {} ('{}'): {} is not a finite number",
                         c + 1,
-                        clip(cols[c]),
+                        clip(col),
                         clip(cell)
                     ),
                 ));
             }
-            fields[c] = v;
+            *slot = v;
         }
         if n != cols.len() {
             return Err(err(
@@ -225,7 +229,10 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
                 ),
             ));
         }
-        let tv = fields[t_col];
+        // `t_col` and the indices in `pos`, `vel`, `acc` all come from the header scan,
+        // so they are below `cols.len() = fields.len()`; NaN (rejected by validation) if not
+        let field = |c: usize| fields.get(c).copied().unwrap_or(f64::NAN);
+        let tv = field(t_col);
         rows.push(row);
         if let (true, Some(&prev)) = (ordered, t.last()) {
             if tv <= prev {
@@ -239,13 +246,13 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
             }
         }
         t.push(tv);
-        for j in 0..d {
-            y.push(fields[pos[j]]);
+        for ((&p, v), a) in pos.iter().zip(&vel).zip(&acc) {
+            y.push(field(p));
             if all_vel {
-                yd.push(vel[j].map_or(0.0, |c| fields[c]));
+                yd.push(v.map_or(0.0, field));
             }
             if all_acc {
-                ydd.push(acc[j].map_or(0.0, |c| fields[c]));
+                ydd.push(a.map_or(0.0, field));
             }
         }
     }
@@ -256,7 +263,7 @@ fn parse(file: &str, text: &str, ordered: bool) -> Result<(Trajectory, Vec<usize
         ));
     }
     let tr = Trajectory {
-        names: pos.iter().map(|&c| cols[c].to_string()).collect(),
+        names,
         t,
         y,
         yd: all_vel.then_some(yd),
@@ -304,8 +311,8 @@ pub fn to_csv(tr: &Trajectory) -> String {
     }
     s.push('\n');
     use std::fmt::Write;
-    for k in 0..tr.len() {
-        let _ = write!(s, "{}", tr.t[k]);
+    for (k, tk) in tr.t.iter().enumerate() {
+        let _ = write!(s, "{tk}");
         for v in [Some(&tr.y), tr.yd.as_ref(), tr.ydd.as_ref()]
             .into_iter()
             .flatten()

@@ -1,6 +1,8 @@
 //! Model files: versioned JSON holding everything needed to run a learned DMP
 //! (kind, constants, kernels, weights, `y0`, `g`, `τ`, DOF names). Loading validates
 //! every field and says what is wrong.
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use alloc::string::String;
 use alloc::vec::Vec;

@@ -55,6 +55,8 @@
 //! assert_eq!((e.n, e.correct), (6, 6));
 //! # Ok::<(), dmpkit::Error>(())
 //! ```
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use std::fmt;
 use std::path::Path;
@@ -165,13 +167,25 @@ impl Dataset {
         Ok(ds)
     }
 
+    /// The instances (position, class name, name, demonstration); an instance whose label
+    /// names no class, or that misses a label or a name in a hand-made data set, is left out.
+    fn instances(&self) -> impl Iterator<Item = (usize, &str, &String, &Trajectory)> {
+        self.labels
+            .iter()
+            .zip(&self.names)
+            .zip(&self.demos)
+            .enumerate()
+            .filter_map(|(i, ((&l, name), demo))| {
+                Some((i, self.classes.get(l)?.as_str(), name, demo))
+            })
+    }
+
     /// The instances whose class name passes `keep`.
     pub fn filter_classes(&self, keep: impl Fn(&str) -> bool) -> Self {
         let mut ds = Dataset::default();
-        for i in 0..self.len() {
-            let class = &self.classes[self.labels[i]];
+        for (_, class, name, demo) in self.instances() {
             if keep(class) {
-                ds.push(class, self.names[i].clone(), self.demos[i].clone());
+                ds.push(class, name.clone(), demo.clone());
             }
         }
         ds
@@ -181,24 +195,25 @@ impl Dataset {
     pub fn first_per_class(&self, k: usize) -> Self {
         let index = self.instance_index();
         let mut ds = Dataset::default();
-        for i in 0..self.len() {
-            if index[i] < k {
-                let class = &self.classes[self.labels[i]];
-                ds.push(class, self.names[i].clone(), self.demos[i].clone());
+        for (i, class, name, demo) in self.instances() {
+            if index.get(i).is_some_and(|&c| c < k) {
+                ds.push(class, name.clone(), demo.clone());
             }
         }
         ds
     }
 
-    /// Position of each instance within its class (0, 1, 2, … in data-set order).
+    /// Position of each instance within its class (0, 1, 2, … in data-set order; 0 for a
+    /// label that names no class).
     pub fn instance_index(&self) -> Vec<usize> {
         let mut count = vec![0usize; self.classes.len()];
         self.labels
             .iter()
             .map(|&l| {
-                let k = count[l];
-                count[l] += 1;
-                k
+                count.get_mut(l).map_or(0, |c| {
+                    *c += 1;
+                    *c - 1
+                })
             })
             .collect()
     }
@@ -207,8 +222,8 @@ impl Dataset {
     pub fn transformed(&self, t: Transform) -> Result<Self> {
         let index = self.instance_index();
         let mut out = self.clone();
-        for (i, demo) in out.demos.iter_mut().enumerate() {
-            *demo = t.apply(demo, index[i])?;
+        for (demo, &k) in out.demos.iter_mut().zip(&index) {
+            *demo = t.apply(demo, k)?;
         }
         Ok(out)
     }
@@ -264,7 +279,8 @@ impl Transform {
 
     /// Applies the transform for instance index `k` (within its class).
     pub fn apply(self, demo: &Trajectory, k: usize) -> Result<Trajectory> {
-        let f = |i: usize| PAPER_SCALES[i % PAPER_SCALES.len()];
+        // `i mod 5` is always a valid index
+        let f = |i: usize| PAPER_SCALES.get(i % PAPER_SCALES.len()).map_or(1.0, |s| *s);
         match self {
             Transform::None => Ok(demo.clone()),
             Transform::Rescale => Ok(scale_axes(demo, &vec![f(k); demo.dims()])),
@@ -324,7 +340,8 @@ pub fn time_stretch(demo: &Trajectory, factor: f64) -> Result<Trajectory> {
     let factor = crate::error::positive("time-stretch factor", factor)?;
     demo.validate()?;
     let step = demo.duration() / (demo.len() - 1) as f64;
-    let t0 = demo.t[0];
+    // `validate`: at least 3 samples
+    let t0 = demo.t.first().copied().unwrap_or_default();
     let stretched = Trajectory {
         names: demo.names.clone(),
         t: demo.t.iter().map(|t| t0 + (t - t0) * factor).collect(),
@@ -401,9 +418,10 @@ pub fn dmp_feature(dmp: &DiscreteDmp, demo: &Trajectory, feature: Feature) -> Ve
         Feature::Weights => dmp.weights_flat().to_vec(),
         Feature::Gated => {
             let mut v = dmp.weights_flat().to_vec();
-            for j in 0..d {
-                for i in 0..n {
-                    v[j * n + i] *= centers[i];
+            // one row of `n` weights per DOF
+            for row in v.chunks_mut(n.max(1)) {
+                for (w, c) in row.iter_mut().zip(centers) {
+                    *w *= c;
                 }
             }
             v
@@ -414,16 +432,18 @@ pub fn dmp_feature(dmp: &DiscreteDmp, demo: &Trajectory, feature: Feature) -> Ve
             let mut psi = vec![0.0; n];
             let mut f = vec![0.0; d];
             let mut v = vec![0.0; d * used];
+            // `v` is `d × used`, DOF-major: column `i` is every `used`-th value from `i`
+            let stride = used.max(1);
             for (i, &c) in centers.iter().take(used).enumerate() {
                 dmp.forcing([c, 0.0], &st, &mut psi, &mut f);
-                for j in 0..d {
-                    v[j * used + i] = f[j];
+                for (x, &fj) in v.iter_mut().skip(i).step_by(stride).zip(&f) {
+                    *x = fj;
                 }
             }
-            for j in 0..d {
+            for (j, row) in v.chunks_mut(stride).enumerate() {
                 let a = range(demo, j);
                 if a > 0.0 {
-                    v[j * used..(j + 1) * used].iter_mut().for_each(|x| *x /= a);
+                    row.iter_mut().for_each(|x| *x /= a);
                 }
             }
             v
@@ -499,9 +519,12 @@ fn fit_with_amplitude(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp
     let p = u.len();
     let start = u.position(0).to_vec();
     let goal = u.position(p - 1).to_vec();
-    let amp: Vec<f64> = (0..d)
-        .map(|j| {
-            let (off, a) = (goal[j] - start[j], range(&u, j));
+    let amp: Vec<f64> = goal
+        .iter()
+        .zip(&start)
+        .enumerate()
+        .map(|(j, (g, s))| {
+            let (off, a) = (g - s, range(&u, j));
             if off.abs() <= ZERO_OFFSET * (1.0 + a) && a > 0.0 {
                 a
             } else {
@@ -532,10 +555,16 @@ fn fit_with_amplitude(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp
         )?,
     };
     let n = basis.len();
-    let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
+    let weights = (0..d)
+        .map(|j| {
+            w.get(j * n..(j + 1) * n)
+                .map(<[f64]>::to_vec)
+                .ok_or_else(|| Error::dim("weights", d * n, w.len()))
+        })
+        .collect::<Result<_>>()?;
     // The model replays with `g − y0` scaling; with `y0 = g − A` on the zero-offset DOFs
     // its forcing term is the fitted one (the feature reads the forcing term, not y0).
-    let y0 = (0..d).map(|j| goal[j] - amp[j]).collect();
+    let y0 = goal.iter().zip(&amp).map(|(g, a)| g - a).collect();
     let mut dmp = Dmp::from_parts(
         canonical,
         basis,
@@ -624,9 +653,18 @@ pub struct Matrix {
 }
 
 impl Matrix {
-    /// Entry `(i, j)`.
+    /// Entry `(i, j)` (NaN outside the matrix).
     pub fn get(&self, i: usize, j: usize) -> f64 {
-        self.values[i * self.n + j]
+        self.values.get(i * self.n + j).copied().unwrap_or(f64::NAN)
+    }
+
+    /// Sets entries `(i, j)` and `(j, i)` to `v` (no-op outside the matrix).
+    fn set_pair(&mut self, i: usize, j: usize, v: f64) {
+        for k in [i * self.n + j, j * self.n + i] {
+            if let Some(x) = self.values.get_mut(k) {
+                *x = v;
+            }
+        }
     }
 }
 
@@ -637,24 +675,21 @@ pub fn similarity_matrix(features: &[Vec<f64>]) -> Matrix {
         .iter()
         .map(|f| f.iter().map(|x| x * x).sum::<f64>().sqrt())
         .collect();
-    let mut values = vec![0.0; n * n];
-    for i in 0..n {
-        for j in i..n {
-            let c = if norms[i] > 0.0 && norms[j] > 0.0 {
-                features[i]
-                    .iter()
-                    .zip(&features[j])
-                    .map(|(a, b)| a * b)
-                    .sum::<f64>()
-                    / (norms[i] * norms[j])
+    let mut m = Matrix {
+        n,
+        values: vec![0.0; n * n],
+    };
+    for (i, (fi, &ni)) in features.iter().zip(&norms).enumerate() {
+        for (j, (fj, &nj)) in features.iter().zip(&norms).enumerate().skip(i) {
+            let c = if ni > 0.0 && nj > 0.0 {
+                fi.iter().zip(fj).map(|(a, b)| a * b).sum::<f64>() / (ni * nj)
             } else {
                 0.0
             };
-            values[i * n + j] = c;
-            values[j * n + i] = c;
+            m.set_pair(i, j, c);
         }
     }
-    Matrix { n, values }
+    m
 }
 
 // ---------------------------------------------------------------------------------------
@@ -675,8 +710,7 @@ pub fn dtw(a: &[f64], b: &[f64], dims: usize, band: Option<usize>) -> f64 {
         return f64::INFINITY;
     }
     let r = band.map_or(usize::MAX, |r| r.max(n.abs_diff(m)));
-    let cost = |i: usize, j: usize| -> f64 {
-        let (p, q) = (&a[i * d..(i + 1) * d], &b[j * d..(j + 1) * d]);
+    let cost = |p: &[f64], q: &[f64]| -> f64 {
         p.iter()
             .zip(q)
             .map(|(x, y)| (x - y) * (x - y))
@@ -684,26 +718,43 @@ pub fn dtw(a: &[f64], b: &[f64], dims: usize, band: Option<usize>) -> f64 {
             .sqrt()
     };
     let inf = f64::INFINITY;
+    // row i − 1 (all ∞ before the first row) and row i
     let mut prev = vec![inf; m];
     let mut cur = vec![inf; m];
-    for i in 0..n {
+    for (i, p) in a.chunks_exact(d).enumerate() {
         let lo = i.saturating_sub(r);
         let hi = i.saturating_add(r).min(m - 1);
         cur.iter_mut().for_each(|c| *c = inf);
-        for j in lo..=hi {
-            let best = if i == 0 && j == 0 {
+        // the band lo ..= hi of both rows and the points b_lo … b_hi (`hi < m`)
+        let (Some(row), Some(above), Some(points)) = (
+            cur.get_mut(lo..=hi),
+            prev.get(lo..=hi),
+            b.get(lo * d..(hi + 1) * d),
+        ) else {
+            std::mem::swap(&mut prev, &mut cur);
+            continue;
+        };
+        // D(i, j − 1) and D(i − 1, j − 1): ∞ left of the band
+        let mut left = inf;
+        let mut diag = lo
+            .checked_sub(1)
+            .and_then(|k| prev.get(k))
+            .copied()
+            .unwrap_or(inf);
+        let cells = row.iter_mut().zip(above).zip(points.chunks_exact(d));
+        for (k, ((c, &up), q)) in cells.enumerate() {
+            let best = if i == 0 && lo + k == 0 {
                 0.0
             } else {
-                let up = if i > 0 { prev[j] } else { inf };
-                let left = if j > 0 { cur[j - 1] } else { inf };
-                let diag = if i > 0 && j > 0 { prev[j - 1] } else { inf };
                 up.min(left).min(diag)
             };
-            cur[j] = cost(i, j) + best;
+            *c = cost(p, q) + best;
+            left = *c;
+            diag = up;
         }
         std::mem::swap(&mut prev, &mut cur);
     }
-    prev[m - 1]
+    prev.last().copied().unwrap_or(inf)
 }
 
 /// Settings of the DTW baseline.
@@ -772,23 +823,28 @@ pub fn dtw_matrix(demos: &[Trajectory], o: &DtwOptions) -> Result<Matrix> {
         .map(|k| if k % 2 == 0 { k / 2 } else { n - 1 - k / 2 })
         .collect();
     let rows = par_map(&order, |_, &i| {
-        (i + 1..n)
-            .map(|j| {
-                let len = (seqs[i].len().max(seqs[j].len()) / d) as f64;
+        let Some(si) = seqs.get(i) else {
+            return Vec::new();
+        };
+        seqs.iter()
+            .skip(i + 1)
+            .map(|sj| {
+                let len = (si.len().max(sj.len()) / d) as f64;
                 let band = o.band.map(|b| (b * len).ceil() as usize);
-                dtw(&seqs[i], &seqs[j], d, band)
+                dtw(si, sj, d, band)
             })
             .collect::<Vec<f64>>()
     });
-    let mut values = vec![0.0; n * n];
+    let mut m = Matrix {
+        n,
+        values: vec![0.0; n * n],
+    };
     for (&i, row) in order.iter().zip(&rows) {
         for (k, &v) in row.iter().enumerate() {
-            let j = i + 1 + k;
-            values[i * n + j] = v;
-            values[j * n + i] = v;
+            m.set_pair(i, i + 1 + k, v);
         }
     }
-    Ok(Matrix { n, values })
+    Ok(m)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -827,20 +883,26 @@ pub fn leave_one_out(
         ));
     }
     let mut neighbours = Vec::with_capacity(n);
+    let mut predicted = Vec::with_capacity(n);
     for i in 0..n {
-        let mut best: Option<(usize, f64)> = None;
-        for j in (0..n).filter(|&j| j != i) {
+        // (neighbour, its label, its score)
+        let mut best: Option<(usize, usize, f64)> = None;
+        for (j, &label) in labels.iter().enumerate().filter(|&(j, _)| j != i) {
             let s = scores.get(i, j);
             let s = if higher_is_better { s } else { -s };
             let s = if s.is_nan() { f64::NEG_INFINITY } else { s };
             match best {
-                Some((_, b)) if s <= b => {}
-                _ => best = Some((j, s)),
+                Some((_, _, b)) if s <= b => {}
+                _ => best = Some((j, label, s)),
             }
         }
-        neighbours.push(best.map_or(0, |(j, _)| j));
+        // `n ≥ 2`: every instance has a neighbour
+        let (j, label) = best.map_or((0, labels.first().copied().unwrap_or(0)), |(j, l, _)| {
+            (j, l)
+        });
+        neighbours.push(j);
+        predicted.push(label);
     }
-    let predicted: Vec<usize> = neighbours.iter().map(|&j| labels[j]).collect();
     let correct = predicted.iter().zip(labels).filter(|(p, l)| p == l).count();
     Ok(LeaveOneOut {
         n,

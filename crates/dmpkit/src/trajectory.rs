@@ -1,6 +1,9 @@
 //! Trajectories: demonstrations and rollouts on a time grid, and the preprocessing that
 //! learning needs (SPEC §4): numerical differentiation, resampling to the integration
 //! step (footnote 6), onset/end detection and period estimation.
+// No indexing that could panic on user data (unit tests may index); the one dense solve
+// that indexes carries its own `allow` and proof.
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use alloc::format;
 use alloc::string::String;
@@ -44,6 +47,16 @@ pub const MAX_GAP_FACTOR: f64 = 10.0;
 
 /// Smallest spacing [`Trajectory::cleaned`] accepts, as a fraction of the median spacing.
 pub const MIN_SPACING_FRACTION: f64 = 0.01;
+
+/// Consecutive pairs `(v[k], v[k + 1])`.
+fn pairs(v: &[f64]) -> impl Iterator<Item = (f64, f64)> + '_ {
+    v.iter().copied().zip(v.iter().copied().skip(1))
+}
+
+/// `v[k]` for a message, NaN if out of range.
+fn at(v: &[f64], k: usize) -> f64 {
+    v.get(k).copied().unwrap_or(f64::NAN)
+}
 
 /// `v` for a message: plain when moderate, in exponent notation when tiny or huge (the
 /// plain form of 10⁻³⁰⁰ has 300 zeros).
@@ -110,7 +123,10 @@ impl Trajectory {
         for k in 0..n {
             let tk = k as f64 * dt;
             t.push(tk);
-            f(tk, &mut y[k * dims..(k + 1) * dims]);
+            // `y` has `n · dims` values and `k < n`: always `Some`
+            if let Some(row) = y.get_mut(k * dims..(k + 1) * dims) {
+                f(tk, row);
+            }
         }
         Self::new(t, y, dims)
     }
@@ -149,6 +165,11 @@ impl Trajectory {
             .collect()
     }
 
+    /// Name of DOF `j` for a message (`"?"` past the last name).
+    fn name(&self, j: usize) -> &str {
+        self.names.get(j).map_or("?", String::as_str)
+    }
+
     /// Checks sizes, finiteness, strictly increasing time and at least [`MIN_SAMPLES`].
     pub fn validate(&self) -> Result<()> {
         let d = self.dims();
@@ -168,29 +189,22 @@ impl Trajectory {
                     v.len()
                 )));
             }
-            if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            if let Some((k, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
                 return Err(Error::Data(format!(
-                    "{what} of DOF '{}' at sample {} is {}",
-                    self.names[k % d],
+                    "{what} of DOF '{}' at sample {} is {x}",
+                    self.name(k % d),
                     k / d + 1,
-                    v[k]
                 )));
             }
             Ok(())
         };
-        if let Some(k) = self.t.iter().position(|x| !x.is_finite()) {
-            return Err(Error::Data(format!(
-                "time at sample {} is {}",
-                k + 1,
-                self.t[k]
-            )));
+        if let Some((k, x)) = self.t.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(Error::Data(format!("time at sample {} is {x}", k + 1)));
         }
-        if let Some(k) = self.t.windows(2).position(|w| w[1] <= w[0]) {
+        if let Some((k, (a, b))) = pairs(&self.t).enumerate().find(|(_, (a, b))| b <= a) {
             return Err(Error::Data(format!(
-                "time is not strictly increasing at sample {} ({} after {})",
+                "time is not strictly increasing at sample {} ({b} after {a})",
                 k + 2,
-                self.t[k + 1],
-                self.t[k]
             )));
         }
         check("position", &self.y)?;
@@ -239,12 +253,8 @@ impl Trajectory {
         sized("position", Some(&self.y))?;
         sized("velocity", self.yd.as_ref())?;
         sized("acceleration", self.ydd.as_ref())?;
-        if let Some(k) = self.t.iter().position(|x| !x.is_finite()) {
-            return Err(Error::Data(format!(
-                "time at {} is {}",
-                label(k),
-                self.t[k]
-            )));
+        if let Some((k, x)) = self.t.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(Error::Data(format!("time at {} is {x}", label(k))));
         }
         let arrays = [Some(&self.y), self.yd.as_ref(), self.ydd.as_ref()];
         let same_values = |a: usize, b: usize| {
@@ -255,9 +265,10 @@ impl Trajectory {
         };
         let mut keep: Vec<usize> = Vec::with_capacity(p);
         let mut dropped = Vec::new();
-        for k in 0..p {
-            if let Some(&last) = keep.last() {
-                let (ta, tb) = (self.t[last], self.t[k]);
+        // the last kept sample and its time
+        let mut kept: Option<(usize, f64)> = None;
+        for (k, &tb) in self.t.iter().enumerate() {
+            if let Some((last, ta)) = kept {
                 if tb == ta {
                     if same_values(last, k) {
                         dropped.push(k);
@@ -278,15 +289,22 @@ impl Trajectory {
                 }
             }
             keep.push(k);
+            kept = Some((k, tb));
         }
+        // every `k` in `keep` is below `p` and every array has `p · d` values (checked above)
         let pick = |v: &Vec<f64>| -> Vec<f64> {
             keep.iter()
-                .flat_map(|&k| v[k * d..(k + 1) * d].iter().copied())
+                .flat_map(|&k| v.get(k * d..(k + 1) * d).unwrap_or(&[]).iter().copied())
                 .collect()
         };
+        // input sample of output sample `i`
+        let source = |i: usize| keep.get(i).copied().unwrap_or(i);
         let out = Trajectory {
             names: self.names.clone(),
-            t: keep.iter().map(|&k| self.t[k]).collect(),
+            t: keep
+                .iter()
+                .filter_map(|&k| self.t.get(k).copied())
+                .collect(),
             y: pick(&self.y),
             yd: self.yd.as_ref().map(pick),
             ydd: self.ydd.as_ref().map(pick),
@@ -297,23 +315,26 @@ impl Trajectory {
                 out.len()
             )));
         }
-        if let Some(k) = out.y.iter().position(|x| !x.is_finite()) {
+        if let Some((k, x)) = out.y.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(Error::Data(format!(
-                "position of DOF '{}' at {} is {}",
-                self.names[k % d],
-                label(keep[k / d]),
-                out.y[k]
+                "position of DOF '{}' at {} is {x}",
+                self.name(k % d),
+                label(source(k / d)),
             )));
         }
         out.validate()?;
-        let h: Vec<f64> = out.t.windows(2).map(|w| w[1] - w[0]).collect();
+        let h: Vec<f64> = pairs(&out.t).map(|(a, b)| b - a).collect();
         let mut sorted = h.clone();
         sorted.sort_by(f64::total_cmp);
         let mid = sorted.len() / 2;
-        let median = if sorted.len() % 2 == 1 {
-            sorted[mid]
-        } else {
-            0.5 * (sorted[mid - 1] + sorted[mid])
+        // `validate` leaves ≥ 3 samples, so `h` has ≥ 2 spacings
+        let median = match (
+            mid.checked_sub(1).and_then(|i| sorted.get(i)),
+            sorted.get(mid),
+        ) {
+            (_, Some(&b)) if sorted.len() % 2 == 1 => b,
+            (Some(&a), Some(&b)) => 0.5 * (a + b),
+            _ => return Err(Error::Data("too few samples".into())),
         };
         let (kmin, &min_dt) = h
             .iter()
@@ -330,8 +351,8 @@ impl Trajectory {
                 "{} and {} are only {min_dt} s apart, less than {} % of the median spacing \
                  {median} s: near-duplicate time stamps give the interpolating spline the slope \
                  of their difference over a near-zero time; drop one of them",
-                label(keep[kmin]),
-                label(keep[kmin + 1]),
+                label(source(kmin)),
+                label(source(kmin + 1)),
                 100.0 * MIN_SPACING_FRACTION
             )));
         }
@@ -340,10 +361,10 @@ impl Trajectory {
                 "gap of {max_dt} s between {} and {} (t = {} … {} s), {:.0}× the median spacing \
                  {median} s (at most {MAX_GAP_FACTOR}×): a spline across it would invent the \
                  missing movement; fill or cut the gap",
-                label(keep[kmax]),
-                label(keep[kmax + 1]),
-                out.t[kmax],
-                out.t[kmax + 1],
+                label(source(kmax)),
+                label(source(kmax + 1)),
+                at(&out.t, kmax),
+                at(&out.t, kmax + 1),
                 max_dt / median
             )));
         }
@@ -360,9 +381,7 @@ impl Trajectory {
 
     /// Whether samples are spaced by `dt` (to 10⁻⁶ relative).
     pub fn is_uniform(&self, dt: f64) -> bool {
-        self.t
-            .windows(2)
-            .all(|w| libm::fabs(w[1] - w[0] - dt) <= 1e-6 * dt)
+        pairs(&self.t).all(|(a, b)| libm::fabs(b - a - dt) <= 1e-6 * dt)
     }
 
     /// The trajectory on the grid `t0, t0 + dt, …` (the last sample clamped to `t_last`),
@@ -371,7 +390,11 @@ impl Trajectory {
     pub fn resample(&self, dt: f64) -> Result<Self> {
         self.validate()?;
         let dt = crate::error::positive("dt", dt)?;
-        let (t0, t1) = (self.t[0], self.t[self.t.len() - 1]);
+        let (Some(&t0), Some(&t1)) = (self.t.first(), self.t.last()) else {
+            return Err(Error::Data(format!(
+                "0 samples; at least {MIN_SAMPLES} are needed"
+            )));
+        };
         let steps = libm::round((t1 - t0) / dt);
         if !(2.0..5e8).contains(&steps) {
             return Err(Error::Data(format!(
@@ -400,8 +423,9 @@ impl Trajectory {
             for j in 0..d {
                 let col = Self::column(v, d, j);
                 let s = Spline::new(&self.t, &col);
-                for (k, &q) in grid.iter().enumerate() {
-                    out[k * d + j] = s.eval(q);
+                // column `j` of the `rows × d` output (`d > 0` by `validate`)
+                for (o, &q) in out.iter_mut().skip(j).step_by(d).zip(&grid) {
+                    *o = s.eval(q);
                 }
             }
             out
@@ -460,14 +484,21 @@ impl Trajectory {
                 last + 1 - first
             )));
         }
-        let t0 = self.t[first];
-        let cut = |v: &[f64]| v[first * d..(last + 1) * d].to_vec();
+        // `first ≤ last < p` and every array has `p · d` values (`validate`)
+        let sizes = || Error::Data("inconsistent trajectory sizes".into());
+        let t = self.t.get(first..=last).ok_or_else(sizes)?;
+        let t0 = t.first().copied().ok_or_else(sizes)?;
+        let cut = |v: &[f64]| {
+            v.get(first * d..(last + 1) * d)
+                .map(<[f64]>::to_vec)
+                .ok_or_else(sizes)
+        };
         let tr = Trajectory {
             names: self.names.clone(),
-            t: self.t[first..=last].iter().map(|t| t - t0).collect(),
-            y: cut(&self.y),
-            yd: self.yd.as_deref().map(cut),
-            ydd: self.ydd.as_deref().map(cut),
+            t: t.iter().map(|t| t - t0).collect(),
+            y: cut(&self.y)?,
+            yd: self.yd.as_deref().map(cut).transpose()?,
+            ydd: self.ydd.as_deref().map(cut).transpose()?,
         };
         let tau = 1.05 * tr.duration();
         Ok((tr, tau))
@@ -498,10 +529,13 @@ impl Trajectory {
         for c in &cols {
             let mut re = vec![0.0; m];
             let mut im = vec![0.0; m];
-            re[..p].copy_from_slice(c);
+            // `m ≥ 4p`: the whole column fits, zero-padded
+            for (r, &v) in re.iter_mut().zip(c) {
+                *r = v;
+            }
             fft(&mut re, &mut im);
-            for k in 0..m / 2 {
-                power[k] += re[k] * re[k] + im[k] * im[k];
+            for ((pk, r), i) in power.iter_mut().zip(&re).zip(&im) {
+                *pk += r * r + i * i;
             }
         }
         let k_min = libm::ceil(m as f64 / p as f64) as usize;
@@ -616,9 +650,11 @@ fn dtft_power(cols: &[Vec<f64>], f: f64, dt: f64) -> f64 {
     total
 }
 
+/// Most basis functions of [`harmonic_rss`] (8 harmonics).
+const MAXB: usize = 17;
+
 /// Residual sum of squares of the least-squares fit of `a0 + Σ_h a_h cos(2πhft) + b_h sin(2πhft)`.
 fn harmonic_rss(y: &[f64], f: f64, dt: f64, harmonics: usize) -> f64 {
-    const MAXB: usize = 17;
     let nb = (2 * harmonics + 1).min(MAXB);
     let mut a = [[0.0f64; MAXB]; MAXB];
     let mut b = [0.0f64; MAXB];
@@ -633,20 +669,24 @@ fn harmonic_rss(y: &[f64], f: f64, dt: f64, harmonics: usize) -> f64 {
             c = libm::cos(ang);
             s = libm::sin(ang);
         }
-        phi[0] = 1.0;
+        let [phi0, rest @ ..] = &mut phi;
+        *phi0 = 1.0;
         // cos(hθ), sin(hθ) by the angle-addition recurrence from (c, s)
         let (mut ch, mut sh) = (c, s);
-        for h in 0..(nb - 1) / 2 {
-            phi[1 + 2 * h] = ch;
-            phi[2 + 2 * h] = sh;
+        for pair in rest.chunks_exact_mut(2).take((nb - 1) / 2) {
+            if let [pc, ps] = pair {
+                *pc = ch;
+                *ps = sh;
+            }
             let nc = ch * c - sh * s;
             sh = sh * c + ch * s;
             ch = nc;
         }
-        for i in 0..nb {
-            b[i] += phi[i] * v;
-            for j in 0..=i {
-                a[i][j] += phi[i] * phi[j];
+        // lower triangle of A += φφᵀ, b += φ v
+        for (i, ((ai, bi), &pi)) in a.iter_mut().zip(&mut b).zip(&phi).take(nb).enumerate() {
+            *bi += pi * v;
+            for (aij, &pj) in ai.iter_mut().zip(&phi).take(i + 1) {
+                *aij += pi * pj;
             }
         }
         yy += v * v;
@@ -654,7 +694,15 @@ fn harmonic_rss(y: &[f64], f: f64, dt: f64, harmonics: usize) -> f64 {
         s = s * c1 + c * s1;
         c = nc;
     }
-    // Cholesky solve of A x = b, RSS = yᵀy − bᵀx
+    yy - cholesky_btab(&a, &b, nb)
+}
+
+/// `bᵀ A⁻¹ b` for the symmetric positive semi-definite leading `nb × nb` block of `A`
+/// (lower triangle given), by a ridged Cholesky solve: `|L⁻¹ b|²`.
+// in bounds: every index is below `nb`, clamped to `MAXB` (the arrays' size) on entry
+#[allow(clippy::indexing_slicing)]
+fn cholesky_btab(a: &[[f64; MAXB]; MAXB], b: &[f64; MAXB], nb: usize) -> f64 {
+    let nb = nb.min(MAXB);
     let ridge = 1e-12 * (0..nb).map(|i| a[i][i]).sum::<f64>();
     let mut l = [[0.0f64; MAXB]; MAXB];
     for i in 0..nb {
@@ -678,8 +726,7 @@ fn harmonic_rss(y: &[f64], f: f64, dt: f64, harmonics: usize) -> f64 {
         }
         z[i] = sum / l[i][i];
     }
-    // bᵀ A⁻¹ b = |L⁻¹ b|²
-    yy - z[..nb].iter().map(|v| v * v).sum::<f64>()
+    z[..nb].iter().map(|v| v * v).sum::<f64>()
 }
 
 fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
@@ -733,16 +780,18 @@ fn fft(re: &mut [f64], im: &mut [f64]) {
     while len <= n {
         let ang = -2.0 * PI / len as f64;
         let (wr, wi) = (libm::cos(ang), libm::sin(ang));
-        for start in (0..n).step_by(len) {
+        for (rc, ic) in re.chunks_exact_mut(len).zip(im.chunks_exact_mut(len)) {
+            // butterflies between the halves `a` and `b` of each block
+            let (ra, rb) = rc.split_at_mut(len / 2);
+            let (ia, ib) = ic.split_at_mut(len / 2);
             let (mut cr, mut ci) = (1.0, 0.0);
-            for k in 0..len / 2 {
-                let (a, b) = (start + k, start + k + len / 2);
-                let tr = re[b] * cr - im[b] * ci;
-                let ti = re[b] * ci + im[b] * cr;
-                re[b] = re[a] - tr;
-                im[b] = im[a] - ti;
-                re[a] += tr;
-                im[a] += ti;
+            for (((ra, rb), ia), ib) in ra.iter_mut().zip(rb).zip(ia).zip(ib) {
+                let tr = *rb * cr - *ib * ci;
+                let ti = *rb * ci + *ib * cr;
+                *rb = *ra - tr;
+                *ib = *ia - ti;
+                *ra += tr;
+                *ia += ti;
                 let ncr = cr * wr - ci * wi;
                 ci = cr * wi + ci * wr;
                 cr = ncr;
@@ -756,17 +805,29 @@ fn fft(re: &mut [f64], im: &mut [f64]) {
 pub(crate) fn diff1(y: &[f64], d: usize, h: f64) -> Vec<f64> {
     let p = y.len() / d.max(1);
     let mut out = vec![0.0; y.len()];
-    if p < 3 {
+    if p < 3 || d == 0 {
         return out;
     }
-    let at = |k: usize, j: usize| y[k * d + j];
-    for j in 0..d {
-        out[j] = (-3.0 * at(0, j) + 4.0 * at(1, j) - at(2, j)) / (2.0 * h);
-        for k in 1..p - 1 {
-            out[k * d + j] = (at(k + 1, j) - at(k - 1, j)) / (2.0 * h);
+    // sample `k` (empty past the end; `p ≥ 3` rows exist)
+    let row = |k: usize| y.get(k * d..(k + 1) * d).unwrap_or(&[]);
+    let l = p - 1;
+    let mut rows = out.chunks_exact_mut(d);
+    if let Some(o) = rows.next() {
+        for (((o, a), b), c) in o.iter_mut().zip(row(0)).zip(row(1)).zip(row(2)) {
+            *o = (-3.0 * a + 4.0 * b - c) / (2.0 * h);
         }
-        let l = p - 1;
-        out[l * d + j] = (3.0 * at(l, j) - 4.0 * at(l - 1, j) + at(l - 2, j)) / (2.0 * h);
+    }
+    if let Some(o) = rows.next_back() {
+        for (((o, a), b), c) in o.iter_mut().zip(row(l)).zip(row(l - 1)).zip(row(l - 2)) {
+            *o = (3.0 * a - 4.0 * b + c) / (2.0 * h);
+        }
+    }
+    // rows 1 … p − 2 from their neighbours k − 1 and k + 1
+    let (before, after) = (y.chunks_exact(d), y.chunks_exact(d).skip(2));
+    for ((o, a), b) in rows.zip(before).zip(after) {
+        for ((o, a), b) in o.iter_mut().zip(a).zip(b) {
+            *o = (b - a) / (2.0 * h);
+        }
     }
     out
 }
@@ -776,24 +837,44 @@ pub(crate) fn diff1(y: &[f64], d: usize, h: f64) -> Vec<f64> {
 pub(crate) fn diff2(y: &[f64], d: usize, h: f64) -> Vec<f64> {
     let p = y.len() / d.max(1);
     let mut out = vec![0.0; y.len()];
-    if p < 3 {
+    if p < 3 || d == 0 {
         return out;
     }
     let h2 = h * h;
-    let at = |k: usize, j: usize| y[k * d + j];
-    for j in 0..d {
-        for k in 1..p - 1 {
-            out[k * d + j] = (at(k + 1, j) - 2.0 * at(k, j) + at(k - 1, j)) / h2;
+    // sample `k` (empty past the end; `p ≥ 3` rows exist)
+    let row = |k: usize| y.get(k * d..(k + 1) * d).unwrap_or(&[]);
+    let l = p - 1;
+    // rows 1 … p − 2 from k − 1, k and k + 1
+    let rows = out.chunks_exact_mut(d).skip(1).take(p - 2);
+    let (before, here, after) = (
+        y.chunks_exact(d),
+        y.chunks_exact(d).skip(1),
+        y.chunks_exact(d).skip(2),
+    );
+    for (((o, a), b), c) in rows.zip(before).zip(here).zip(after) {
+        for (((o, a), b), c) in o.iter_mut().zip(a).zip(b).zip(c) {
+            *o = (c - 2.0 * b + a) / h2;
         }
-        let l = p - 1;
-        if p >= 4 {
-            out[j] = (2.0 * at(0, j) - 5.0 * at(1, j) + 4.0 * at(2, j) - at(3, j)) / h2;
-            out[l * d + j] =
-                (2.0 * at(l, j) - 5.0 * at(l - 1, j) + 4.0 * at(l - 2, j) - at(l - 3, j)) / h2;
-        } else {
-            out[j] = out[d + j];
-            out[l * d + j] = out[d + j];
+    }
+    let mut rows = out.chunks_exact_mut(d);
+    if p >= 4 {
+        if let Some(o) = rows.next() {
+            let (y0, y1, y2, y3) = (row(0), row(1), row(2), row(3));
+            for ((((o, a), b), c), e) in o.iter_mut().zip(y0).zip(y1).zip(y2).zip(y3) {
+                *o = (2.0 * a - 5.0 * b + 4.0 * c - e) / h2;
+            }
         }
+        if let Some(o) = rows.next_back() {
+            let (y0, y1, y2, y3) = (row(l), row(l - 1), row(l - 2), row(l - 3));
+            for ((((o, a), b), c), e) in o.iter_mut().zip(y0).zip(y1).zip(y2).zip(y3) {
+                *o = (2.0 * a - 5.0 * b + 4.0 * c - e) / h2;
+            }
+        }
+    } else if let (Some(first), Some(interior), Some(last)) =
+        (rows.next(), rows.next(), rows.next())
+    {
+        first.copy_from_slice(interior);
+        last.copy_from_slice(interior);
     }
     out
 }
@@ -808,47 +889,72 @@ struct Spline<'a> {
 impl<'a> Spline<'a> {
     fn new(t: &'a [f64], y: &[f64]) -> Self {
         let n = t.len();
-        let mut m = vec![0.0; n];
-        let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        let delta: Vec<f64> = (0..n - 1).map(|i| (y[i + 1] - y[i]) / h[i]).collect();
-        if n == 3 {
-            let c = 2.0 * (delta[1] - delta[0]) / (h[0] + h[1]);
-            m.iter_mut().for_each(|v| *v = c);
-        } else if n >= 4 {
-            // unknowns M1..M_{n-2}; tridiagonal a (sub), b (diag), c (super), r (rhs)
-            let k = n - 2;
-            let mut a = vec![0.0; k];
-            let mut b = vec![0.0; k];
-            let mut c = vec![0.0; k];
-            let mut r = vec![0.0; k];
-            for e in 0..k {
-                let i = e + 1;
-                a[e] = h[i - 1];
-                b[e] = 2.0 * (h[i - 1] + h[i]);
-                c[e] = h[i];
-                r[e] = 6.0 * (delta[i] - delta[i - 1]);
+        let h: Vec<f64> = pairs(t).map(|(a, b)| b - a).collect();
+        let delta: Vec<f64> = pairs(y).zip(&h).map(|((a, b), h)| (b - a) / h).collect();
+        let m = match (h.as_slice(), h.as_slice(), delta.as_slice()) {
+            (&[h0, h1], _, &[d0, d1]) if n == 3 => {
+                let c = 2.0 * (d1 - d0) / (h0 + h1);
+                vec![c; n]
             }
-            // not-a-knot: M0 = ((h0+h1) M1 − h0 M2)/h1, and mirrored at the end
-            b[0] += h[0] * (h[0] + h[1]) / h[1];
-            c[0] -= h[0] * h[0] / h[1];
-            let (hl, hp) = (h[n - 2], h[n - 3]);
-            b[k - 1] += hl * (hl + hp) / hp;
-            a[k - 1] -= hl * hl / hp;
-            // Thomas algorithm
-            for e in 1..k {
-                let w = a[e] / b[e - 1];
-                b[e] -= w * c[e - 1];
-                r[e] -= w * r[e - 1];
+            (&[h0, h1, ..], &[.., hp, hl], _) if n >= 4 => {
+                // unknowns M1..M_{n-2}; tridiagonal a (sub), b (diag), c (super), r (rhs),
+                // row e from the spacings and slopes e and e + 1
+                let k = n - 2;
+                let (mut a, mut b, mut c, mut r) = (
+                    Vec::with_capacity(k),
+                    Vec::with_capacity(k),
+                    Vec::with_capacity(k),
+                    Vec::with_capacity(k),
+                );
+                for ((hm, hi), (dm, di)) in pairs(&h).zip(pairs(&delta)) {
+                    a.push(hm);
+                    b.push(2.0 * (hm + hi));
+                    c.push(hi);
+                    r.push(6.0 * (di - dm));
+                }
+                // not-a-knot: M0 = ((h0+h1) M1 − h0 M2)/h1, and mirrored at the end
+                if let (Some(b0), Some(c0)) = (b.first_mut(), c.first_mut()) {
+                    *b0 += h0 * (h0 + h1) / h1;
+                    *c0 -= h0 * h0 / h1;
+                }
+                if let (Some(bl), Some(al)) = (b.last_mut(), a.last_mut()) {
+                    *bl += hl * (hl + hp) / hp;
+                    *al -= hl * hl / hp;
+                }
+                // Thomas algorithm: forward elimination, carrying row e − 1
+                let mut prev: Option<(f64, f64, f64)> = None;
+                for (((&ae, be), &ce), re) in a.iter().zip(&mut b).zip(&c).zip(&mut r) {
+                    if let Some((bp, cp, rp)) = prev {
+                        let w = ae / bp;
+                        *be -= w * cp;
+                        *re -= w * rp;
+                    }
+                    prev = Some((*be, ce, *re));
+                }
+                // back substitution, carrying sol[e + 1]
+                let mut sol = vec![0.0; k];
+                let mut next: Option<f64> = None;
+                for (((s, &re), &ce), &be) in sol.iter_mut().zip(&r).zip(&c).zip(&b).rev() {
+                    *s = match next {
+                        None => re / be,
+                        Some(sn) => (re - ce * sn) / be,
+                    };
+                    next = Some(*s);
+                }
+                match (sol.as_slice(), sol.as_slice()) {
+                    (&[m1, m2, ..], &[.., mp, ml]) => {
+                        let m0 = ((h0 + h1) * m1 - h0 * m2) / h1;
+                        let mn = ((hl + hp) * ml - hl * mp) / hp;
+                        core::iter::once(m0)
+                            .chain(sol.iter().copied())
+                            .chain(core::iter::once(mn))
+                            .collect()
+                    }
+                    _ => vec![0.0; n],
+                }
             }
-            let mut sol = vec![0.0; k];
-            sol[k - 1] = r[k - 1] / b[k - 1];
-            for e in (0..k - 1).rev() {
-                sol[e] = (r[e] - c[e] * sol[e + 1]) / b[e];
-            }
-            m[1..n - 1].copy_from_slice(&sol);
-            m[0] = ((h[0] + h[1]) * m[1] - h[0] * m[2]) / h[1];
-            m[n - 1] = ((hl + hp) * m[n - 2] - hl * m[n - 3]) / hp;
-        }
+            _ => vec![0.0; n],
+        };
         Spline {
             t,
             y: y.to_vec(),
@@ -859,14 +965,22 @@ impl<'a> Spline<'a> {
     fn eval(&self, q: f64) -> f64 {
         let t = self.t;
         let n = t.len();
-        let i = t.partition_point(|&x| x <= q).clamp(1, n - 1) - 1;
-        let h = t[i + 1] - t[i];
-        let (a, b) = (t[i + 1] - q, q - t[i]);
-        let (mi, mj) = (self.m[i], self.m[i + 1]);
-        mi * a * a * a / (6.0 * h)
-            + mj * b * b * b / (6.0 * h)
-            + (self.y[i] / h - mi * h / 6.0) * a
-            + (self.y[i + 1] / h - mj * h / 6.0) * b
+        // the interval [t_i, t_{i+1}] holding q, clamped to the first and last
+        let i = t
+            .partition_point(|&x| x <= q)
+            .saturating_sub(1)
+            .min(n.saturating_sub(2));
+        match (t.get(i..i + 2), self.y.get(i..i + 2), self.m.get(i..i + 2)) {
+            (Some(&[ti, tj]), Some(&[yi, yj]), Some(&[mi, mj])) => {
+                let h = tj - ti;
+                let (a, b) = (tj - q, q - ti);
+                mi * a * a * a / (6.0 * h)
+                    + mj * b * b * b / (6.0 * h)
+                    + (yi / h - mi * h / 6.0) * a
+                    + (yj / h - mj * h / 6.0) * b
+            }
+            _ => f64::NAN,
+        }
     }
 }
 
