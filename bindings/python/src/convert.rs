@@ -112,6 +112,9 @@ pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Arr> {
 
 /// `ValueError` naming the first non-finite entry, e.g. `Y[12, 0] is nan`.
 pub fn finite(a: &Arr, name: &str) -> PyResult<()> {
+    if dmpkit_core::all_finite(&a.data) {
+        return Ok(());
+    }
     if let Some(k) = a.data.iter().position(|v| !v.is_finite()) {
         let mut idx = vec![0usize; a.shape.len()];
         let mut rest = k;

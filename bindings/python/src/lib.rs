@@ -541,6 +541,7 @@ where
     let bad = [Some(&tr.y), tr.yd.as_ref(), tr.ydd.as_ref()]
         .into_iter()
         .flatten()
+        .filter(|v| !dmpkit_core::all_finite(v))
         .filter_map(|v| v.iter().position(|x| !x.is_finite()))
         .min();
     if let Some(k) = bad {

@@ -81,19 +81,26 @@ def test_tau_scales_time(dmp7):
     assert rmse(Y2[::2], Y1) < 0.005
 
 
-def test_step_matches_open_loop_exactly(dmp7):
+# open_loop is the core's batched rollout (a polynomial exp within 2 ulp of exp, eq. 2.1
+# rearranged), step() the real-time path: equal to rounding, 1e-11 of each signal's range
+# (the core's tests/batched.rs measures < 1e-13).
+def close_to(a, b):
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-11 * max(np.abs(b).max(), 1e-300))
+
+
+def test_step_matches_open_loop(dmp7):
     dmp7.configure(goal_y=np.linspace(1, 2, 7), tau=1.2)
     T, Y, YD, YDD = dmp7.open_loop(derivatives=True)
     dmp7.reset()
     np.testing.assert_array_equal(dmp7.current_y, Y[0])
+    ys, yds, ydds = [], [], []
     for k in range(len(T) - 1):
         y, yd, ydd = dmp7.step()
         assert y.shape == (7,) and y.dtype == np.float64
-        np.testing.assert_array_equal(y, Y[k + 1])
-        # velocities and accelerations to the last bit or two (the core's rollout
-        # divides z by tau where its step multiplies by 1/tau)
-        np.testing.assert_allclose(yd, YD[k + 1], rtol=1e-13, atol=1e-13)
-        np.testing.assert_allclose(ydd, YDD[k], rtol=1e-13, atol=1e-10)
+        ys.append(y), yds.append(yd), ydds.append(ydd)
+    close_to(np.array(ys), Y[1:])
+    close_to(np.array(yds), YD[1:])
+    close_to(np.array(ydds), YDD[:-1])
     assert dmp7.t == pytest.approx(T[-1])
 
 
@@ -106,7 +113,7 @@ def test_step_matches_open_loop_for_both_integrators(integrator):
     T, Y = d.open_loop(dt=0.002)
     d.reset()
     out = np.array([d.step(dt=0.002)[0] for _ in range(len(T) - 1)])
-    np.testing.assert_array_equal(out, Y[1:])
+    close_to(out, Y[1:])
 
 
 def test_reset_restarts(dmp7):

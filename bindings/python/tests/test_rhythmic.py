@@ -54,17 +54,16 @@ def test_period_change(rdmp):
     assert rdmp.period == pytest.approx(0.6 * np.pi)
 
 
-def test_step_matches_open_loop_exactly(rdmp):
+def test_step_matches_open_loop(rdmp):
+    # open_loop is the core's batched rollout, step() the real-time path: equal to
+    # rounding (see test_discrete.py)
     rdmp.configure(amplitude=[1.5], goal_y=[0.2])
     T, Y, YD, YDD = rdmp.open_loop(derivatives=True)
     rdmp.reset()
-    for k in range(len(T) - 1):
-        y, yd, ydd = rdmp.step()
-        np.testing.assert_array_equal(y, Y[k + 1])
-        # velocities and accelerations to the last bit or two (the core's rollout
-        # divides z by tau where its step multiplies by 1/tau)
-        np.testing.assert_allclose(yd, YD[k + 1], rtol=1e-13, atol=1e-13)
-        np.testing.assert_allclose(ydd, YDD[k], rtol=1e-13, atol=1e-10)
+    out = [rdmp.step() for _ in range(len(T) - 1)]
+    for i, ref in enumerate([Y[1:], YD[1:], YDD[:-1]]):
+        got = np.array([o[i] for o in out])
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-11 * np.abs(ref).max())
     assert 0.0 <= rdmp.phase < 2 * np.pi
 
 

@@ -12,7 +12,7 @@ use crate::canonical::{
 };
 use crate::error::{positive, Error, Result};
 use crate::integrate::Integrator;
-use crate::kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis, Window};
+use crate::kernels::{dot_window, Basis, FourierBasis, GaussianBasis, Scratch, VonMisesBasis};
 use crate::learn::FitStats;
 use crate::trajectory::Trajectory;
 use crate::transformation::Transformation;
@@ -165,23 +165,6 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
         tail += x * y;
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
-
-#[inline]
-fn dot_window(psi: &[f64], w: &[f64], win: Window) -> f64 {
-    let n = psi.len().min(w.len());
-    let end = win.start + win.len;
-    let mut acc = 0.0;
-    if end <= n {
-        for (p, wi) in psi[win.start..end].iter().zip(&w[win.start..end]) {
-            acc += p * wi;
-        }
-    } else {
-        for i in win.indices(n) {
-            acc += psi[i] * w[i];
-        }
-    }
-    acc
 }
 
 impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
@@ -681,8 +664,15 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
 
     /// Integrates a whole movement and returns positions, velocities and accelerations on
     /// the time grid `0, dt, …, duration`.
+    ///
+    /// Equal to calling [`Dmp::step`] at every sample (to rounding), but batched: the
+    /// canonical system does not depend on the transformation systems, so the phases of a
+    /// block of steps are integrated first, their forcing terms come from one
+    /// [`Basis::weighted_means`] call per integrator stage, and then the transformation
+    /// systems are integrated through the block.
     pub fn rollout(&self, o: &RolloutOptions) -> Result<Trajectory> {
-        self.rollout_with(o, &mut [], |_, _| {})
+        let (mut st, dt, steps, integrator) = self.rollout_setup(o)?;
+        self.rollout_batched(&mut st, dt, steps, integrator)
     }
 
     /// [`Dmp::rollout`] with coupling terms; `before_step(k, state)` runs before step `k`
@@ -693,6 +683,41 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         terms: &mut [&mut dyn crate::coupling::CouplingTerm],
         mut before_step: impl FnMut(usize, &mut State),
     ) -> Result<Trajectory> {
+        let (mut st, dt, steps, integrator) = self.rollout_setup(o)?;
+        let d = self.dims();
+        let rows = steps + 1;
+        let mut t = Vec::with_capacity(rows);
+        let mut y = Vec::with_capacity(rows * d);
+        let mut yd = Vec::with_capacity(rows * d);
+        let mut ydd = Vec::with_capacity(rows * d);
+        let c = Coupling::default();
+        for k in 0..rows {
+            t.push(k as f64 * dt);
+            y.extend_from_slice(&st.y);
+            yd.extend_from_slice(&st.yd);
+            if k < steps {
+                before_step(k, &mut st);
+                if terms.is_empty() {
+                    self.step_with(&mut st, dt, &c, integrator)?;
+                } else {
+                    self.step_coupled(&mut st, dt, terms)?;
+                }
+            } else {
+                self.evaluate(&mut st, &c)?;
+            }
+            ydd.extend_from_slice(&st.ydd);
+        }
+        Ok(Trajectory {
+            names: self.names.clone(),
+            t,
+            y,
+            yd: Some(yd),
+            ydd: Some(ydd),
+        })
+    }
+
+    /// The start state, step, number of steps and integrator of a rollout.
+    fn rollout_setup(&self, o: &RolloutOptions) -> Result<(State, f64, usize, Integrator)> {
         let d = self.dims();
         let mut st = self.start();
         if let Some(s) = &o.start {
@@ -741,29 +766,134 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 "gives no step or more samples than a rollout may hold (2·10⁸ values)",
             ));
         }
-        let steps = steps as usize;
-        let integrator = o.integrator.unwrap_or(self.integrator);
+        Ok((
+            st,
+            dt,
+            steps as usize,
+            o.integrator.unwrap_or(self.integrator),
+        ))
+    }
+
+    /// The uncoupled rollout of [`Dmp::rollout`], block by block.
+    fn rollout_batched(
+        &self,
+        st: &mut State,
+        dt: f64,
+        steps: usize,
+        integrator: Integrator,
+    ) -> Result<Trajectory> {
+        self.check(st, dt, &Coupling::default())?;
+        let d = self.dims();
         let rows = steps + 1;
-        let mut t = Vec::with_capacity(rows);
-        let mut y = Vec::with_capacity(rows * d);
-        let mut yd = Vec::with_capacity(rows * d);
-        let mut ydd = Vec::with_capacity(rows * d);
-        let c = Coupling::default();
-        for k in 0..rows {
-            t.push(k as f64 * dt);
-            y.extend_from_slice(&st.y);
-            yd.extend_from_slice(&st.yd);
-            if k < steps {
-                before_step(k, &mut st);
-                if terms.is_empty() {
-                    self.step_with(&mut st, dt, &c, integrator)?;
-                } else {
-                    self.step_coupled(&mut st, dt, terms)?;
+        let tau = st.tau;
+        let inv_tau = 1.0 / tau;
+        let tr = self.transformation;
+        let amp: Vec<f64> = (0..d)
+            .map(|j| match self.scale {
+                ForcingScale::GoalOffset => st.goal[j] - st.start[j],
+                ForcingScale::NormalizedGoalOffset => {
+                    (st.goal[j] - st.start[j]) / self.offset_norm[j]
                 }
-            } else {
-                self.evaluate(&mut st, &c)?;
+                ForcingScale::Amplitude => st.amplitude[j],
+            })
+            .collect();
+        let stages = match integrator {
+            Integrator::Euler => 1,
+            Integrator::Rk4 => 4,
+        };
+        let t: Vec<f64> = (0..rows).map(|k| k as f64 * dt).collect();
+        let mut y = vec![0.0; rows * d];
+        let mut yd = vec![0.0; rows * d];
+        let mut ydd = vec![0.0; rows * d];
+        let mut sc = Scratch::default();
+        // stage q of block row e: kernel input ph[q·BLOCK + e], gate gates[…], and the
+        // normalized kernel means of DOF j in means[q·d·BLOCK + j·kb + e]
+        let mut ph = vec![0.0; stages * BLOCK];
+        let mut gates = vec![0.0; stages * BLOCK];
+        let mut means = vec![0.0; stages * d * BLOCK];
+        let cs = &self.canonical;
+        let mut s = st.phase;
+        let (yv, zv, vd, goal) = (&mut st.y, &mut st.z, &mut st.yd, &st.goal);
+        let h6 = dt / 6.0;
+        let mut k0 = 0;
+        while k0 < rows {
+            let kb = (rows - k0).min(BLOCK);
+            for e in 0..kb {
+                let mut put = |q: usize, s: [f64; 2]| {
+                    ph[q * BLOCK + e] = cs.phase(s);
+                    gates[q * BLOCK + e] = cs.gate(s);
+                };
+                if k0 + e == steps {
+                    // the last sample is evaluated, not stepped
+                    for q in 0..stages {
+                        put(q, s);
+                    }
+                    continue;
+                }
+                let rate = |s: [f64; 2]| {
+                    let r = cs.rate(s, 0.0);
+                    [r[0] * inv_tau, r[1] * inv_tau]
+                };
+                let adv = |s: [f64; 2], r: [f64; 2], h: f64| [s[0] + h * r[0], s[1] + h * r[1]];
+                put(0, s);
+                let r1 = rate(s);
+                if stages == 1 {
+                    s = adv(s, r1, dt);
+                } else {
+                    let sa = adv(s, r1, 0.5 * dt);
+                    put(1, sa);
+                    let r2 = rate(sa);
+                    let sb = adv(s, r2, 0.5 * dt);
+                    put(2, sb);
+                    let r3 = rate(sb);
+                    let sc4 = adv(s, r3, dt);
+                    put(3, sc4);
+                    let r4 = rate(sc4);
+                    for j in 0..2 {
+                        s[j] += h6 * (r1[j] + 2.0 * r2[j] + 2.0 * r3[j] + r4[j]);
+                    }
+                }
+                cs.wrap(&mut s);
             }
-            ydd.extend_from_slice(&st.ydd);
+            for q in 0..stages {
+                let mq = &mut means[q * d * BLOCK..q * d * BLOCK + d * kb];
+                self.basis.weighted_means(
+                    &ph[q * BLOCK..q * BLOCK + kb],
+                    &self.weights,
+                    mq,
+                    &mut sc,
+                );
+            }
+            let b = Block {
+                tr,
+                tau,
+                dt,
+                d,
+                kb,
+                evaluate_last: k0 + kb == rows,
+                means: &means,
+                gates: &gates,
+                amp: &amp,
+                goal,
+            };
+            let blk = k0 * d..(k0 + kb) * d;
+            let out = (&mut y[blk.clone()], &mut yd[blk.clone()], &mut ydd[blk]);
+            let mut j0 = 0;
+            while j0 < d {
+                let st = (&mut yv[..], &mut zv[..], &mut vd[..]);
+                let o = (&mut *out.0, &mut *out.1, &mut *out.2);
+                j0 += match (d - j0, stages) {
+                    (4.., 1) => b.group::<4, false>(j0, st, o),
+                    (3, 1) => b.group::<3, false>(j0, st, o),
+                    (2, 1) => b.group::<2, false>(j0, st, o),
+                    (_, 1) => b.group::<1, false>(j0, st, o),
+                    (4.., _) => b.group::<4, true>(j0, st, o),
+                    (3, _) => b.group::<3, true>(j0, st, o),
+                    (2, _) => b.group::<2, true>(j0, st, o),
+                    (_, _) => b.group::<1, true>(j0, st, o),
+                };
+            }
+            k0 += kb;
         }
         Ok(Trajectory {
             names: self.names.clone(),
@@ -774,6 +904,104 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         })
     }
 }
+
+/// The transformation systems of one block of the batched rollout: the kernel means of
+/// every stage (DOF-major), the gates, and what scales the forcing terms.
+struct Block<'a> {
+    tr: Transformation,
+    tau: f64,
+    dt: f64,
+    d: usize,
+    kb: usize,
+    /// the block's last row is the end of the rollout: evaluated, not stepped
+    evaluate_last: bool,
+    means: &'a [f64],
+    gates: &'a [f64],
+    amp: &'a [f64],
+    goal: &'a [f64],
+}
+
+impl Block<'_> {
+    /// Integrates DOFs `j0 .. j0 + G` through the block (Euler, or RK4 when `RK4`),
+    /// keeping their states in registers from step to step; writes `y`, `ẏ` before each
+    /// step and the acceleration it applied into the block's rows. Returns `G`.
+    ///
+    /// `ż = (α_z β_z g + f)/τ − (α_z β_z/τ) y − (α_z/τ) z` is eq. 2.1 rearranged so that
+    /// the chain from one step to the next is short.
+    #[inline(always)]
+    fn group<const G: usize, const RK4: bool>(
+        &self,
+        j0: usize,
+        (ys, zs, vs): (&mut [f64], &mut [f64], &mut [f64]),
+        (yo, vo, ao): (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> usize {
+        let (d, kb, dt, tau) = (self.d, self.kb, self.dt, self.tau);
+        let inv_tau = 1.0 / tau;
+        let ab = self.tr.alpha_z * self.tr.beta_z;
+        let (ka, kz) = (ab * inv_tau, self.tr.alpha_z * inv_tau);
+        let (mut y, mut z, mut v) = ([0.0; G], [0.0; G], [0.0; G]);
+        let (mut cg, mut fa) = ([0.0; G], [0.0; G]);
+        for g in 0..G {
+            let j = j0 + g;
+            (y[g], z[g], v[g]) = (ys[j], zs[j], vs[j]);
+            cg[g] = ab * self.goal[j] * inv_tau;
+            fa[g] = self.amp[j] * inv_tau;
+        }
+        // ż at (y, z) with the forcing term of stage q, sample e
+        let zdot = |q: usize, e: usize, g: usize, y: f64, z: f64| {
+            let m = self.means[q * d * BLOCK + (j0 + g) * kb + e];
+            cg[g] + m * self.gates[q * BLOCK + e] * fa[g] - ka * y - kz * z
+        };
+        let steps = if self.evaluate_last { kb - 1 } else { kb };
+        for e in 0..steps {
+            for g in 0..G {
+                let o = e * d + j0 + g;
+                yo[o] = y[g];
+                vo[o] = v[g];
+                let a1 = zdot(0, e, g, y[g], z[g]);
+                if RK4 {
+                    let (y0, z0) = (y[g], z[g]);
+                    let ky1 = z0 * inv_tau;
+                    let (yt, zt) = (y0 + 0.5 * dt * ky1, z0 + 0.5 * dt * a1);
+                    let ky2 = zt * inv_tau;
+                    let a2 = zdot(1, e, g, yt, zt);
+                    let (yt, zt) = (y0 + 0.5 * dt * ky2, z0 + 0.5 * dt * a2);
+                    let ky3 = zt * inv_tau;
+                    let a3 = zdot(2, e, g, yt, zt);
+                    let (yt, zt) = (y0 + dt * ky3, z0 + dt * a3);
+                    let ky4 = zt * inv_tau;
+                    let a4 = zdot(3, e, g, yt, zt);
+                    let h6 = dt / 6.0;
+                    y[g] += h6 * (ky1 + 2.0 * ky2 + 2.0 * ky3 + ky4);
+                    z[g] += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+                } else {
+                    y[g] += dt * inv_tau * z[g];
+                    z[g] += dt * a1;
+                }
+                v[g] = z[g] * inv_tau;
+                ao[o] = a1 * inv_tau;
+            }
+        }
+        if self.evaluate_last {
+            let e = kb - 1;
+            for g in 0..G {
+                let o = e * d + j0 + g;
+                yo[o] = y[g];
+                vo[o] = v[g];
+                v[g] = z[g] * inv_tau;
+                ao[o] = zdot(0, e, g, y[g], z[g]) / tau;
+            }
+        }
+        for g in 0..G {
+            let j = j0 + g;
+            (ys[j], zs[j], vs[j]) = (y[g], z[g], v[g]);
+        }
+        G
+    }
+}
+
+/// Steps per block of the batched rollout (its buffers stay in the cache).
+const BLOCK: usize = 256;
 
 /// Read-only part of the state used while computing rates.
 struct StateView<'a> {

@@ -77,6 +77,41 @@ pub fn exp_poly(x: f64) -> f64 {
     p * scale
 }
 
+/// `e^a` for `a ∈ [−700, 700]` (clamped outside) without branches, so that loops over
+/// arrays of activations vectorize: the range reduction and polynomial of [`exp_poly`],
+/// with `2^k` built from the bits of the rounding sum (no float-to-integer conversion).
+/// Used by the batched kernel evaluations, where an activation below `e^-700` is exactly
+/// as negligible as one below `e^CUTOFF`. `FMA`: fused multiply-adds (see
+/// [`crate::simd::madd`]).
+#[inline(always)]
+pub(crate) fn exp_clamped<const FMA: bool>(a: f64) -> f64 {
+    use crate::simd::madd;
+    const LOG2E: f64 = core::f64::consts::LOG2_E;
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
+    let a = a.clamp(-700.0, 700.0);
+    let t = madd::<FMA>(a, LOG2E, SHIFT);
+    let kf = t - SHIFT;
+    let r = madd::<FMA>(-kf, LN2_LO, madd::<FMA>(-kf, LN2_HI, a));
+    // degree 13 by Estrin's scheme (depth 8 instead of Horner's 26)
+    let (r2, p01) = (r * r, 1.0 + r);
+    let (r4, p23) = (r2 * r2, madd::<FMA>(r, 1.0 / 6.0, 0.5));
+    let r8 = r4 * r4;
+    let p45 = madd::<FMA>(r, 1.0 / 120.0, 1.0 / 24.0);
+    let p67 = madd::<FMA>(r, 1.0 / 5_040.0, 1.0 / 720.0);
+    let p89 = madd::<FMA>(r, 1.0 / 362_880.0, 1.0 / 40_320.0);
+    let p1011 = madd::<FMA>(r, 1.0 / 39_916_800.0, 1.0 / 3_628_800.0);
+    let p1213 = madd::<FMA>(r, 1.0 / 6_227_020_800.0, 1.0 / 479_001_600.0);
+    let q0 = madd::<FMA>(r2, p23, p01);
+    let q4 = madd::<FMA>(r2, p67, p45);
+    let q8 = madd::<FMA>(r2, p1011, p89);
+    let p = madd::<FMA>(r8, madd::<FMA>(r4, p1213, q8), madd::<FMA>(r4, q4, q0));
+    // t's mantissa holds 2^51 + k: subtracting SHIFT's bits leaves k (two's complement)
+    let k = t.to_bits().wrapping_sub(SHIFT.to_bits());
+    p * f64::from_bits(k.wrapping_add(1023) << 52)
+}
+
 /// Indices `start, start+1, … (mod n)` of the kernels that contribute.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Window {
@@ -115,6 +150,12 @@ pub trait Basis {
     fn widths(&self) -> &[f64];
     /// `ln Ψ_i(phase)`; `i < len()`.
     fn log_activation(&self, i: usize, phase: f64) -> f64;
+    /// `ln Ψ_i` of every phase into `out` (as many as both hold); `i < len()`.
+    fn log_activations(&self, i: usize, phases: &[f64], out: &mut [f64]) {
+        for (o, &p) in out.iter_mut().zip(phases) {
+            *o = self.log_activation(i, p);
+        }
+    }
     /// Index of a kernel whose centre is nearest to `phase`.
     fn nearest(&self, phase: f64) -> usize;
     /// Upper bound of `ln Ψ_k(phase)` for the kernels strictly beyond `i` when walking
@@ -141,6 +182,84 @@ pub trait Basis {
         }
         w
     }
+
+    /// The batched form of [`Basis::normalized`] used by rollouts: for every phase `p_e`
+    /// and DOF `j`, the normalized weighted mean `Σ_i Ψ_i(p_e) w_ji / Σ_i Ψ_i(p_e)` (the
+    /// kernel part of eqs. 2.3 and 2.6), written DOF-major into `out[j·m + e]`,
+    /// `m = phases.len()`. `weights` is `D × N` row-major. Sizes that do not fit leave `out`
+    /// zeroed. Equal to the per-phase sums to rounding.
+    fn weighted_means(&self, phases: &[f64], weights: &[f64], out: &mut [f64], sc: &mut Scratch) {
+        weighted_means_general(self, phases, weights, out, sc);
+    }
+
+    /// For a whole sequence of phases, the samples `[first, end)` where kernel `i`'s
+    /// log-activation is at least [`CUTOFF`], into `out[i]` — the unnormalized activations
+    /// of learning, kernel by kernel. `false` (the default) when the basis cannot tell for
+    /// these phases; learning then goes sample by sample through [`Basis::activations`].
+    fn sample_ranges(&self, phases: &[f64], out: &mut [(usize, usize)]) -> bool {
+        let _ = (phases, out);
+        false
+    }
+}
+
+/// Reusable buffers of [`Basis::weighted_means`] (grown as needed, never shrunk).
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    f: Vec<f64>,
+    g: Vec<f64>,
+    idx: Vec<usize>,
+}
+
+/// `(D, m)` when `weights` and `out` fit `n` kernels and `m` phases, zeroing `out`.
+fn batch_dims(n: usize, m: usize, weights: &[f64], out: &mut [f64]) -> Option<usize> {
+    out.iter_mut().for_each(|v| *v = 0.0);
+    if n == 0 || !weights.len().is_multiple_of(n) || out.len() != weights.len() / n * m {
+        return None;
+    }
+    Some(weights.len() / n)
+}
+
+/// [`Basis::weighted_means`] one phase at a time, through [`Basis::normalized`].
+pub fn weighted_means_general<B: Basis + ?Sized>(
+    b: &B,
+    phases: &[f64],
+    weights: &[f64],
+    out: &mut [f64],
+    sc: &mut Scratch,
+) {
+    let (n, m) = (b.len(), phases.len());
+    let Some(d) = batch_dims(n, m, weights, out) else {
+        return;
+    };
+    sc.f.clear();
+    sc.f.resize(n, 0.0);
+    for (e, &p) in phases.iter().enumerate() {
+        let (win, sum) = b.normalized(p, &mut sc.f);
+        let inv = if sum > 0.0 { 1.0 / sum } else { 0.0 };
+        for (j, w) in weights.chunks_exact(n).enumerate().take(d) {
+            if let Some(o) = out.get_mut(j * m + e) {
+                *o = dot_window(&sc.f, w, win) * inv;
+            }
+        }
+    }
+}
+
+/// `Σ_{i ∈ win} psi_i w_i`.
+#[inline]
+pub(crate) fn dot_window(psi: &[f64], w: &[f64], win: Window) -> f64 {
+    let n = psi.len().min(w.len());
+    let end = win.start + win.len;
+    let mut acc = 0.0;
+    if end <= n {
+        for (p, wi) in psi[win.start..end].iter().zip(&w[win.start..end]) {
+            acc += p * wi;
+        }
+    } else {
+        for i in win.indices(n) {
+            acc += psi[i] * w[i];
+        }
+    }
+    acc
 }
 
 /// [`Basis::normalized`] for any basis, from [`Basis::bound_after`].
@@ -296,11 +415,18 @@ impl GaussianBasis {
         for i in 1..n {
             min_down[i] = min_down[i - 1].min(widths[i - 1]);
         }
-        // min_k h_k (c_k − c_i)²: O(n²), so only for bases of practical size; larger ones
-        // fall back to the weaker bound (still exact, just slower)
+        let scale = |k: usize| 1.0 / libm::sqrt(widths[k]);
+        let monotone = decreasing
+            && (0..n.saturating_sub(1)).all(|k| {
+                scale(k + 1) <= scale(k) * (1.0 + 1e-9)
+                    && centers[k] * scale(k + 1) >= centers[k + 1] * scale(k) * (1.0 - 1e-9)
+            });
+        // min_k h_k (c_k − c_i)²: O(n²), so only for bases of practical size that need it
+        // (a monotone basis walks by its fast path for x ≥ 0); 0 is the weaker bound,
+        // still exact, just slower
         let mut gap_up = vec![0.0; n];
         let mut gap_down = vec![0.0; n];
-        if n <= 4096 {
+        if n <= 4096 && !monotone {
             for i in 0..n {
                 let g =
                     |k: usize| widths[k] * (centers[k] - centers[i]) * (centers[k] - centers[i]);
@@ -308,12 +434,6 @@ impl GaussianBasis {
                 gap_down[i] = (0..i).map(g).fold(f64::INFINITY, f64::min);
             }
         }
-        let scale = |k: usize| 1.0 / libm::sqrt(widths[k]);
-        let monotone = decreasing
-            && (0..n.saturating_sub(1)).all(|k| {
-                scale(k + 1) <= scale(k) * (1.0 + 1e-9)
-                    && centers[k] * scale(k + 1) >= centers[k + 1] * scale(k) * (1.0 - 1e-9)
-            });
         Ok(GaussianBasis {
             centers,
             widths,
@@ -430,6 +550,16 @@ impl Basis for GaussianBasis {
     fn log_activation(&self, i: usize, x: f64) -> f64 {
         let d = x - self.centers[i];
         -self.widths[i] * d * d
+    }
+    #[inline]
+    fn log_activations(&self, i: usize, phases: &[f64], out: &mut [f64]) {
+        let (Some(&c), Some(&h)) = (self.centers.get(i), self.widths.get(i)) else {
+            return;
+        };
+        for (o, &x) in out.iter_mut().zip(phases) {
+            let d = x - c;
+            *o = -h * d * d;
+        }
     }
     #[inline]
     fn nearest(&self, x: f64) -> usize {
@@ -557,6 +687,237 @@ impl Basis for GaussianBasis {
             },
             sum,
         )
+    }
+
+    /// Kernel-major when the basis is [`monotone`](GaussianBasis) and the phases fall
+    /// (a decaying canonical system): a sweep over the samples moves the window of
+    /// kernels that matter along with the phase, then every kernel adds its activations
+    /// to the samples it reaches in one contiguous, vectorized loop ([`accumulate`]).
+    /// The reference of each sample is the nearest kernel's log-activation, the largest
+    /// one for a monotone basis, so `Σ Ψ ≥ 1`. A kernel inside another sample's window
+    /// adds less than `e^CUTOFF` relative where it is outside its own.
+    fn weighted_means(&self, phases: &[f64], weights: &[f64], out: &mut [f64], sc: &mut Scratch) {
+        let (n, m) = (self.centers.len(), phases.len());
+        let first = phases.first().copied().unwrap_or(f64::NAN);
+        if !(self.monotone && first.is_finite() && first >= 0.0) {
+            return weighted_means_general(self, phases, weights, out, sc);
+        }
+        let Some(d) = batch_dims(n, m, weights, out) else {
+            return;
+        };
+        let (c, h) = (&self.centers[..], &self.widths[..]);
+        sc.g.clear();
+        sc.g.resize(2 * m, 0.0);
+        sc.idx.clear();
+        sc.idx.resize(2 * n, 0);
+        for r in sc.idx.chunks_exact_mut(2) {
+            r[0] = usize::MAX;
+        }
+        let (refs, sums) = sc.g.split_at_mut(m);
+        // the reference of each sample: the largest log-activation, found by climbing
+        // from the kernel with the nearest centre (with unequal widths a farther, wider
+        // kernel can be the largest)
+        let j0 = self.nearest(first).min(n - 1);
+        let (mut j, mut prev, mut lowest) = (j0, first, 0.0f64);
+        for (&x, r) in phases.iter().zip(refs.iter_mut()) {
+            if !(x <= prev && x >= 0.0) {
+                // not falling: one phase at a time
+                return weighted_means_general(self, phases, weights, out, sc);
+            }
+            prev = x;
+            while j + 1 < n && libm::fabs(c[j + 1] - x) < libm::fabs(c[j] - x) {
+                j += 1;
+            }
+            let la = |i: usize| {
+                let t = x - c[i];
+                -h[i] * t * t
+            };
+            let (mut k, mut top) = (j, la(j));
+            while k > 0 && la(k - 1) > top {
+                k -= 1;
+                top = la(k);
+            }
+            while k + 1 < n && la(k + 1) > top {
+                k += 1;
+                top = la(k);
+            }
+            *r = top;
+            lowest = lowest.min(top);
+        }
+        if lowest == f64::NEG_INFINITY {
+            // overflowing distances: the general path takes the limit
+            return weighted_means_general(self, phases, weights, out, sc);
+        }
+        if lowest >= -4.0 {
+            // Within the kernels' span (reference ≥ −4): a kernel matters only where its
+            // log-activation is above lowest + CUTOFF, i.e. within a radius of its centre,
+            // a run of the falling phases. Both ends move forward from kernel to kernel
+            // (falling centres), so they are found by sweeping, with bisection whenever
+            // an end would have to move back.
+            let (mut a, mut b) = (0, 0);
+            for ((r, &ci), &hi) in sc.idx.chunks_exact_mut(2).zip(c).zip(h) {
+                let rad = libm::sqrt(-(CUTOFF + lowest) / hi);
+                let (top, bottom) = (ci + rad, ci - rad);
+                a = sweep(phases, a, |x| x > top);
+                b = sweep(phases, b, |x| x >= bottom);
+                if a < b {
+                    (r[0], r[1]) = (a, b - 1);
+                }
+            }
+        } else {
+            // Past the last kernel the references fall far: walk each sample's window
+            // (activations fall monotonically away from the nearest kernel, and the
+            // window's ends only move up as the phase falls).
+            let (mut j, mut lo, mut hi) = (j0, j0, j0 + 1);
+            for (e, (&x, &mx)) in phases.iter().zip(refs.iter()).enumerate() {
+                while j + 1 < n && libm::fabs(c[j + 1] - x) < libm::fabs(c[j] - x) {
+                    j += 1;
+                }
+                let la = |i: usize| {
+                    let t = x - c[i];
+                    -h[i] * t * t
+                };
+                let thr = mx + CUTOFF;
+                hi = hi.max(j + 1);
+                while hi < n && la(hi) >= thr {
+                    hi += 1;
+                }
+                lo = lo.min(j);
+                while lo < j && la(lo) < thr {
+                    lo += 1;
+                }
+                while lo > 0 && la(lo - 1) >= thr {
+                    lo -= 1;
+                }
+                for k in sc.idx[2 * lo..2 * hi].chunks_exact_mut(2) {
+                    k[0] = k[0].min(e);
+                    k[1] = e;
+                }
+            }
+        }
+        sc.f.clear();
+        sc.f.resize(m, 0.0);
+        crate::simd::with_simd(Accumulate {
+            c,
+            h,
+            phases,
+            refs,
+            ranges: &sc.idx,
+            weights,
+            psi: &mut sc.f,
+            sums,
+            out,
+        });
+        for s in sums.iter_mut() {
+            *s = 1.0 / *s;
+        }
+        for o in out.chunks_exact_mut(m).take(d) {
+            for (o, s) in o.iter_mut().zip(sums.iter()) {
+                *o *= s;
+            }
+        }
+    }
+
+    /// For falling phases (a decaying canonical system): `ln Ψ_i ≥ CUTOFF` exactly where
+    /// `|x − c_i| ≤ (−CUTOFF / h_i)^½`, a contiguous run of samples found by bisection.
+    fn sample_ranges(&self, phases: &[f64], out: &mut [(usize, usize)]) -> bool {
+        let falling = phases.windows(2).all(|p| p[1] <= p[0]);
+        if !(falling && out.len() == self.centers.len() && phases.iter().all(|x| x.is_finite())) {
+            return false;
+        }
+        for ((o, &c), &h) in out.iter_mut().zip(&self.centers).zip(&self.widths) {
+            let r = libm::sqrt(-CUTOFF / h);
+            let first = phases.partition_point(|&x| x > c + r);
+            let end = phases.partition_point(|&x| x >= c - r);
+            *o = (first, end.max(first));
+        }
+        true
+    }
+}
+
+/// `phases.partition_point(pred)` for a predicate that holds on a prefix, starting the
+/// search at the previous answer `from`: a forward sweep when the answer did not move
+/// back, bisection otherwise.
+#[inline]
+fn sweep(phases: &[f64], from: usize, pred: impl Fn(f64) -> bool) -> usize {
+    let back = from > 0 && phases.get(from - 1).is_some_and(|&x| !pred(x));
+    if back {
+        return phases.partition_point(|&x| pred(x));
+    }
+    let mut k = from;
+    while phases.get(k).is_some_and(|&x| pred(x)) {
+        k += 1;
+    }
+    k
+}
+
+/// The kernel-major loop of [`GaussianBasis::weighted_means`]: for every kernel `i` and
+/// the samples `e` of its range, `Ψ = exp(la_i(p_e) − ref_e)` is added to `sums[e]` and
+/// `w_ji Ψ` to `out[j·m + e]`.
+struct Accumulate<'a> {
+    c: &'a [f64],
+    h: &'a [f64],
+    phases: &'a [f64],
+    refs: &'a [f64],
+    /// first and last sample of kernel `i` at `2i`, `2i + 1` (first > last: none)
+    ranges: &'a [usize],
+    weights: &'a [f64],
+    psi: &'a mut [f64],
+    sums: &'a mut [f64],
+    out: &'a mut [f64],
+}
+
+impl crate::simd::VectorLoop for Accumulate<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const FMA: bool>(self) {
+        use crate::simd::madd;
+        let (psi, sums, out) = (self.psi, self.sums, self.out);
+        let (n, m) = (self.c.len(), self.phases.len());
+        for (i, r) in self.ranges.chunks_exact(2).enumerate().take(n) {
+            let (first, last) = (r[0], r[1]);
+            if first > last || last >= m {
+                continue;
+            }
+            let (ci, hi) = (self.c[i], self.h[i]);
+            let ps = &mut psi[first..=last];
+            for ((p, &x), &r) in ps
+                .iter_mut()
+                .zip(&self.phases[first..=last])
+                .zip(&self.refs[first..=last])
+            {
+                let t = x - ci;
+                *p = exp_clamped::<FMA>(madd::<FMA>(-hi * t, t, -r));
+            }
+            for (s, p) in sums[first..=last].iter_mut().zip(ps.iter()) {
+                *s += *p;
+            }
+            // four DOFs per pass over the samples (one load of Ψ for four updates)
+            let d = out.len() / m.max(1);
+            let w = |j: usize| self.weights[j * n + i];
+            let mut j = 0;
+            while j + 4 <= d {
+                let (w0, w1, w2, w3) = (w(j), w(j + 1), w(j + 2), w(j + 3));
+                let (o0, rest) = out[j * m..(j + 4) * m].split_at_mut(m);
+                let (o1, rest) = rest.split_at_mut(m);
+                let (o2, o3) = rest.split_at_mut(m);
+                let o = o0[first..=last].iter_mut().zip(&mut o1[first..=last]);
+                let o = o.zip(o2[first..=last].iter_mut().zip(&mut o3[first..=last]));
+                for (((a, b), (c, e)), &p) in o.zip(ps.iter()) {
+                    *a = madd::<FMA>(w0, p, *a);
+                    *b = madd::<FMA>(w1, p, *b);
+                    *c = madd::<FMA>(w2, p, *c);
+                    *e = madd::<FMA>(w3, p, *e);
+                }
+                j += 4;
+            }
+            for j in j..d {
+                let wj = w(j);
+                for (o, &p) in out[j * m + first..=j * m + last].iter_mut().zip(ps.iter()) {
+                    *o = madd::<FMA>(wj, p, *o);
+                }
+            }
+        }
     }
 }
 
@@ -784,6 +1145,118 @@ mod tests {
             r[i] = out[i] / s;
         }
         r
+    }
+
+    #[test]
+    fn exp_clamped_is_within_two_ulp_of_exp() {
+        // the polynomial's truncation is < 4e-18; what remains is the rounding of ~20
+        // operations, measured at ≤ 2 ulp over the whole range, with and without FMA
+        let mut worst = [0.0f64; 2];
+        for k in 0..=200_000 {
+            let a = -700.0 + 1400.0 * k as f64 / 200_000.0;
+            let r = a.exp();
+            let e = [exp_clamped::<false>(a), exp_clamped::<true>(a)];
+            for (w, e) in worst.iter_mut().zip(e) {
+                *w = w.max(((e - r) / r).abs());
+            }
+        }
+        assert!(
+            worst[0] <= 2.0 * f64::EPSILON,
+            "worst relative error {:e}",
+            worst[0]
+        );
+        assert!(worst[1] <= 2.0 * f64::EPSILON, "with FMA {:e}", worst[1]);
+        assert_eq!(exp_clamped::<false>(0.0), 1.0);
+        assert_eq!(exp_clamped::<false>(-1e300), (-700.0f64).exp());
+        assert_eq!(exp_clamped::<true>(f64::NEG_INFINITY), (-700.0f64).exp());
+    }
+
+    /// The kernel-major batch of the Gaussian basis equals one `normalized` per phase.
+    #[test]
+    fn batched_means_equal_per_phase_means() {
+        for (n, alpha) in [
+            (1, 25.0 / 3.0),
+            (2, 1.0),
+            (50, 25.0 / 3.0),
+            (300, 25.0 / 3.0),
+            (2000, 4.0),
+        ] {
+            let b = GaussianBasis::equally_spaced_in_time(n, alpha).unwrap();
+            let d = 3;
+            let w: Vec<f64> = (0..d * n)
+                .map(|k| ((k * 7919) % 113) as f64 - 56.0)
+                .collect();
+            // falling phases from 1 to below the last centre, then held at 0
+            let m = 700;
+            let phases: Vec<f64> = (0..m)
+                .map(|k| {
+                    if k < 600 {
+                        (-alpha * 1.3 * k as f64 / 600.0).exp()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let mut fast = vec![0.0; d * m];
+            let mut slow = vec![0.0; d * m];
+            let mut sc = Scratch::default();
+            b.weighted_means(&phases, &w, &mut fast, &mut sc);
+            weighted_means_general(&b, &phases, &w, &mut slow, &mut sc);
+            let scale = w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (k, (f, s)) in fast.iter().zip(&slow).enumerate() {
+                assert!(f.is_finite());
+                assert!(
+                    (f - s).abs() <= 1e-13 * scale,
+                    "n={n} value {k}: {f} vs {s}"
+                );
+            }
+        }
+        // few kernels of very unequal widths, a phase falling fast, huge weights (found by
+        // the fuzz test: the nearest centre's kernel is not the largest one)
+        let b = GaussianBasis::equally_spaced_in_time(3, 25.0 / 3.0).unwrap();
+        let phases: Vec<f64> = (0..15).map(|k| 0.405f64.powi(k)).collect();
+        let w = [-1.9e7, -6.3e8, -1.35e9];
+        let (mut fast, mut slow) = ([0.0; 15], [0.0; 15]);
+        let mut sc = Scratch::default();
+        b.weighted_means(&phases, &w, &mut fast, &mut sc);
+        weighted_means_general(&b, &phases, &w, &mut slow, &mut sc);
+        for (f, s) in fast.iter().zip(&slow) {
+            assert!(
+                f.is_finite() && (f - s).abs() <= 1e-12 * 1.35e9,
+                "{f} vs {s}"
+            );
+        }
+        // rising phases and wrong sizes take the general path / leave zeros
+        let b = GaussianBasis::equally_spaced_in_time(10, 3.0).unwrap();
+        let (w, up) = (vec![1.0; 10], [0.1, 0.5, 0.9]);
+        let mut out = [9.0; 3];
+        b.weighted_means(&up, &w, &mut out, &mut Scratch::default());
+        assert!(out.iter().all(|v| (v - 1.0).abs() < 1e-15));
+        let mut bad = [9.0; 2];
+        b.weighted_means(&up, &w, &mut bad, &mut Scratch::default());
+        assert_eq!(bad, [0.0; 2]);
+    }
+
+    /// `sample_ranges` is exactly where the log-activation is at least the cut-off.
+    #[test]
+    fn sample_ranges_match_the_cutoff() {
+        let b = GaussianBasis::equally_spaced_in_time(40, 25.0 / 3.0).unwrap();
+        let xs: Vec<f64> = (0..1001)
+            .map(|k| (-25.0 / 3.0 * k as f64 / 1000.0).exp())
+            .collect();
+        let mut r = vec![(0, 0); 40];
+        assert!(b.sample_ranges(&xs, &mut r));
+        for (i, &(a, e)) in r.iter().enumerate() {
+            for (k, &x) in xs.iter().enumerate() {
+                let inside = b.log_activation(i, x) >= CUTOFF;
+                // equality at the boundary may round either way
+                if (b.log_activation(i, x) - CUTOFF).abs() > 1e-9 {
+                    assert_eq!(inside, (a..e).contains(&k), "kernel {i} sample {k}");
+                }
+            }
+        }
+        let rising: Vec<f64> = xs.iter().rev().copied().collect();
+        assert!(!b.sample_ranges(&rising, &mut r));
     }
 
     #[test]

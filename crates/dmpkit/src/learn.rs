@@ -206,57 +206,78 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     let mut ff_k = vec![0.0; n * d]; // Σ Ψ f²
     let mut g2 = vec![0.0; n]; // Σ Ψ gate²
     let mut pg2 = vec![0.0; n]; // Σ Ψ² gate²
+    let (mut xs, mut gs) = (Vec::new(), Vec::new());
+    let mut ranges = vec![(0, 0); n];
+    let mut kb = KernelMajor::default();
     for demo in demos {
         num_k.iter_mut().for_each(|v| *v = 0.0);
         ff_k.iter_mut().for_each(|v| *v = 0.0);
         g2.iter_mut().for_each(|v| *v = 0.0);
         pg2.iter_mut().for_each(|v| *v = 0.0);
-        let mut s = canonical.learning_state();
         let p = demo.y.len() / d;
-        for k in 0..p {
-            let win = basis.activations(canonical.phase(s), &mut psi);
-            let gate = canonical.gate(s);
-            let row = k * d..(k + 1) * d;
-            for ((((f, y), yd), ydd), g) in ft
-                .iter_mut()
-                .zip(&demo.y[row.clone()])
-                .zip(&demo.yd[row.clone()])
-                .zip(&demo.ydd[row])
-                .zip(&demo.goal)
-            {
-                *f = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
+        let mut s = canonical.learning_state();
+        // blocks of samples bound the extra memory and keep the buffers in the cache
+        for k0 in (0..p).step_by(LEARN_BLOCK) {
+            let k1 = (k0 + LEARN_BLOCK).min(p);
+            xs.clear();
+            gs.clear();
+            for _ in k0..k1 {
+                xs.push(canonical.phase(s));
+                gs.push(canonical.gate(s));
+                s = advance_phase(canonical, s, dt, demo.tau, integrator);
             }
-            for i in win.indices(n) {
-                let ps = psi[i];
-                if ps == 0.0 {
-                    continue;
+            let sums = Sums {
+                sp: &mut sp,
+                sp2: &mut sp2,
+                g2: &mut g2,
+                pg2: &mut pg2,
+                num: &mut num_k,
+                ff: &mut ff_k,
+            };
+            if basis.sample_ranges(&xs, &mut ranges) {
+                kb.run(basis, tr, demo, d, k0, (&xs, &gs), &ranges, sums);
+                continue;
+            }
+            for (k, (&x, &gate)) in (k0..k1).zip(xs.iter().zip(&gs)) {
+                let win = basis.activations(x, &mut psi);
+                let row = k * d..(k + 1) * d;
+                for ((((f, y), yd), ydd), g) in ft
+                    .iter_mut()
+                    .zip(&demo.y[row.clone()])
+                    .zip(&demo.yd[row.clone()])
+                    .zip(&demo.ydd[row])
+                    .zip(&demo.goal)
+                {
+                    *f = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
                 }
-                sp[i] += ps;
-                sp2[i] += ps * ps;
-                g2[i] += ps * gate * gate;
-                pg2[i] += ps * ps * gate * gate;
-                let pg = ps * gate;
-                let (nk, fk) = (
-                    &mut num_k[i * d..(i + 1) * d],
-                    &mut ff_k[i * d..(i + 1) * d],
-                );
-                for ((nv, fv), f) in nk.iter_mut().zip(fk.iter_mut()).zip(&ft) {
-                    *nv += pg * f;
-                    *fv += ps * f * f;
+                for i in win.indices(n) {
+                    let ps = psi[i];
+                    if ps == 0.0 {
+                        continue;
+                    }
+                    sums.sp[i] += ps;
+                    sums.sp2[i] += ps * ps;
+                    sums.g2[i] += ps * gate * gate;
+                    sums.pg2[i] += ps * ps * gate * gate;
+                    let pg = ps * gate;
+                    let (nk, fk) = (
+                        &mut sums.num[i * d..(i + 1) * d],
+                        &mut sums.ff[i * d..(i + 1) * d],
+                    );
+                    for ((nv, fv), f) in nk.iter_mut().zip(fk.iter_mut()).zip(&ft) {
+                        *nv += pg * f;
+                        *fv += ps * f * f;
+                    }
                 }
             }
-            s = advance_phase(canonical, s, dt, demo.tau, integrator);
         }
-        for j in 0..d {
-            let a = demo.amp[j];
-            for i in 0..n {
-                let o = j * n + i;
-                num[o] += a * num_k[i * d + j];
-                ff[o] += ff_k[i * d + j];
-                den[o] += a * a * g2[i];
-                p2x2[o] += a * a * pg2[i];
-            }
-        }
+        fold_demo(
+            demo,
+            d,
+            n,
+            (&num_k, &ff_k, &g2, &pg2),
+            (&mut num, &mut ff, &mut den, &mut p2x2),
+        );
     }
     let mut w = vec![0.0; d * n];
     let mut std_err = vec![f64::INFINITY; d * n];
@@ -294,6 +315,188 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
             support,
         },
     )
+}
+
+/// Samples per block of the LWR sums.
+const LEARN_BLOCK: usize = 2048;
+
+/// The LWR sums of one demonstration, kernel-major (`N × D` for the per-DOF ones).
+struct Sums<'a> {
+    sp: &'a mut [f64],
+    sp2: &'a mut [f64],
+    g2: &'a mut [f64],
+    pg2: &'a mut [f64],
+    num: &'a mut [f64],
+    ff: &'a mut [f64],
+}
+
+/// Adds one demonstration's kernel-major sums, scaled by its `amp_j`, to the DOF-major
+/// totals `(num, ff, den, p2x2)`.
+fn fold_demo(
+    demo: &Prepared,
+    d: usize,
+    n: usize,
+    (num_k, ff_k, g2, pg2): (&[f64], &[f64], &[f64], &[f64]),
+    (num, ff, den, p2x2): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
+) {
+    for j in 0..d {
+        let a = demo.amp[j];
+        for i in 0..n {
+            let o = j * n + i;
+            num[o] += a * num_k[i * d + j];
+            ff[o] += ff_k[i * d + j];
+            den[o] += a * a * g2[i];
+            p2x2[o] += a * a * pg2[i];
+        }
+    }
+}
+
+/// Buffers of the kernel-major LWR sums: every kernel reads the run of samples where it
+/// is active ([`Basis::sample_ranges`]) in contiguous, vectorized loops, instead of every
+/// sample walking its window of kernels.
+#[derive(Default)]
+struct KernelMajor {
+    /// `f_target` (eq. 2.12) of the block, sample-major, rows padded to 8 DOFs
+    f: Vec<f64>,
+    psi: Vec<f64>,
+    pg: Vec<f64>,
+}
+
+impl KernelMajor {
+    /// Adds samples `k0 ..` (phases `xs`, gates `gs`) of `demo` to the sums.
+    #[allow(clippy::too_many_arguments)]
+    fn run<B: Basis>(
+        &mut self,
+        basis: &B,
+        tr: &Transformation,
+        demo: &Prepared,
+        d: usize,
+        k0: usize,
+        (xs, gs): (&[f64], &[f64]),
+        ranges: &[(usize, usize)],
+        s: Sums<'_>,
+    ) {
+        let p = xs.len();
+        // f_target sample by sample, rows padded to a multiple of 8 DOFs (vector lanes)
+        let w = d.div_ceil(8) * 8;
+        self.f.clear();
+        self.f.resize(w * p, 0.0);
+        fn rows(v: &[f64], k0: usize, d: usize) -> core::slice::ChunksExact<'_, f64> {
+            v.get(k0 * d..).unwrap_or(&[]).chunks_exact(d)
+        }
+        let each = rows(&demo.y, k0, d).zip(rows(&demo.yd, k0, d));
+        let each = each.zip(rows(&demo.ydd, k0, d));
+        for (out, ((y, yd), ydd)) in self.f.chunks_exact_mut(w).zip(each) {
+            let vals = y.iter().zip(yd).zip(ydd).zip(&demo.goal);
+            for (o, (((y, yd), ydd), g)) in out.iter_mut().zip(vals) {
+                *o = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
+            }
+        }
+        // the per-kernel buffers need only the longest run of samples
+        let longest = ranges
+            .iter()
+            .map(|(a, b)| b.saturating_sub(*a))
+            .max()
+            .unwrap_or(0);
+        for b in [&mut self.psi, &mut self.pg] {
+            b.clear();
+            b.resize(longest, 0.0);
+        }
+        crate::simd::with_simd(LwrLoop {
+            basis,
+            d,
+            xs,
+            gs,
+            ranges,
+            f: &self.f,
+            psi: &mut self.psi,
+            pg: &mut self.pg,
+            s,
+        });
+    }
+}
+
+/// The loop of [`KernelMajor::run`].
+struct LwrLoop<'a, B> {
+    basis: &'a B,
+    d: usize,
+    xs: &'a [f64],
+    gs: &'a [f64],
+    ranges: &'a [(usize, usize)],
+    f: &'a [f64],
+    psi: &'a mut [f64],
+    pg: &'a mut [f64],
+    s: Sums<'a>,
+}
+
+impl<'a, B: Basis> crate::simd::VectorLoop for LwrLoop<'a, B> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const FMA: bool>(self) {
+        let sum_of = crate::simd::sum_of::<1, FMA>;
+        let dot = crate::simd::sum_of::<2, FMA>;
+        let (xs, gs, f, d, s) = (self.xs, self.gs, self.f, self.d, self.s);
+        let p = xs.len();
+        for (i, &(a, b)) in self.ranges.iter().enumerate().take(self.basis.len()) {
+            if a >= b || b > p || b - a > self.psi.len() {
+                continue;
+            }
+            let (ps, pgs) = (&mut self.psi[..b - a], &mut self.pg[..b - a]);
+            // three simple loops: the exp one vectorizes
+            self.basis.log_activations(i, &xs[a..b], ps);
+            for ps in ps.iter_mut() {
+                *ps = crate::kernels::exp_clamped::<FMA>(*ps);
+            }
+            for ((pg, ps), g) in pgs.iter_mut().zip(ps.iter()).zip(&gs[a..b]) {
+                *pg = ps * g;
+            }
+            let (ps, pgs) = (&*ps, &*pgs);
+            s.sp[i] += sum_of([ps]);
+            s.sp2[i] += dot([ps, ps]);
+            s.g2[i] += dot([pgs, &gs[a..b]]);
+            s.pg2[i] += dot([pgs, pgs]);
+            // Σ Ψ ξ f_j and Σ Ψ f_j², eight DOFs (one row chunk of `f`) at a time
+            let w = f.len() / p.max(1);
+            let rows = f.get(a * w..b * w).unwrap_or(&[]);
+            let (num, ff) = (
+                &mut s.num[i * d..(i + 1) * d],
+                &mut s.ff[i * d..(i + 1) * d],
+            );
+            for c in 0..w / 8 {
+                let (an, af) = dof_sums::<FMA>(ps, pgs, rows, w, c);
+                for (o, v) in num.iter_mut().skip(8 * c).zip(an) {
+                    *o += v;
+                }
+                for (o, v) in ff.iter_mut().skip(8 * c).zip(af) {
+                    *o += v;
+                }
+            }
+        }
+    }
+}
+
+/// `(Σ_k pg_k f_kj, Σ_k ps_k f_kj²)` for the eight DOFs `j = 8c … 8c + 7` of the
+/// sample-major rows (`w` values per row): one vector of partial sums per quantity.
+#[inline(always)]
+fn dof_sums<const FMA: bool>(
+    ps: &[f64],
+    pg: &[f64],
+    rows: &[f64],
+    w: usize,
+    c: usize,
+) -> ([f64; 8], [f64; 8]) {
+    use crate::simd::madd;
+    let (mut an, mut af) = ([0.0; 8], [0.0; 8]);
+    for ((p, q), row) in ps.iter().zip(pg).zip(rows.chunks_exact(w.max(1))) {
+        let Some(r) = row.get(8 * c..8 * c + 8) else {
+            break;
+        };
+        for l in 0..8 {
+            an[l] = madd::<FMA>(*q, r[l], an[l]);
+            af[l] = madd::<FMA>(p * r[l], r[l], af[l]);
+        }
+    }
+    (an, af)
 }
 
 /// Global least squares of eq. 2.3/2.6 on the normalized kernels (see [`Regression`]).
@@ -521,6 +724,9 @@ fn check_finite(demos: &[Prepared], d: usize) -> Result<()> {
             ("velocity", &p.yd),
             ("acceleration", &p.ydd),
         ] {
+            if crate::simd::all_finite(v) {
+                continue;
+            }
             if let Some(k) = v.iter().position(|x| !x.is_finite()) {
                 return Err(Error::demo(
                     i,
@@ -557,6 +763,20 @@ fn fit_quotient(off: f64) -> f64 {
     } else {
         off / (libm::fabs(off) + crate::dmp::OFFSET_EPSILON)
     }
+}
+
+/// `(min, max)` of every column of a sample-major `P × D` matrix, in one pass.
+fn column_bounds(y: &[f64], d: usize) -> Vec<(f64, f64)> {
+    let mut lo = vec![f64::INFINITY; d];
+    let mut hi = vec![f64::NEG_INFINITY; d];
+    for row in y.chunks_exact(d.max(1)) {
+        for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(row) {
+            // comparisons, not f64::min/max: they vectorize (NaN was rejected before)
+            *l = if v < *l { v } else { *l };
+            *h = if v > *h { v } else { *h };
+        }
+    }
+    lo.into_iter().zip(hi).collect()
 }
 
 /// Relative size under which `g − y0` counts as zero for eq. 2.3.
@@ -633,25 +853,13 @@ fn learn_point_attractor<C: CanonicalSystem>(
             let p = u.len();
             let start = u.position(0).to_vec();
             let goal = u.position(p - 1).to_vec();
-            let range = |j: usize| {
-                let c = Trajectory::column(&u.y, d, j);
-                let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
-                let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                hi - lo
-            };
+            let bounds = column_bounds(&u.y, d);
+            let range = |j: usize| bounds[j].1 - bounds[j].0;
             // A DOF whose range is at rounding level (a constant resampled by the spline
             // varies by ~10⁻¹⁷) does not move: it gets zero weights, as an exactly constant one.
-            let moves: Vec<bool> = (0..d)
-                .map(|j| {
-                    let (lo, hi) =
-                        u.y.iter()
-                            .skip(j)
-                            .step_by(d.max(1))
-                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                                (lo.min(*v), hi.max(*v))
-                            });
-                    hi - lo > STILL * (1.0 + libm::fabs(lo).max(libm::fabs(hi)))
-                })
+            let moves: Vec<bool> = bounds
+                .iter()
+                .map(|&(lo, hi)| hi - lo > STILL * (1.0 + libm::fabs(lo).max(libm::fabs(hi))))
                 .collect();
             let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
             if scale == ForcingScale::GoalOffset {
@@ -863,13 +1071,9 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
                 Some(p) => positive("period", p)?,
                 None => tagged(i, u.dominant_period(dt))?,
             };
-            let goal = (0..d)
-                .map(|j| {
-                    let c = Trajectory::column(&u.y, d, j);
-                    let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
-                    let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                    0.5 * (lo + hi)
-                })
+            let goal = column_bounds(&u.y, d)
+                .iter()
+                .map(|&(lo, hi)| 0.5 * (lo + hi))
                 .collect();
             prepared.push(Prepared {
                 yd: u.yd.take().unwrap_or_default(),
@@ -1009,16 +1213,12 @@ impl Rls {
         let p = u.len();
         let start = u.position(0).to_vec();
         let goal = u.position(p - 1).to_vec();
+        let bounds = column_bounds(&u.y, d);
         let amp: Vec<f64> = (0..d)
             .map(|j| match dmp.scale {
                 ForcingScale::GoalOffset => goal[j] - start[j],
                 ForcingScale::NormalizedGoalOffset => fit_quotient(goal[j] - start[j]),
-                ForcingScale::Amplitude => {
-                    let c = Trajectory::column(&u.y, d, j);
-                    let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
-                    let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                    hi - lo
-                }
+                ForcingScale::Amplitude => bounds[j].1 - bounds[j].0,
             })
             .collect();
         let tau = u.duration();
@@ -1047,5 +1247,106 @@ impl Rls {
     /// Copies the learned weights into `dmp`.
     pub fn apply<C: CanonicalSystem, B: Basis>(&self, dmp: &mut Dmp<C, B>) -> Result<()> {
         dmp.set_weights(&self.w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernels::Window;
+
+    /// The Gaussian basis without `sample_ranges`: learning walks sample by sample.
+    struct SampleMajor(GaussianBasis);
+
+    impl Basis for SampleMajor {
+        fn len(&self) -> usize {
+            self.0.len()
+        }
+        fn centers(&self) -> &[f64] {
+            self.0.centers()
+        }
+        fn widths(&self) -> &[f64] {
+            self.0.widths()
+        }
+        fn log_activation(&self, i: usize, x: f64) -> f64 {
+            self.0.log_activation(i, x)
+        }
+        fn nearest(&self, x: f64) -> usize {
+            self.0.nearest(x)
+        }
+        fn bound_after(&self, i: usize, dir: isize, x: f64) -> f64 {
+            self.0.bound_after(i, dir, x)
+        }
+        fn circular(&self) -> bool {
+            false
+        }
+        fn activations(&self, x: f64, out: &mut [f64]) -> Window {
+            self.0.activations(x, out)
+        }
+    }
+
+    /// The kernel-major LWR sums (blocks, vector loops) equal the sample-major walk.
+    #[test]
+    fn kernel_major_sums_equal_sample_major_sums() {
+        let (d, dt) = (9, 0.001);
+        let demo = |p: usize, s: f64| {
+            let t = (p - 1) as f64 * dt;
+            Trajectory::from_fn(d, dt, t, |t, y| {
+                for (j, v) in y.iter_mut().enumerate() {
+                    let u = t / (p as f64 * dt);
+                    *v = s * (j as f64 + 1.0) * u * u * (3.0 - 2.0 * u)
+                        + 0.1 * (7.0 * u + j as f64).sin();
+                }
+            })
+            .unwrap()
+        };
+        // two demonstrations, the first longer than a block
+        let demos = [demo(LEARN_BLOCK + 900, 1.0), demo(700, -2.0)];
+        for (integrator, n) in [
+            (Integrator::Euler, 50),
+            (Integrator::Rk4, 7),
+            (Integrator::Euler, 400),
+        ] {
+            let o = LearnOptions {
+                n_basis: n,
+                integrator,
+                ..Default::default()
+            };
+            let fast = DiscreteDmp::learn(&demos, &o).unwrap();
+            let basis = SampleMajor(fast.basis().clone());
+            let tr = o.transformation().unwrap();
+            let prepared: Vec<Prepared> = demos
+                .iter()
+                .map(|u| {
+                    let mut u = uniform(u, dt).unwrap();
+                    let p = u.len();
+                    let (start, goal) = (u.position(0).to_vec(), u.position(p - 1).to_vec());
+                    Prepared {
+                        yd: u.yd.take().unwrap(),
+                        ydd: u.ydd.take().unwrap(),
+                        y: u.y,
+                        tau: u.t[p - 1],
+                        amp: (0..d).map(|j| goal[j] - start[j]).collect(),
+                        goal,
+                        start,
+                    }
+                })
+                .collect();
+            let (w, st) = regress(fast.canonical(), &basis, &tr, integrator, dt, &prepared, d);
+            let fs = fast.fit_stats().unwrap();
+            let max = w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (k, (a, b)) in w.iter().zip(fast.weights_flat()).enumerate() {
+                assert!((a - b).abs() <= 1e-10 * max, "n={n} weight {k}: {a} vs {b}");
+            }
+            for (a, b) in st.std_err.iter().zip(&fs.std_err) {
+                assert!(
+                    a == b || (a - b).abs() <= 1e-8 * a.abs().max(1e-300),
+                    "{a} vs {b}"
+                );
+            }
+            for (a, b) in st.support.iter().zip(&fs.support) {
+                assert!((a - b).abs() <= 1e-10 * a.abs().max(1.0), "{a} vs {b}");
+            }
+        }
     }
 }

@@ -59,6 +59,7 @@ pub mod learn;
 pub mod model;
 #[cfg(feature = "std")]
 pub mod recognize;
+mod simd;
 pub mod trajectory;
 pub mod transformation;
 
@@ -79,5 +80,6 @@ pub use integrate::Integrator;
 pub use kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis};
 pub use learn::{FitStats, LearnOptions, Regression, Rls};
 pub use model::{Kind, Model, ModelFile};
+pub use simd::all_finite;
 pub use trajectory::Trajectory;
 pub use transformation::Transformation;

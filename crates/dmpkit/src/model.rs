@@ -625,9 +625,18 @@ impl Model {
     pub fn names(&self) -> &[String] {
         each!(self, d => d.names())
     }
-    /// Rollout of either kind.
+    /// Rollout of any kind (the batched [`Dmp::rollout`]); a rollout that overflows to a
+    /// non-finite value is an error.
     pub fn rollout(&self, o: &crate::RolloutOptions) -> Result<crate::Trajectory> {
-        self.rollout_with(o, &mut [], |_, _| {})
+        let tr = match self {
+            Model::Discrete(d) => d.rollout(o),
+            Model::Rhythmic(d) => d.rollout(o),
+            Model::SecondOrder(d) => d.rollout(o),
+            Model::Hopf(d) => d.rollout(o),
+            Model::Fourier(d) => d.rollout(o),
+            Model::LocalFrame(l) => l.rollout(o.start.as_deref(), o.goal.as_deref(), o),
+        }?;
+        finite_rollout(tr)
     }
 }
 

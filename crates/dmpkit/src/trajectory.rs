@@ -189,7 +189,10 @@ impl Trajectory {
                     v.len()
                 )));
             }
-            if let Some((k, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            let bad = (!crate::simd::all_finite(v))
+                .then(|| v.iter().enumerate().find(|(_, x)| !x.is_finite()))
+                .flatten();
+            if let Some((k, x)) = bad {
                 return Err(Error::Data(format!(
                     "{what} of DOF '{}' at sample {} is {x}",
                     self.name(k % d),
@@ -822,12 +825,12 @@ pub(crate) fn diff1(y: &[f64], d: usize, h: f64) -> Vec<f64> {
             *o = (3.0 * a - 4.0 * b + c) / (2.0 * h);
         }
     }
-    // rows 1 … p − 2 from their neighbours k − 1 and k + 1
-    let (before, after) = (y.chunks_exact(d), y.chunks_exact(d).skip(2));
-    for ((o, a), b) in rows.zip(before).zip(after) {
-        for ((o, a), b) in o.iter_mut().zip(a).zip(b) {
-            *o = (b - a) / (2.0 * h);
-        }
+    drop(rows);
+    // rows 1 … p − 2 from their neighbours k − 1 and k + 1: one flat loop over the
+    // values d … len − d (it vectorizes), a multiply instead of a division
+    let inv = 0.5 / h;
+    for ((o, a), b) in out.iter_mut().skip(d).zip(y).zip(y.iter().skip(2 * d)) {
+        *o = (b - a) * inv;
     }
     out
 }
@@ -841,20 +844,14 @@ pub(crate) fn diff2(y: &[f64], d: usize, h: f64) -> Vec<f64> {
         return out;
     }
     let h2 = h * h;
+    let inv_h2 = 1.0 / h2;
     // sample `k` (empty past the end; `p ≥ 3` rows exist)
     let row = |k: usize| y.get(k * d..(k + 1) * d).unwrap_or(&[]);
     let l = p - 1;
-    // rows 1 … p − 2 from k − 1, k and k + 1
-    let rows = out.chunks_exact_mut(d).skip(1).take(p - 2);
-    let (before, here, after) = (
-        y.chunks_exact(d),
-        y.chunks_exact(d).skip(1),
-        y.chunks_exact(d).skip(2),
-    );
-    for (((o, a), b), c) in rows.zip(before).zip(here).zip(after) {
-        for (((o, a), b), c) in o.iter_mut().zip(a).zip(b).zip(c) {
-            *o = (c - 2.0 * b + a) / h2;
-        }
+    // rows 1 … p − 2 from k − 1, k and k + 1, as one flat loop (see `diff1`)
+    let each = out.iter_mut().skip(d).zip(y).zip(y.iter().skip(d));
+    for (((o, a), b), c) in each.zip(y.iter().skip(2 * d)) {
+        *o = (c - 2.0 * b + a) * inv_h2;
     }
     let mut rows = out.chunks_exact_mut(d);
     if p >= 4 {

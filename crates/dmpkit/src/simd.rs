@@ -1,0 +1,109 @@
+//! Vector instructions for the batched loops (rollouts and learning): a run-time choice of
+//! the widest vector unit, and reductions written so that they vectorize.
+//!
+//! The loops themselves are plain Rust; [`with_simd`] compiles a closure once more for
+//! AVX-512F and for AVX2 and picks one by what the CPU reports (x86-64 with `std`), so one
+//! binary runs everywhere and uses what it finds. Elsewhere the closure runs as compiled.
+
+/// A loop to compile for several vector units: implementations mark [`VectorLoop::run`]
+/// `#[inline(always)]`, so that [`with_simd`] gets a copy of it for each unit, and write
+/// their multiply-adds with [`madd`] so that `FMA` copies fuse them.
+pub(crate) trait VectorLoop {
+    /// What the loop returns.
+    type Output;
+    /// The loop; `FMA` tells whether [`madd`] may use fused multiply-add instructions.
+    fn run<const FMA: bool>(self) -> Self::Output;
+}
+
+/// Runs `l` compiled for the widest vector unit the CPU has (AVX-512F or AVX2, with FMA).
+#[inline(always)]
+pub(crate) fn with_simd<L: VectorLoop>(l: L) -> L::Output {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    {
+        if std::is_x86_feature_detected!("fma") {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F and FMA (checked just above).
+                return unsafe { avx512(l) };
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                return unsafe { avx2(l) };
+            }
+        }
+    }
+    l.run::<false>()
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx512f,fma")]
+fn avx512<L: VectorLoop>(l: L) -> L::Output {
+    l.run::<true>()
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2,fma")]
+fn avx2<L: VectorLoop>(l: L) -> L::Output {
+    l.run::<true>()
+}
+
+/// `a · b + c`, fused (one rounding) when `FMA`.
+#[inline(always)]
+pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
+        #[cfg(feature = "std")]
+        return a.mul_add(b, c);
+        #[cfg(not(feature = "std"))]
+        return libm::fma(a, b, c);
+    }
+    a * b + c
+}
+
+/// `Σ_k Π_m v_m[k]` (`M = 1`: a sum, `2`: a dot product, …) with eight independent
+/// partial sums, so that it vectorizes and breaks the add-latency chain. Runs over the
+/// shortest slice.
+#[inline(always)]
+pub(crate) fn sum_of<const M: usize, const FMA: bool>(v: [&[f64]; M]) -> f64 {
+    let n = v.iter().map(|s| s.len()).min().unwrap_or(0);
+    let chunks = v.map(|s| s[..n].as_chunks::<8>());
+    let mut acc = [0.0; 8];
+    for c in 0..n / 8 {
+        for l in 0..8 {
+            let mut x = 1.0;
+            for (ch, _) in chunks.iter().skip(1) {
+                x *= ch[c][l];
+            }
+            acc[l] = madd::<FMA>(chunks[0].0[c][l], x, acc[l]);
+        }
+    }
+    let mut tail = 0.0;
+    for k in 0..n % 8 {
+        let mut x = 1.0;
+        for (_, r) in &chunks {
+            x *= r[k];
+        }
+        tail += x;
+    }
+    // a plain sum of the lanes: a pairwise tree here makes LLVM pack the whole loop into
+    // 128-bit pairs
+    acc.iter().sum::<f64>() + tail
+}
+
+/// Whether every value is finite, without branching per value (so it vectorizes):
+/// `x · 0` is NaN exactly when `x` is infinite or NaN. A fast first check before looking
+/// for the offending value to name it.
+///
+/// ```
+/// assert!(dmpkit::all_finite(&[1.0, -1e308, 0.0]));
+/// assert!(!dmpkit::all_finite(&[1.0, f64::NAN]));
+/// ```
+#[inline]
+pub fn all_finite(v: &[f64]) -> bool {
+    let (c, r) = v.as_chunks::<8>();
+    let mut acc = [0.0; 8];
+    for x in c {
+        for l in 0..8 {
+            acc[l] += x[l] * 0.0;
+        }
+    }
+    acc.iter().chain(r).all(|a| (a * 0.0) == 0.0)
+}
