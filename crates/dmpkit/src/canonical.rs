@@ -3,6 +3,8 @@
 //! The paper allows any canonical system with the right attractor (point attractive for
 //! discrete, periodic for rhythmic movements); [`CanonicalSystem`] is that choice point.
 //! States are two numbers so that second-order systems fit the same integrator.
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use core::f64::consts::TAU as TWO_PI;
 use serde::{Deserialize, Serialize};
@@ -139,9 +141,9 @@ impl SecondOrderDecay {
             let k2 = self.rate(add(st, k1, 0.5 * h), 0.0);
             let k3 = self.rate(add(st, k2, 0.5 * h), 0.0);
             let k4 = self.rate(add(st, k3, h), 0.0);
-            for j in 0..2 {
-                st[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-            }
+            let incr = |a: f64, b: f64, c: f64, d: f64| h / 6.0 * (a + 2.0 * b + 2.0 * c + d);
+            st[0] += incr(k1[0], k2[0], k3[0], k4[0]);
+            st[1] += incr(k1[1], k2[1], k3[1], k4[1]);
         }
         st[0]
     }

@@ -5,6 +5,8 @@
 //! system (eqs. 3.5, 3.6), and may scale `τ` (eq. 3.11). Several terms combine by summing
 //! (and multiplying the `τ` factors); [`crate::Dmp::step_coupled`] runs them without
 //! allocating.
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -115,10 +117,11 @@ impl CouplingTerm for ObstacleAvoidance {
         if cx.y.len() != d || cx.yd.len() != d || ct.len() != d {
             return 0.0;
         }
+        // d ∈ {2, 3} (checked by `new`) and both slices have d entries (checked above)
         let mut y = [0.0; 3];
         let mut v = [0.0; 3];
-        y[..d].copy_from_slice(cx.y);
-        v[..d].copy_from_slice(cx.yd);
+        y.iter_mut().zip(cx.y).for_each(|(a, b)| *a = *b);
+        v.iter_mut().zip(cx.yd).for_each(|(a, b)| *a = *b);
         let vn = norm(v);
         if vn <= 0.0 || !vn.is_finite() {
             return 0.0;
@@ -150,8 +153,8 @@ impl CouplingTerm for ObstacleAvoidance {
             } else {
                 theta * libm::exp(-self.beta * theta)
             };
-            for k in 0..d {
-                ct[k] += self.gamma * g * push[k];
+            for (c, p) in ct.iter_mut().zip(push) {
+                *c += self.gamma * g * p;
             }
         }
         0.0
@@ -263,17 +266,30 @@ impl PointMass {
     /// (`ẏ_a = ÿ_a = 0`) while the command is still computed.
     pub fn step(&mut self, dt: f64, y_des: &[f64], yd_des: &[f64], blocked: bool) -> Result<()> {
         positive("dt", dt)?;
-        if y_des.len() != self.y.len() || yd_des.len() != self.y.len() {
-            return Err(Error::dim("desired state", self.y.len(), y_des.len()));
+        let n = self.y.len();
+        if y_des.len() != n || yd_des.len() != n {
+            return Err(Error::dim("desired state", n, y_des.len()));
         }
-        for i in 0..self.y.len() {
-            let a = self.k_p * (y_des[i] - self.y[i]) + self.k_v * (yd_des[i] - self.yd[i]);
-            self.command[i] = a;
+        // only a mass whose public fields were resized by hand gets here
+        for (what, len) in [
+            ("point-mass velocity", self.yd.len()),
+            ("point-mass command", self.command.len()),
+        ] {
+            if len != n {
+                return Err(Error::dim(what, n, len));
+            }
+        }
+        let (k_p, k_v) = (self.k_p, self.k_v);
+        let state = self.y.iter_mut().zip(self.yd.iter_mut());
+        let desired = y_des.iter().zip(yd_des);
+        for (((y, yd), c), (yt, ydt)) in state.zip(self.command.iter_mut()).zip(desired) {
+            let a = k_p * (yt - *y) + k_v * (ydt - *yd);
+            *c = a;
             if blocked {
-                self.yd[i] = 0.0;
+                *yd = 0.0;
             } else {
-                self.y[i] += dt * self.yd[i];
-                self.yd[i] += dt * a;
+                *y += dt * *yd;
+                *yd += dt * a;
             }
         }
         Ok(())
@@ -371,5 +387,24 @@ impl BeatTracker {
         let (l, p) = (self.last?, self.predicted_period()?);
         let w = 2.0 * PI / p;
         Some((crate::canonical::wrap_angle(w * (t - l)), w))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn point_mass_with_resized_fields_is_refused() {
+        let mut m = PointMass::new(&[0.0, 0.0, 0.0]);
+        m.step(0.01, &[1.0, 1.0, 1.0], &[0.0; 3], false).unwrap();
+        m.yd.pop();
+        let e = m.step(0.01, &[1.0; 3], &[0.0; 3], false).unwrap_err();
+        assert_eq!(e.to_string(), "point-mass velocity: expected 3, got 2");
+        m.yd.push(0.0);
+        m.command.push(0.0);
+        let e = m.step(0.01, &[1.0; 3], &[0.0; 3], true).unwrap_err();
+        assert_eq!(e.to_string(), "point-mass command: expected 3, got 4");
+        m.command.pop();
+        assert!(m.step(0.01, &[1.0; 3], &[0.0; 3], true).is_ok());
     }
 }

@@ -1,5 +1,7 @@
 //! Errors of the numeric core. Every fallible entry point returns [`Error`];
 //! nothing in the library panics on user data.
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use alloc::string::String;
 use core::fmt;

@@ -6,6 +6,8 @@
 //! goal and amplitudes by `L'/L`: the replay is the original movement rotated and zoomed
 //! (exactly, by the linearity of eq. 2.1), however small the original displacement along
 //! any world axis was.
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use alloc::string::ToString;
 use alloc::vec;
@@ -47,48 +49,50 @@ fn rotation_between(a: [f64; 3], b: [f64; 3]) -> [[f64; 3]; 3] {
         let n = libm::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
         u.iter_mut().for_each(|x| *x /= n);
         let mut r = id;
-        for i in 0..3 {
-            for j in 0..3 {
-                r[i][j] = 2.0 * u[i] * u[j] - id[i][j];
+        for ((r_row, ui), id_row) in r.iter_mut().zip(&u).zip(&id) {
+            for ((r_ij, uj), id_ij) in r_row.iter_mut().zip(&u).zip(id_row) {
+                *r_ij = 2.0 * ui * uj - id_ij;
             }
         }
         return r;
     }
     let k = [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]];
+    let k_cols = transpose(&k);
     let mut r = id;
     let f = 1.0 / (1.0 + c);
-    for i in 0..3 {
-        for j in 0..3 {
-            let mut kk = 0.0;
-            for m in 0..3 {
-                kk += k[i][m] * k[m][j];
-            }
-            r[i][j] += k[i][j] + f * kk;
+    for (r_row, k_row) in r.iter_mut().zip(&k) {
+        for ((r_ij, k_ij), k_col) in r_row.iter_mut().zip(k_row).zip(&k_cols) {
+            // (k·k)_ij, summed in the order m = 0, 1, 2 from 0
+            let kk = k_row.iter().zip(k_col).fold(0.0, |acc, (a, b)| acc + a * b);
+            *r_ij += k_ij + f * kk;
         }
     }
     r
 }
 
+fn transpose(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    [
+        [m[0][0], m[1][0], m[2][0]],
+        [m[0][1], m[1][1], m[2][1]],
+        [m[0][2], m[1][2], m[2][2]],
+    ]
+}
+
 /// World → local rotation for the direction `dir` (first local axis along it). In 2-D the
 /// second axis is `dir` turned by +90°.
 fn frame(dir: &[f64]) -> [[f64; 3]; 3] {
+    // dir has 2 or 3 entries (one per DOF of a local-frame DMP)
     let mut u = [0.0; 3];
-    u[..dir.len()].copy_from_slice(dir);
+    u.iter_mut().zip(dir).for_each(|(a, b)| *a = *b);
     rotation_between(u, [1.0, 0.0, 0.0])
 }
 
-fn apply(r: &[[f64; 3]; 3], v: &[f64], out: &mut [f64], transpose: bool) {
-    let d = v.len();
-    for i in 0..d {
-        out[i] = (0..d)
-            .map(|j| {
-                if transpose {
-                    r[j][i] * v[j]
-                } else {
-                    r[i][j] * v[j]
-                }
-            })
-            .sum();
+/// `out[..d] = M v` with `M` the leading `d × d` block of `r` (of `rᵀ` when `transposed`),
+/// `d = v.len()` (2 or 3).
+fn apply(r: &[[f64; 3]; 3], v: &[f64], out: &mut [f64], transposed: bool) {
+    let m = if transposed { transpose(r) } else { *r };
+    for (o, row) in out.iter_mut().zip(&m).take(v.len()) {
+        *o = row.iter().zip(v).map(|(a, b)| a * b).sum();
     }
 }
 
@@ -125,16 +129,13 @@ impl LocalFrameDmp {
             }
             let r = frame(&dir);
             let mut y = vec![0.0; demo.y.len()];
-            let mut tmp = vec![0.0; d];
-            for k in 0..p {
-                let rel: Vec<f64> = demo
-                    .position(k)
-                    .iter()
-                    .zip(&s)
-                    .map(|(a, b)| a - b)
-                    .collect();
-                apply(&r, &rel, &mut tmp, false);
-                y[k * d..(k + 1) * d].copy_from_slice(&tmp);
+            let mut rel = vec![0.0; d];
+            // validated: demo.y holds p samples of d ∈ {2, 3} values
+            for (yk, pos) in y.chunks_exact_mut(d).zip(demo.y.chunks_exact(d)) {
+                for ((x, a), b) in rel.iter_mut().zip(pos).zip(&s) {
+                    *x = a - b;
+                }
+                apply(&r, &rel, yk, false);
             }
             local.push(Trajectory {
                 names: demo.names.clone(),
@@ -197,7 +198,9 @@ impl LocalFrameDmp {
         let (dir, len) = direction(&start, &goal)?;
         let k = len / self.length;
         let mut lg = vec![0.0; d];
-        lg[0] = len;
+        if let Some(l) = lg.first_mut() {
+            *l = len; // d ≥ 2
+        }
         let base = o.amplitude.as_deref().unwrap_or(&self.dmp.amplitude);
         if base.len() != d {
             return Err(Error::dim("amplitude (one value per DOF)", d, base.len()));
@@ -212,16 +215,17 @@ impl LocalFrameDmp {
         let r = frame(&dir);
         let mut out = local.clone();
         let mut tmp = vec![0.0; d];
-        let n = local.len();
-        for kk in 0..n {
-            apply(&r, &local.y[kk * d..(kk + 1) * d], &mut tmp, true);
-            for j in 0..d {
-                out.y[kk * d + j] = start[j] + tmp[j];
+        // the rollout's arrays hold local.len() samples of d ∈ {2, 3} values each
+        for (o, l) in out.y.chunks_exact_mut(d).zip(local.y.chunks_exact(d)) {
+            apply(&r, l, &mut tmp, true);
+            for ((o, s), t) in o.iter_mut().zip(&start).zip(&tmp) {
+                *o = s + t;
             }
-            for (src, dst) in [(&local.yd, &mut out.yd), (&local.ydd, &mut out.ydd)] {
-                if let (Some(s), Some(dv)) = (src, dst) {
-                    apply(&r, &s[kk * d..(kk + 1) * d], &mut tmp, true);
-                    dv[kk * d..(kk + 1) * d].copy_from_slice(&tmp);
+        }
+        for (src, dst) in [(&local.yd, &mut out.yd), (&local.ydd, &mut out.ydd)] {
+            if let (Some(s), Some(dv)) = (src, dst) {
+                for (o, l) in dv.chunks_exact_mut(d).zip(s.chunks_exact(d)) {
+                    apply(&r, l, o, true);
                 }
             }
         }

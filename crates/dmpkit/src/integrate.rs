@@ -1,4 +1,6 @@
 //! Numerical integration schemes for [`crate::Dmp::step`].
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use serde::{Deserialize, Serialize};
 

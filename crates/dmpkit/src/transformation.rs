@@ -1,5 +1,7 @@
 //! The transformation system: a critically damped spring-damper driven by the forcing
 //! term (eq. 2.1), and its inverse used for learning (eq. 2.12).
+// No indexing that could panic on user data (unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use serde::{Deserialize, Serialize};
 
