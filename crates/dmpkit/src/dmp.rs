@@ -878,20 +878,19 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             };
             let blk = k0 * d..(k0 + kb) * d;
             let out = (&mut y[blk.clone()], &mut yd[blk.clone()], &mut ydd[blk]);
+            // up to eight DOFs per pass through the block: their chains run side by side
             let mut j0 = 0;
             while j0 < d {
-                let st = (&mut yv[..], &mut zv[..], &mut vd[..]);
-                let o = (&mut *out.0, &mut *out.1, &mut *out.2);
-                j0 += match (d - j0, stages) {
-                    (4.., 1) => b.group::<4, false>(j0, st, o),
-                    (3, 1) => b.group::<3, false>(j0, st, o),
-                    (2, 1) => b.group::<2, false>(j0, st, o),
-                    (_, 1) => b.group::<1, false>(j0, st, o),
-                    (4.., _) => b.group::<4, true>(j0, st, o),
-                    (3, _) => b.group::<3, true>(j0, st, o),
-                    (2, _) => b.group::<2, true>(j0, st, o),
-                    (_, _) => b.group::<1, true>(j0, st, o),
-                };
+                let g = (d - j0).min(8);
+                crate::simd::with_simd(Group {
+                    b: &b,
+                    j0,
+                    g,
+                    rk4: stages == 4,
+                    state: (&mut yv[..], &mut zv[..], &mut vd[..]),
+                    out: (&mut *out.0, &mut *out.1, &mut *out.2),
+                });
+                j0 += g;
             }
             k0 += kb;
         }
@@ -924,17 +923,18 @@ struct Block<'a> {
 impl Block<'_> {
     /// Integrates DOFs `j0 .. j0 + G` through the block (Euler, or RK4 when `RK4`),
     /// keeping their states in registers from step to step; writes `y`, `ẏ` before each
-    /// step and the acceleration it applied into the block's rows. Returns `G`.
+    /// step and the acceleration it applied into the block's rows.
     ///
     /// `ż = (α_z β_z g + f)/τ − (α_z β_z/τ) y − (α_z/τ) z` is eq. 2.1 rearranged so that
     /// the chain from one step to the next is short.
     #[inline(always)]
-    fn group<const G: usize, const RK4: bool>(
+    fn group<const G: usize, const RK4: bool, const FMA: bool>(
         &self,
         j0: usize,
         (ys, zs, vs): (&mut [f64], &mut [f64], &mut [f64]),
         (yo, vo, ao): (&mut [f64], &mut [f64], &mut [f64]),
-    ) -> usize {
+    ) {
+        use crate::simd::madd;
         let (d, kb, dt, tau) = (self.d, self.kb, self.dt, self.tau);
         let inv_tau = 1.0 / tau;
         let ab = self.tr.alpha_z * self.tr.beta_z;
@@ -950,7 +950,8 @@ impl Block<'_> {
         // ż at (y, z) with the forcing term of stage q, sample e
         let zdot = |q: usize, e: usize, g: usize, y: f64, z: f64| {
             let m = self.means[q * d * BLOCK + (j0 + g) * kb + e];
-            cg[g] + m * self.gates[q * BLOCK + e] * fa[g] - ka * y - kz * z
+            let c = madd::<FMA>(m * self.gates[q * BLOCK + e], fa[g], cg[g]);
+            madd::<FMA>(-kz, z, madd::<FMA>(-ka, y, c))
         };
         let steps = if self.evaluate_last { kb - 1 } else { kb };
         for e in 0..steps {
@@ -975,8 +976,8 @@ impl Block<'_> {
                     y[g] += h6 * (ky1 + 2.0 * ky2 + 2.0 * ky3 + ky4);
                     z[g] += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
                 } else {
-                    y[g] += dt * inv_tau * z[g];
-                    z[g] += dt * a1;
+                    y[g] = madd::<FMA>(dt * inv_tau, z[g], y[g]);
+                    z[g] = madd::<FMA>(dt, a1, z[g]);
                 }
                 v[g] = z[g] * inv_tau;
                 ao[o] = a1 * inv_tau;
@@ -996,7 +997,49 @@ impl Block<'_> {
             let j = j0 + g;
             (ys[j], zs[j], vs[j]) = (y[g], z[g], v[g]);
         }
-        G
+    }
+}
+
+/// [`Block::group`] for `g ≤ 8` DOFs from `j0`, as a loop for [`crate::simd::with_simd`].
+struct Group<'a, 'b> {
+    b: &'a Block<'b>,
+    j0: usize,
+    g: usize,
+    rk4: bool,
+    state: (&'a mut [f64], &'a mut [f64], &'a mut [f64]),
+    out: (&'a mut [f64], &'a mut [f64], &'a mut [f64]),
+}
+
+impl crate::simd::VectorLoop for Group<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const FMA: bool>(self) {
+        let Group {
+            b,
+            j0,
+            g,
+            rk4,
+            state: s,
+            out: o,
+        } = self;
+        match (g, rk4) {
+            (8.., false) => b.group::<8, false, FMA>(j0, s, o),
+            (7, false) => b.group::<7, false, FMA>(j0, s, o),
+            (6, false) => b.group::<6, false, FMA>(j0, s, o),
+            (5, false) => b.group::<5, false, FMA>(j0, s, o),
+            (4, false) => b.group::<4, false, FMA>(j0, s, o),
+            (3, false) => b.group::<3, false, FMA>(j0, s, o),
+            (2, false) => b.group::<2, false, FMA>(j0, s, o),
+            (_, false) => b.group::<1, false, FMA>(j0, s, o),
+            (8.., true) => b.group::<8, true, FMA>(j0, s, o),
+            (7, true) => b.group::<7, true, FMA>(j0, s, o),
+            (6, true) => b.group::<6, true, FMA>(j0, s, o),
+            (5, true) => b.group::<5, true, FMA>(j0, s, o),
+            (4, true) => b.group::<4, true, FMA>(j0, s, o),
+            (3, true) => b.group::<3, true, FMA>(j0, s, o),
+            (2, true) => b.group::<2, true, FMA>(j0, s, o),
+            (_, true) => b.group::<1, true, FMA>(j0, s, o),
+        }
     }
 }
 

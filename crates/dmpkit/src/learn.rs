@@ -219,12 +219,23 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
         // blocks of samples bound the extra memory and keep the buffers in the cache
         for k0 in (0..p).step_by(LEARN_BLOCK) {
             let k1 = (k0 + LEARN_BLOCK).min(p);
+            // phases, gates and f_target of the block in one pass (the phase recurrence
+            // is a latency chain; the rows of f_target fill its wait)
             xs.clear();
             gs.clear();
-            for _ in k0..k1 {
+            kb.f.clear();
+            let w = d.div_ceil(8) * 8;
+            kb.f.resize(w * (k1 - k0), 0.0);
+            let each = block_rows(&demo.y, k0, k1, d).zip(block_rows(&demo.yd, k0, k1, d));
+            let each = each.zip(block_rows(&demo.ydd, k0, k1, d));
+            for (out, ((y, yd), ydd)) in kb.f.chunks_exact_mut(w).zip(each) {
                 xs.push(canonical.phase(s));
                 gs.push(canonical.gate(s));
                 s = advance_phase(canonical, s, dt, demo.tau, integrator);
+                let vals = y.iter().zip(yd).zip(ydd).zip(&demo.goal);
+                for (o, (((y, yd), ydd), g)) in out.iter_mut().zip(vals) {
+                    *o = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
+                }
             }
             let sums = Sums {
                 sp: &mut sp,
@@ -235,7 +246,7 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
                 ff: &mut ff_k,
             };
             if basis.sample_ranges(&xs, &mut ranges) {
-                kb.run(basis, tr, demo, d, k0, (&xs, &gs), &ranges, sums);
+                kb.run(basis, d, (&xs, &gs), &ranges, sums);
                 continue;
             }
             for (k, (&x, &gate)) in (k0..k1).zip(xs.iter().zip(&gs)) {
@@ -317,6 +328,11 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     )
 }
 
+/// Rows `k0 .. k1` of a sample-major `P × D` matrix.
+fn block_rows(v: &[f64], k0: usize, k1: usize, d: usize) -> core::slice::ChunksExact<'_, f64> {
+    v.get(k0 * d..k1 * d).unwrap_or(&[]).chunks_exact(d.max(1))
+}
+
 /// Samples per block of the LWR sums.
 const LEARN_BLOCK: usize = 2048;
 
@@ -363,35 +379,15 @@ struct KernelMajor {
 }
 
 impl KernelMajor {
-    /// Adds samples `k0 ..` (phases `xs`, gates `gs`) of `demo` to the sums.
-    #[allow(clippy::too_many_arguments)]
+    /// Adds the block (phases `xs`, gates `gs`, `f_target` rows in `self.f`) to the sums.
     fn run<B: Basis>(
         &mut self,
         basis: &B,
-        tr: &Transformation,
-        demo: &Prepared,
         d: usize,
-        k0: usize,
         (xs, gs): (&[f64], &[f64]),
         ranges: &[(usize, usize)],
         s: Sums<'_>,
     ) {
-        let p = xs.len();
-        // f_target sample by sample, rows padded to a multiple of 8 DOFs (vector lanes)
-        let w = d.div_ceil(8) * 8;
-        self.f.clear();
-        self.f.resize(w * p, 0.0);
-        fn rows(v: &[f64], k0: usize, d: usize) -> core::slice::ChunksExact<'_, f64> {
-            v.get(k0 * d..).unwrap_or(&[]).chunks_exact(d)
-        }
-        let each = rows(&demo.y, k0, d).zip(rows(&demo.yd, k0, d));
-        let each = each.zip(rows(&demo.ydd, k0, d));
-        for (out, ((y, yd), ydd)) in self.f.chunks_exact_mut(w).zip(each) {
-            let vals = y.iter().zip(yd).zip(ydd).zip(&demo.goal);
-            for (o, (((y, yd), ydd), g)) in out.iter_mut().zip(vals) {
-                *o = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
-            }
-        }
         // the per-kernel buffers need only the longest run of samples
         let longest = ranges
             .iter()
