@@ -136,6 +136,32 @@ mod rollout {
         let o = RolloutOptions::default();
         bencher.bench(|| black_box(&dmp).rollout(black_box(&o)).expect("rollout"));
     }
+
+    /// Anchor measured in the same run: the W2 rollout one `Dmp::step` per sample (what
+    /// `rollout` did before it was batched; `rollout_with` without coupling still does).
+    #[divan::bench(sample_count = 200)]
+    fn w2_stepped_anchor(bencher: Bencher) {
+        let (d, duration, n) = W2;
+        let dmp = DiscreteDmp::learn(&[discrete_demo(d, duration)], &options(n)).expect("fit");
+        let o = RolloutOptions::default();
+        bencher.bench(|| {
+            black_box(&dmp)
+                .rollout_with(black_box(&o), &mut [], |_, _| {})
+                .expect("rollout")
+        });
+    }
+
+    /// The W2 rollout with RK4.
+    #[divan::bench(sample_count = 200)]
+    fn w2_rk4(bencher: Bencher) {
+        let (d, duration, n) = W2;
+        let dmp = DiscreteDmp::learn(&[discrete_demo(d, duration)], &options(n)).expect("fit");
+        let o = RolloutOptions {
+            integrator: Some(Integrator::Rk4),
+            ..Default::default()
+        };
+        bencher.bench(|| black_box(&dmp).rollout(black_box(&o)).expect("rollout"));
+    }
 }
 
 /// W5: one step of the 7-DOF, 50-kernel model. The state starts at `x = 1` and is put
