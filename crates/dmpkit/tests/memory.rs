@@ -108,11 +108,13 @@ fn learning_memory_is_linear_in_the_demo() {
             (9.0..=10.5).contains(&ratio),
             "{what}: peak memory ratio {ratio} between 10⁶ and 10⁵ samples is not ≈ 10"
         );
-        // uniform: a copy of t and y plus ẏ, ÿ (8 + 24 D bytes per sample) and little else
+        // uniform: a copy of t and y plus ẏ, ÿ (8 + 24 D bytes per sample) and a fixed
+        // amount (the learning blocks of 2048 samples: a few hundred kB, < 2 B per sample
+        // at 10⁶ samples)
         let bound = if jitter {
             200.0
         } else {
-            8.0 + 24.0 * dims as f64 + 16.0
+            8.0 + 24.0 * dims as f64 + 2.0
         };
         assert!(
             per_sample <= bound,
