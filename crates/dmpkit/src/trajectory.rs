@@ -685,17 +685,59 @@ fn harmonic_rss(y: &[f64], f: f64, dt: f64, harmonics: usize) -> f64 {
             sh = sh * c + ch * s;
             ch = nc;
         }
-        // lower triangle of A += φφᵀ, b += φ v
-        for (i, ((ai, bi), &pi)) in a.iter_mut().zip(&mut b).zip(&phi).take(nb).enumerate() {
+        // b += φ v (the normal matrix needs no pass over the data, see below)
+        for (bi, &pi) in b.iter_mut().zip(&phi).take(nb) {
             *bi += pi * v;
-            for (aij, &pj) in ai.iter_mut().zip(&phi).take(i + 1) {
-                *aij += pi * pj;
-            }
         }
         yy += v * v;
         let nc = c * c1 - s * s1;
         s = s * c1 + c * s1;
         c = nc;
+    }
+    // On the uniform grid the normal matrix A = Σ φφᵀ has closed-form entries: products
+    // of cos(iθ), sin(jθ) are ½ (cos or sin of (i ± j)θ), and Σ_k cos(mθk), Σ_k sin(mθk)
+    // are geometric series.
+    let pn = y.len() as f64;
+    let mut cs = [(0.0f64, 0.0f64); 2 * MAXB];
+    for (m, v) in cs.iter_mut().enumerate() {
+        let u = 0.5 * m as f64 * w;
+        let su = libm::sin(u);
+        *v = if libm::fabs(su) < 1e-12 {
+            // mθ ≈ 2πn: every term is 1 (cos) or 0 (sin)
+            (pn, 0.0)
+        } else {
+            let r = libm::sin(pn * u) / su;
+            let at = (pn - 1.0) * u;
+            (r * libm::cos(at), r * libm::sin(at))
+        };
+    }
+    let cm = |m: usize| cs.get(m).map_or(0.0, |v| v.0);
+    // Σ sin(mθk) for a signed m
+    let sm = |m: isize| {
+        let v = cs.get(m.unsigned_abs()).map_or(0.0, |v| v.1);
+        if m < 0 {
+            -v
+        } else {
+            v
+        }
+    };
+    // basis function i: 0 → 1, 2h − 1 → cos(hθ), 2h → sin(hθ)
+    let kind = |i: usize| -> (bool, isize) { (i % 2 == 1, i.div_ceil(2) as isize) };
+    for (i, ai) in a.iter_mut().enumerate().take(nb) {
+        for (j, aij) in ai.iter_mut().enumerate().take(i + 1) {
+            let ((ci, hi), (cj, hj)) = (kind(i), kind(j));
+            let (plus, minus) = ((hi + hj).unsigned_abs(), (hi - hj).unsigned_abs());
+            *aij = match (i == 0 || ci, j == 0 || cj) {
+                // cos·cos (the constant is cos(0θ))
+                (true, true) => 0.5 * (cm(minus) + cm(plus)),
+                // sin·sin
+                (false, false) => 0.5 * (cm(minus) - cm(plus)),
+                // sin(hi θ)·cos(hj θ) = ½ (sin((hi + hj)θ) + sin((hi − hj)θ))
+                (false, true) => 0.5 * (sm(hi + hj) + sm(hi - hj)),
+                // cos(hi θ)·sin(hj θ)
+                (true, false) => 0.5 * (sm(hi + hj) - sm(hi - hj)),
+            };
+        }
     }
     yy - cholesky_btab(&a, &b, nb)
 }
