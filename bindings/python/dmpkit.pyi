@@ -16,6 +16,9 @@ __version__: str
 _ArrayLike = npt.ArrayLike
 _FloatArray = npt.NDArray[np.float64]
 _Demo = Tuple[_ArrayLike, _ArrayLike]
+_Scaling = Literal["goal_offset", "normalized", "amplitude"]
+# a filter gain alpha > 0; True = the paper's alpha_z / 2; None, False or 0 = off
+_Gain = Union[float, bool, None]
 
 @final
 class DiscreteDMP:
@@ -26,6 +29,13 @@ class DiscreteDMP:
     to alpha_z / 4, alpha_x to alpha_z / 3); integrator: "euler" or "rk4"; regression:
     "lwr" (locally weighted regression, eq. 2.14) or "least_squares" (relative ridge
     `ridge`).
+
+    scaling multiplies the forcing term by: "goal_offset" g - y0 (eq. 2.3; the movement
+    stretches with a new goal, cannot learn a DOF that ends where it starts);
+    "normalized" (g - y0) / (|g_fit - y0_fit| + 1e-4) (eq. 2.18; learns such a DOF, but a
+    new goal far from a start it nearly returned to magnifies it); "amplitude" A = max y -
+    min y of the demonstration (eq. 2.19; independent of the goal, learns closed loops;
+    the `amplitude` property scales them).
     """
 
     def __new__(
@@ -40,6 +50,7 @@ class DiscreteDMP:
         beta_z: Optional[float] = None,
         alpha_x: Optional[float] = None,
         ridge: float = 1e-9,
+        scaling: _Scaling = "goal_offset",
     ) -> "DiscreteDMP": ...
     @overload
     def imitate(self, T: _ArrayLike, Y: _ArrayLike, trim: bool = False) -> None:
@@ -56,11 +67,21 @@ class DiscreteDMP:
         start_y: Optional[_ArrayLike] = None,
         goal_y: Optional[_ArrayLike] = None,
         tau: Optional[float] = None,
+        amplitude: Optional[_ArrayLike] = None,
+        goal_filter: _Gain = None,
     ) -> None:
         """Set start y0, goal g (one value per DOF) and tau (duration, s).
 
         Goal and tau act on the running movement from the next step on; a new start also
-        moves the position while t == 0 (otherwise call reset()).
+        moves the position while t == 0 (otherwise call reset()). amplitude: A per DOF
+        (scaling="amplitude" only, else ValueError).
+
+        goal_filter: gain alpha_g of tau dg/dt = alpha_g (g0 - g) (eq. 2.15); True = the
+        paper's alpha_z / 2; None, False or 0 = off; not given = unchanged. When on, a
+        goal set while step() runs (t > 0) is the target g0 and the goal of the dynamics
+        (current_goal_y) follows it smoothly, so ydd does not jump. Acts on step() only
+        (open_loop() starts from rest with the configured goal). Switching it off sets
+        the configured goal at once.
         """
     def reset(self) -> None:
         """Back to rest at start_y, phase x = 1, t = 0."""
@@ -106,6 +127,22 @@ class DiscreteDMP:
     @start_y.setter
     def start_y(self, value: _ArrayLike) -> None: ...
     @property
+    def scaling(self) -> _Scaling:
+        """Forcing-term scaling chosen in the constructor (read-only)."""
+    @property
+    def amplitude(self) -> Optional[_FloatArray]:
+        """A per DOF with scaling="amplitude" (settable); None with the other scalings."""
+    @amplitude.setter
+    def amplitude(self, value: _ArrayLike) -> None: ...
+    @property
+    def goal_filter(self) -> Optional[float]:
+        """Goal filter gain alpha_g (eq. 2.15) or None (off); set like configure()."""
+    @goal_filter.setter
+    def goal_filter(self, value: _Gain) -> None: ...
+    @property
+    def current_goal_y(self) -> _FloatArray:
+        """Goal of the running state (follows goal_y through the goal filter)."""
+    @property
     def current_y(self) -> _FloatArray: ...
     @property
     def current_yd(self) -> _FloatArray: ...
@@ -126,7 +163,9 @@ class DiscreteDMP:
     @property
     def imitated(self) -> bool: ...
     def to_json(self) -> str:
-        """The learned model as a dmpkit model file (JSON)."""
+        """The learned model as a dmpkit model file (JSON): weights, scaling, learned
+        start, goal, tau (and amplitude); not configure()'d values nor the filter (pickle
+        keeps those)."""
     @staticmethod
     def from_json(s: str) -> "DiscreteDMP":
         """Load a model file written by to_json() or the `dmp` tool."""
@@ -166,8 +205,17 @@ class RhythmicDMP:
         tau: Optional[float] = None,
         amplitude: Optional[_ArrayLike] = None,
         period: Optional[float] = None,
+        goal_filter: _Gain = None,
+        amplitude_filter: _Gain = None,
     ) -> None:
-        """Set start position, anchor, amplitude r per DOF, and tau or period (2 pi tau)."""
+        """Set start position, anchor, amplitude r per DOF, and tau or period (2 pi tau).
+
+        amplitude_filter: gain alpha_r of tau dr/dt = alpha_r (r0 - r) (eq. 2.20);
+        goal_filter: the same filter on the anchor (eq. 2.15). True = alpha_z / 2; None,
+        False or 0 = off; not given = unchanged. When on, an amplitude (anchor) set while
+        step() runs (t > 0) is the target and current_amplitude (current_goal_y) follows
+        it smoothly. They act on step() only.
+        """
     def reset(self) -> None: ...
     def step(
         self,
@@ -216,6 +264,22 @@ class RhythmicDMP:
     def amplitude(self) -> _FloatArray: ...
     @amplitude.setter
     def amplitude(self, value: _ArrayLike) -> None: ...
+    @property
+    def goal_filter(self) -> Optional[float]:
+        """Anchor filter gain (eq. 2.15) or None (off); set like configure()."""
+    @goal_filter.setter
+    def goal_filter(self, value: _Gain) -> None: ...
+    @property
+    def amplitude_filter(self) -> Optional[float]:
+        """Amplitude filter gain alpha_r (eq. 2.20) or None (off); set like configure()."""
+    @amplitude_filter.setter
+    def amplitude_filter(self, value: _Gain) -> None: ...
+    @property
+    def current_goal_y(self) -> _FloatArray:
+        """Anchor of the running state (follows goal_y through the goal filter)."""
+    @property
+    def current_amplitude(self) -> _FloatArray:
+        """Amplitude of the running state (follows amplitude through the filter)."""
     @property
     def current_y(self) -> _FloatArray: ...
     @property

@@ -228,3 +228,37 @@ pub fn count(obj: &Bound<'_, PyAny>, name: &str, max: usize) -> PyResult<usize> 
     }
     Ok(v as usize)
 }
+
+/// The gain of a first-order filter (`goal_filter`, `amplitude_filter`): `None`, `False`
+/// or 0 switch it off (`None` out), `True` gives `on` (the paper's `α_z / 2`), any other
+/// real number must be finite and > 0. Other types are a `TypeError`.
+pub fn filter_gain(obj: &Bound<'_, PyAny>, name: &str, on: f64) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if let Ok(b) = obj.cast::<PyBool>() {
+        return Ok(b.is_true().then_some(on));
+    }
+    if matches!(type_name(obj).as_str(), "bool" | "bool_") {
+        // numpy.bool_ (not a Python bool, but would convert to 1.0)
+        return Ok(obj.is_truthy()?.then_some(on));
+    }
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
+        return Err(filter_type_error(obj, name));
+    }
+    let v: f64 = obj.extract().map_err(|_| filter_type_error(obj, name))?;
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be a finite gain > 0 (or 0, None or False to switch the filter off), \
+             got {v}"
+        )));
+    }
+    Ok((v > 0.0).then_some(v))
+}
+
+fn filter_type_error(obj: &Bound<'_, PyAny>, name: &str) -> PyErr {
+    PyTypeError::new_err(format!(
+        "{name} must be a number (the filter gain), True (alpha_z / 2) or None (off), got {}",
+        type_name(obj)
+    ))
+}

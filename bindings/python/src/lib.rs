@@ -6,8 +6,8 @@
 use std::f64::consts::TAU as TWO_PI;
 
 use dmpkit_core::{
-    Basis, CanonicalSystem, Coupling, DiscreteDmp, Dmp, Integrator, LearnOptions, Model,
-    Regression, RhythmicDmp, RolloutOptions, State, Trajectory,
+    Basis, CanonicalSystem, Coupling, DiscreteDmp, Dmp, ForcingScale, Integrator, LearnOptions,
+    Model, Regression, RhythmicDmp, RolloutOptions, State, Trajectory,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 mod convert;
-use convert::{array, count, positive, shape_str, vector, vector_into};
+use convert::{array, count, filter_gain, positive, shape_str, vector, vector_into};
 
 /// Most DOFs a model may have.
 const MAX_DIMS: usize = 100_000;
@@ -48,6 +48,8 @@ struct Options {
     integrator: Integrator,
     fit: Fit,
     ridge: f64,
+    /// Forcing-term scaling (rhythmic: always `Amplitude`).
+    scaling: ForcingScale,
 }
 
 fn integrator_name(i: Integrator) -> &'static str {
@@ -61,6 +63,27 @@ fn parse_integrator(s: &str) -> PyResult<Integrator> {
     Integrator::parse(&s.to_ascii_lowercase()).ok_or_else(|| {
         PyValueError::new_err(format!("integrator must be 'euler' or 'rk4', got {s:?}"))
     })
+}
+
+/// The Python name of a forcing-term scaling.
+fn scaling_name(s: ForcingScale) -> &'static str {
+    match s {
+        ForcingScale::GoalOffset => "goal_offset",
+        ForcingScale::NormalizedGoalOffset => "normalized",
+        ForcingScale::Amplitude => "amplitude",
+    }
+}
+
+fn parse_scaling(s: &str) -> PyResult<ForcingScale> {
+    match s.to_ascii_lowercase().as_str() {
+        "goal_offset" => Ok(ForcingScale::GoalOffset),
+        "normalized" | "normalized_goal_offset" => Ok(ForcingScale::NormalizedGoalOffset),
+        "amplitude" => Ok(ForcingScale::Amplitude),
+        _ => Err(PyValueError::new_err(format!(
+            "scaling must be 'goal_offset' (eq. 2.3), 'normalized' (eq. 2.18) or 'amplitude' \
+             (eq. 2.19), got {s:?}"
+        ))),
+    }
 }
 
 fn parse_fit(s: &str) -> PyResult<Fit> {
@@ -85,6 +108,7 @@ impl Options {
         integrator: &str,
         regression: &str,
         ridge: f64,
+        scaling: ForcingScale,
     ) -> PyResult<Self> {
         if !(ridge.is_finite() && ridge >= 0.0) {
             return Err(PyValueError::new_err(format!(
@@ -104,6 +128,7 @@ impl Options {
             integrator: parse_integrator(integrator)?,
             fit: parse_fit(regression)?,
             ridge,
+            scaling,
         })
     }
 
@@ -116,6 +141,7 @@ impl Options {
         o.dt = self.dt;
         o.integrator = self.integrator;
         o.trim = trim;
+        o.scaling = Some(self.scaling);
         o.regression = match self.fit {
             Fit::Lwr => Regression::Lwr,
             Fit::LeastSquares => Regression::LeastSquares { ridge: self.ridge },
@@ -135,6 +161,7 @@ impl Options {
             integrator: dmp.integrator(),
             fit: Fit::Lwr,
             ridge: 1e-9,
+            scaling: dmp.scale(),
         }
     }
 
@@ -155,10 +182,13 @@ impl Options {
             },
         )?;
         d.set_item("ridge", self.ridge)?;
+        d.set_item("scaling", scaling_name(self.scaling))?;
         Ok(d)
     }
 
-    fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<Self> {
+    /// The options of a pickled state, and whether they name the scaling (pickles made
+    /// before the `scaling` option lack it: the caller then takes the model's).
+    fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<(Self, bool)> {
         let py = d.py();
         let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
             d.get_item(k)?
@@ -171,7 +201,11 @@ impl Options {
             }
         };
         let _ = py;
-        Options::parse(
+        let scaling = match d.get_item("scaling")? {
+            Some(v) if !v.is_none() => Some(parse_scaling(&v.extract::<String>()?)?),
+            _ => None,
+        };
+        let o = Options::parse(
             &get("n_dims")?,
             Some(&get("n_basis")?),
             get("dt")?.extract()?,
@@ -181,7 +215,9 @@ impl Options {
             &get("integrator")?.extract::<String>()?,
             &get("regression")?.extract::<String>()?,
             get("ridge")?.extract()?,
-        )
+            scaling.unwrap_or(ForcingScale::GoalOffset),
+        )?;
+        Ok((o, scaling.is_some()))
     }
 }
 
@@ -190,7 +226,10 @@ impl Options {
 
 struct Live<C, B> {
     dmp: Dmp<C, B>,
-    /// The running state that `step` advances.
+    /// The running state that `step` advances; it also holds the goal and amplitude
+    /// filters (`alpha_g`, `alpha_r`: configuration that `reset` keeps), and the filtered
+    /// goal and amplitude (`goal`, `amplitude`) that follow `goal_target` and
+    /// `amplitude_target` while a filter is on.
     st: State,
     /// Configured start, goal, amplitude and τ (what `reset` and `open_loop` use).
     start: Vec<f64>,
@@ -246,18 +285,44 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
             }
             self.start = v;
         }
+        // With a filter on, a change while the movement runs moves only the target, which
+        // the filtered value follows from the next step on (eqs. 2.15, 2.20); before the
+        // start (t == 0) there is nothing to smooth and the value is set at once.
+        let running = self.st.t != 0.0;
         if let Some(v) = goal {
-            self.st.goal.copy_from_slice(&v);
+            if !(running && self.st.alpha_g.is_some()) {
+                self.st.goal.copy_from_slice(&v);
+            }
             self.st.goal_target.copy_from_slice(&v);
             self.goal = v;
         }
         if let Some(v) = amplitude {
-            self.st.amplitude.copy_from_slice(&v);
+            if !(running && self.st.alpha_r.is_some()) {
+                self.st.amplitude.copy_from_slice(&v);
+            }
+            self.st.amplitude_target.copy_from_slice(&v);
             self.amplitude = v;
         }
         if let Some(v) = tau {
             self.st.tau = v;
             self.tau = v;
+        }
+    }
+
+    /// Goal filter gain α_g (eq. 2.15) or `None` (off). Switching it off makes a change
+    /// still under way take effect at once (the goal jumps to the configured one).
+    fn set_goal_filter(&mut self, alpha_g: Option<f64>) {
+        self.st.alpha_g = alpha_g;
+        if alpha_g.is_none() {
+            self.st.goal.copy_from_slice(&self.goal);
+        }
+    }
+
+    /// Amplitude filter gain α_r (eq. 2.20) or `None` (off); like [`Live::set_goal_filter`].
+    fn set_amplitude_filter(&mut self, alpha_r: Option<f64>) {
+        self.st.alpha_r = alpha_r;
+        if alpha_r.is_none() {
+            self.st.amplitude.copy_from_slice(&self.amplitude);
         }
     }
 
@@ -285,6 +350,10 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         d.set_item("z", self.st.z.clone())?;
         d.set_item("yd", self.st.yd.clone())?;
         d.set_item("ydd", self.st.ydd.clone())?;
+        d.set_item("goal_filter", self.st.alpha_g)?;
+        d.set_item("amplitude_filter", self.st.alpha_r)?;
+        d.set_item("current_goal_y", self.st.goal.clone())?;
+        d.set_item("current_amplitude", self.st.amplitude.clone())?;
         Ok(d)
     }
 
@@ -316,6 +385,32 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         self.st.z = vec("z")?;
         self.st.yd = vec("yd")?;
         self.st.ydd = vec("ydd")?;
+        // filters and filtered values (absent from pickles made before the filters: off)
+        let present = |k: &str| -> PyResult<Option<Bound<'_, PyAny>>> { d.get_item(k) };
+        let paper_gain = 0.5 * self.dmp.transformation().alpha_z;
+        let off = |k: &str| -> PyResult<Option<f64>> {
+            match present(k)? {
+                Some(v) => filter_gain(&v, k, paper_gain),
+                None => Ok(None),
+            }
+        };
+        let (ag, ar) = (off("goal_filter")?, off("amplitude_filter")?);
+        let current = |k: &str, configured: &[f64]| -> PyResult<Vec<f64>> {
+            match present(k)? {
+                Some(v) if !v.is_none() => setting(&v, k, n),
+                _ => Ok(configured.to_vec()),
+            }
+        };
+        let g = current("current_goal_y", &self.goal)?;
+        let a = current("current_amplitude", &self.amplitude)?;
+        self.st.alpha_g = ag;
+        self.st.alpha_r = ar;
+        if ag.is_some() {
+            self.st.goal = g;
+        }
+        if ar.is_some() {
+            self.st.amplitude = a;
+        }
         Ok(())
     }
 }
@@ -601,8 +696,9 @@ fn reduce<'py, T: pyo3::PyTypeInfo>(
     PyTuple::new(py, [cls, args, st.into_any()])
 }
 
-/// Options, model JSON and running state out of a pickled state dict.
-type Unpickled<'py> = (Options, Option<String>, Option<Bound<'py, PyDict>>);
+/// Options (and whether they name the scaling), model JSON and running state out of a
+/// pickled state dict.
+type Unpickled<'py> = (Options, bool, Option<String>, Option<Bound<'py, PyDict>>);
 
 fn unpickle<'py>(state: &Bound<'py, PyAny>) -> PyResult<Unpickled<'py>> {
     let d = state
@@ -613,7 +709,7 @@ fn unpickle<'py>(state: &Bound<'py, PyAny>) -> PyResult<Unpickled<'py>> {
     };
     let opts_obj =
         item("options")?.ok_or_else(|| PyValueError::new_err("pickled state lacks options"))?;
-    let opts = Options::from_dict(
+    let (opts, scaling_given) = Options::from_dict(
         opts_obj
             .cast::<PyDict>()
             .map_err(|_| PyTypeError::new_err("pickled options must be a dict"))?,
@@ -626,12 +722,27 @@ fn unpickle<'py>(state: &Bound<'py, PyAny>) -> PyResult<Unpickled<'py>> {
         ),
         None => None,
     };
-    Ok((opts, model, run))
+    Ok((opts, scaling_given, model, run))
 }
 
-/// The pickled options must describe the pickled model (else `n_dims`, `n_basis`, `dt`
-/// and `integrator` would report other values than the model runs with).
-fn same_shape<C: CanonicalSystem, B: Basis>(o: &Options, dmp: &Dmp<C, B>) -> PyResult<()> {
+/// The pickled options must describe the pickled model (else `n_dims`, `n_basis`, `dt`,
+/// `integrator` and `scaling` would report other values than the model runs with).
+/// Options without a scaling (pickled before the option existed) take the model's.
+fn same_shape<C: CanonicalSystem, B: Basis>(
+    o: &mut Options,
+    scaling_given: bool,
+    dmp: &Dmp<C, B>,
+) -> PyResult<()> {
+    if !scaling_given {
+        o.scaling = dmp.scale();
+    }
+    if o.scaling != dmp.scale() {
+        return Err(PyValueError::new_err(format!(
+            "pickled options (scaling={}) do not match the pickled model (scaling={})",
+            scaling_name(o.scaling),
+            scaling_name(dmp.scale())
+        )));
+    }
     let m = (dmp.dims(), dmp.n_basis(), dmp.dt(), dmp.integrator());
     // dt went through JSON text: equal up to rounding
     let same_dt = (o.dt - m.2).abs() <= 1e-12 * m.2;
@@ -673,23 +784,57 @@ fn load_model(s: &str) -> PyResult<Loaded> {
     }
 }
 
+/// A filter keyword of configure(): `Some(None)` when not given (the signature's
+/// default: unchanged), `None` for an explicit None (off), else the value.
+type FilterArg<'a, 'py> = Option<Option<&'a Bound<'py, PyAny>>>;
+
+/// The new setting of a filter keyword: `None` = leave it, `Some(None)` = off,
+/// `Some(Some(α))` = on with gain α (True: `α_z / 2`, the paper's choice).
+fn filter_arg(arg: FilterArg<'_, '_>, name: &str, alpha_z: f64) -> PyResult<Option<Option<f64>>> {
+    match arg {
+        Some(None) => Ok(None),
+        None => Ok(Some(None)),
+        Some(Some(v)) => filter_gain(v, name, 0.5 * alpha_z).map(Some),
+    }
+}
+
+/// A discrete DMP's amplitude means something only with the amplitude scaling.
+fn amplitude_scaling(s: ForcingScale) -> PyResult<()> {
+    if s == ForcingScale::Amplitude {
+        return Ok(());
+    }
+    Err(PyValueError::new_err(format!(
+        "amplitude applies to scaling='amplitude' (eq. 2.19) only: this DiscreteDMP uses \
+         scaling='{}', whose forcing term scales with goal_y - start_y",
+        scaling_name(s)
+    )))
+}
+
 // ---------------------------------------------------------------------------------------
 // DiscreteDMP
 
 /// Discrete (point-attractor) DMP, Ijspeert et al. 2013 eqs. 2.1–2.4.
 ///
 /// DiscreteDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="euler",
-///             regression="lwr", *, beta_z=None, alpha_x=None, ridge=1e-9)
+///             regression="lwr", *, beta_z=None, alpha_x=None, ridge=1e-9,
+///             scaling="goal_offset")
 ///
 /// n_dims: number of degrees of freedom D. n_basis: Gaussian kernels per DOF N.
 /// dt: integration step (s); demonstrations are resampled to it. alpha_z: spring gain
 /// (beta_z defaults to alpha_z / 4, alpha_x to alpha_z / 3). integrator: "euler" (the
 /// paper's) or "rk4". regression: "lwr" (locally weighted regression, eq. 2.14) or
 /// "least_squares" (global least squares with relative ridge `ridge`).
+/// scaling: what multiplies the forcing term. "goal_offset": g − y0 (eq. 2.3; the
+/// movement stretches with a new goal; cannot learn a DOF that ends where it starts).
+/// "normalized": (g − y0) / (|g_fit − y0_fit| + 1e-4) (eq. 2.18; learns such a DOF, but a
+/// new goal far from a start it nearly returned to magnifies the movement, the paper's
+/// warning). "amplitude": A = max y − min y of the demonstration per DOF (eq. 2.19;
+/// independent of the goal: learns closed loops, and the `amplitude` property scales them).
 ///
 /// Learn with imitate(T, Y), change start/goal/duration with configure(...), then either
 /// run the whole movement with open_loop() or drive it step by step with reset() and
-/// step().
+/// step(). configure(goal_filter=...) smooths goal changes made while step() runs
+/// (eq. 2.15).
 #[pyclass(module = "dmpkit", name = "DiscreteDMP")]
 pub struct PyDiscrete {
     opts: Options,
@@ -720,9 +865,10 @@ impl PyDiscrete {
 impl PyDiscrete {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("euler"),
-                        regression=String::from("lwr"), *, beta_z=None, alpha_x=None, ridge=1e-9))]
+                        regression=String::from("lwr"), *, beta_z=None, alpha_x=None, ridge=1e-9,
+                        scaling=String::from("goal_offset")))]
     #[pyo3(
-        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='euler', regression='lwr', *, beta_z=None, alpha_x=None, ridge=1e-9)"
+        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='euler', regression='lwr', *, beta_z=None, alpha_x=None, ridge=1e-9, scaling='goal_offset')"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -735,6 +881,7 @@ impl PyDiscrete {
         beta_z: Option<f64>,
         alpha_x: Option<f64>,
         ridge: f64,
+        scaling: String,
     ) -> PyResult<Self> {
         let opts = Options::parse(
             n_dims,
@@ -746,6 +893,7 @@ impl PyDiscrete {
             &integrator,
             &regression,
             ridge,
+            parse_scaling(&scaling)?,
         )?;
         Ok(PyDiscrete {
             ct_buf: Vec::with_capacity(opts.n_dims),
@@ -761,7 +909,9 @@ impl PyDiscrete {
     /// list of (T, Y) demonstrations of the same movement, pooled in one fit. Start, goal
     /// and tau come from the (first) demonstration: y(first), y(last) and its duration.
     /// trim=True detects onset and end at 2 % of peak speed and uses tau = 1.05 × the
-    /// trimmed duration. Resets the configuration and the running state.
+    /// trimmed duration. With scaling="amplitude" the amplitude is A = max y − min y of
+    /// the (first) demonstration per DOF. Resets the configuration and the running state
+    /// (the filter settings stay).
     #[pyo3(signature = (T, Y=None, trim=false))]
     #[allow(non_snake_case)]
     fn imitate(
@@ -773,38 +923,74 @@ impl PyDiscrete {
     ) -> PyResult<()> {
         let demos = demos(T, Y, self.opts.n_dims)?;
         let o = self.opts.learn(trim);
-        let dmp = py
-            .detach(|| DiscreteDmp::learn(&demos, &o))
-            .map_err(lib_err)?;
-        self.live = Some(Live::new(dmp));
+        let dmp = py.detach(|| DiscreteDmp::learn(&demos, &o)).map_err(|e| {
+            // The core's hint for a DOF that ends where it starts names eq. 2.19;
+            // say how to ask for it here.
+            let msg = e.to_string();
+            if msg.contains("eq. 2.19") {
+                PyValueError::new_err(format!("{msg}: DiscreteDMP(..., scaling=\"amplitude\")"))
+            } else {
+                PyValueError::new_err(msg)
+            }
+        })?;
+        let mut live = Live::new(dmp);
+        if let Some(old) = &self.live {
+            live.set_goal_filter(old.st.alpha_g);
+        }
+        self.live = Some(live);
         Ok(())
     }
 
-    /// configure(*, start_y=None, goal_y=None, tau=None)
+    /// configure(*, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=None)
     ///
     /// Sets the start y0, the goal g (one value per DOF) and the temporal scaling tau
     /// (the movement duration, s) used by reset(), step() and open_loop(). Goal and tau
     /// act on the running movement from the next step on; a new start also moves the
     /// position while the movement has not started (t == 0), otherwise call reset().
-    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None))]
+    /// amplitude: A per DOF (scaling="amplitude" only; A doubled doubles the excursion).
+    ///
+    /// goal_filter: gain alpha_g of the goal filter tau·dg/dt = alpha_g·(g0 − g)
+    /// (eq. 2.15; True = the paper's alpha_z / 2; 0, False or None = off; not given =
+    /// unchanged). When on, a goal set while step() runs (t > 0) becomes the target g0 and
+    /// the goal g of the dynamics follows it smoothly (time constant tau / alpha_g), so
+    /// the acceleration does not jump; current_goal_y shows g. It acts on step() only:
+    /// open_loop() starts from rest with the configured goal, which a filter would not
+    /// change. Switching it off moves g to the configured goal at once.
+    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=Some(None)))]
+    #[pyo3(
+        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=None)"
+    )]
     fn configure(
         &mut self,
         start_y: Option<&Bound<'_, PyAny>>,
         goal_y: Option<&Bound<'_, PyAny>>,
         tau: Option<f64>,
+        amplitude: Option<&Bound<'_, PyAny>>,
+        goal_filter: FilterArg<'_, '_>,
     ) -> PyResult<()> {
+        let scaling = self.opts.scaling;
+        let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
         let d = live.dims();
         let start = vec_arg(start_y, "start_y", d)?;
         let goal = vec_arg(goal_y, "goal_y", d)?;
         let tau = tau.map(|v| positive("tau", v)).transpose()?;
-        live.configure(start, goal, tau, None);
+        let amplitude = vec_arg(amplitude, "amplitude", d)?;
+        if amplitude.is_some() {
+            amplitude_scaling(scaling)?;
+        }
+        let gf = filter_arg(goal_filter, "goal_filter", alpha_z)?;
+        live.configure(start, goal, tau, amplitude);
+        if let Some(g) = gf {
+            live.set_goal_filter(g);
+        }
         Ok(())
     }
 
     /// reset()
     ///
-    /// Puts the running state back at rest at start_y, phase x = 1, t = 0.
+    /// Puts the running state back at rest at start_y, phase x = 1, t = 0, with the
+    /// configured goal (the goal filter stays on or off).
     fn reset(&mut self) -> PyResult<()> {
         self.live_mut()?.reset();
         Ok(())
@@ -836,7 +1022,8 @@ impl PyDiscrete {
     ///
     /// Integrates the whole movement from start_y with the configured goal and tau on the
     /// grid 0, dt, …, duration (defaults: the model's dt and duration = tau). Y, YD, YDD
-    /// have shape (P, n_dims). Does not touch the running state of step().
+    /// have shape (P, n_dims). Does not touch the running state of step(). The goal is
+    /// constant here, so the goal filter has nothing to smooth (it acts on step()).
     #[pyo3(signature = (dt=None, duration=None, derivatives=false))]
     fn open_loop<'py>(
         &self,
@@ -894,6 +1081,56 @@ impl PyDiscrete {
         let s = setting(v, "start_y", live.dims())?;
         live.configure(Some(s), None, None, None);
         Ok(())
+    }
+
+    /// Forcing-term scaling: "goal_offset" (eq. 2.3), "normalized" (eq. 2.18) or
+    /// "amplitude" (eq. 2.19); chosen in the constructor, kept by to_json and pickle.
+    #[getter]
+    fn scaling(&self) -> &'static str {
+        scaling_name(self.opts.scaling)
+    }
+
+    /// Amplitude A per DOF, shape (n_dims,), with scaling="amplitude" (learned: the
+    /// demonstration's max y − min y; settable); None with the other scalings.
+    #[getter]
+    fn get_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+        let live = self.live()?;
+        Ok((self.opts.scaling == ForcingScale::Amplitude)
+            .then(|| PyArray1::from_slice(py, &live.amplitude)))
+    }
+    #[setter]
+    fn set_amplitude(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        let scaling = self.opts.scaling;
+        let live = self.live_mut()?;
+        let a = setting(v, "amplitude", live.dims())?;
+        amplitude_scaling(scaling)?;
+        live.configure(None, None, None, Some(a));
+        Ok(())
+    }
+
+    /// Goal filter gain alpha_g of eq. 2.15, or None (off); settable like
+    /// configure(goal_filter=...). Acts on step().
+    #[getter]
+    fn get_goal_filter(&self) -> PyResult<Option<f64>> {
+        Ok(self.live()?.st.alpha_g)
+    }
+    #[setter]
+    fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let alpha_z = self.opts.alpha_z;
+        let live = self.live_mut()?;
+        let g = match v {
+            Some(v) => filter_gain(v, "goal_filter", 0.5 * alpha_z)?,
+            None => None,
+        };
+        live.set_goal_filter(g);
+        Ok(())
+    }
+
+    /// Goal g of the running state, shape (n_dims,): goal_y, or on its way there while
+    /// the goal filter smooths a change.
+    #[getter]
+    fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.st.goal))
     }
 
     /// Position of the running state, shape (n_dims,).
@@ -956,7 +1193,8 @@ impl PyDiscrete {
     /// to_json() -> str
     ///
     /// The learned model as a dmpkit model file (JSON, the format of the `dmp` command
-    /// line tool). Holds the learned start, goal and tau, not configure()'d values.
+    /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
+    /// not configure()'d values nor the goal filter (pickle keeps those).
     fn to_json(&self) -> PyResult<String> {
         Ok(Model::Discrete(self.live()?.dmp.clone()).to_json())
     }
@@ -984,12 +1222,12 @@ impl PyDiscrete {
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (opts, model, run) = unpickle(state)?;
+        let (mut opts, scaling_given, model, run) = unpickle(state)?;
         let live = match model {
             None => None,
             Some(s) => match load_model(&s)? {
                 Loaded::Discrete(d) => {
-                    same_shape(&opts, &d)?;
+                    same_shape(&mut opts, scaling_given, &d)?;
                     let mut l = Live::new(d);
                     if let Some(r) = &run {
                         l.restore(r)?;
@@ -1012,19 +1250,21 @@ impl PyDiscrete {
     fn __repr__(&self) -> String {
         match &self.live {
             Some(l) => format!(
-                "DiscreteDMP(n_dims={}, n_basis={}, dt={}, tau={}, integrator='{}')",
+                "DiscreteDMP(n_dims={}, n_basis={}, dt={}, tau={}, integrator='{}', scaling='{}')",
                 self.opts.n_dims,
                 self.opts.n_basis,
                 self.opts.dt,
                 l.tau,
-                integrator_name(self.opts.integrator)
+                integrator_name(self.opts.integrator),
+                scaling_name(self.opts.scaling)
             ),
             None => format!(
-                "DiscreteDMP(n_dims={}, n_basis={}, dt={}, integrator='{}', not imitated)",
+                "DiscreteDMP(n_dims={}, n_basis={}, dt={}, integrator='{}', scaling='{}', not imitated)",
                 self.opts.n_dims,
                 self.opts.n_basis,
                 self.opts.dt,
-                integrator_name(self.opts.integrator)
+                integrator_name(self.opts.integrator),
+                scaling_name(self.opts.scaling)
             ),
         }
     }
@@ -1041,7 +1281,9 @@ impl PyDiscrete {
 /// von Mises kernels on the phase φ ∈ [0, 2π); tau = period / 2π. imitate(T, Y) finds the
 /// period by Fourier analysis and sets the anchor goal_y = (min + max) / 2 of each DOF and
 /// amplitude 1. configure(amplitude=...) scales the forcing term per DOF (eq. 2.6),
-/// configure(period=...) or tau=... changes the frequency.
+/// configure(period=...) or tau=... changes the frequency. configure(amplitude_filter=...,
+/// goal_filter=...) smooths amplitude and anchor changes made while step() runs (eqs.
+/// 2.20, 2.15).
 #[pyclass(module = "dmpkit", name = "RhythmicDMP")]
 pub struct PyRhythmic {
     opts: Options,
@@ -1097,6 +1339,7 @@ impl PyRhythmic {
             &integrator,
             &regression,
             ridge,
+            ForcingScale::Amplitude,
         )?;
         Ok(PyRhythmic {
             ct_buf: Vec::with_capacity(opts.n_dims),
@@ -1110,7 +1353,8 @@ impl PyRhythmic {
     /// Learns the weights from a periodic demonstration: T of shape (P,) and Y of shape
     /// (P, n_dims) (or (P,) when n_dims == 1), holding at least one full period; or a
     /// list of (T, Y) demonstrations. The period is found by Fourier analysis; the phase
-    /// is 0 at the first sample. Resets the configuration and the running state.
+    /// is 0 at the first sample. Resets the configuration and the running state (the
+    /// filter settings stay).
     #[pyo3(signature = (T, Y=None))]
     #[allow(non_snake_case)]
     fn imitate(
@@ -1124,17 +1368,38 @@ impl PyRhythmic {
         let dmp = py
             .detach(|| RhythmicDmp::learn(&demos, &o))
             .map_err(lib_err)?;
-        self.live = Some(Live::new(dmp));
+        let mut live = Live::new(dmp);
+        if let Some(old) = &self.live {
+            live.set_goal_filter(old.st.alpha_g);
+            live.set_amplitude_filter(old.st.alpha_r);
+        }
+        self.live = Some(live);
         Ok(())
     }
 
-    /// configure(*, start_y=None, goal_y=None, tau=None, amplitude=None, period=None)
+    /// configure(*, start_y=None, goal_y=None, tau=None, amplitude=None, period=None,
+    ///           goal_filter=None, amplitude_filter=None)
     ///
     /// start_y: initial position (used by reset() and open_loop(); moves the position
     /// while t == 0). goal_y: anchor of the oscillation per DOF. amplitude: forcing-term
     /// scale r per DOF (eq. 2.6; 1 reproduces the demonstration). tau or period
     /// (= 2π·tau, s): frequency. All but start_y act on the running movement at once.
-    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, period=None))]
+    ///
+    /// amplitude_filter: gain alpha_r of tau·dr/dt = alpha_r·(r0 − r) (eq. 2.20);
+    /// goal_filter: gain alpha_g of the same filter on the anchor (eq. 2.15). True = the
+    /// paper's alpha_z / 2; 0, False or None = off; not given = unchanged. When on, an
+    /// amplitude (anchor) set while step() runs (t > 0) becomes the target and the
+    /// amplitude (anchor) of the dynamics follows it smoothly (time constant
+    /// tau / alpha), so the acceleration does not jump; current_amplitude and
+    /// current_goal_y show them. The filters act on step() only: open_loop() runs with
+    /// constant settings, which they would not change. Switching a filter off sets the
+    /// configured value at once.
+    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, period=None,
+                        goal_filter=Some(None), amplitude_filter=Some(None)))]
+    #[pyo3(
+        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, period=None, goal_filter=None, amplitude_filter=None)"
+    )]
+    #[allow(clippy::too_many_arguments)]
     fn configure(
         &mut self,
         start_y: Option<&Bound<'_, PyAny>>,
@@ -1142,7 +1407,10 @@ impl PyRhythmic {
         tau: Option<f64>,
         amplitude: Option<&Bound<'_, PyAny>>,
         period: Option<f64>,
+        goal_filter: FilterArg<'_, '_>,
+        amplitude_filter: FilterArg<'_, '_>,
     ) -> PyResult<()> {
+        let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
         let d = live.dims();
         let start = vec_arg(start_y, "start_y", d)?;
@@ -1156,13 +1424,22 @@ impl PyRhythmic {
             (None, Some(p)) => Some(positive("period", p)? / TWO_PI),
             (None, None) => None,
         };
+        let gf = filter_arg(goal_filter, "goal_filter", alpha_z)?;
+        let af = filter_arg(amplitude_filter, "amplitude_filter", alpha_z)?;
         live.configure(start, goal, tau, amplitude);
+        if let Some(g) = gf {
+            live.set_goal_filter(g);
+        }
+        if let Some(a) = af {
+            live.set_amplitude_filter(a);
+        }
         Ok(())
     }
 
     /// reset()
     ///
-    /// Puts the running state back at rest at start_y, phase φ = 0, t = 0.
+    /// Puts the running state back at rest at start_y, phase φ = 0, t = 0, with the
+    /// configured anchor and amplitude (the filters stay on or off).
     fn reset(&mut self) -> PyResult<()> {
         self.live_mut()?.reset();
         Ok(())
@@ -1193,7 +1470,8 @@ impl PyRhythmic {
     ///
     /// Integrates from start_y with the configured anchor, amplitude and tau on the grid
     /// 0, dt, …, duration (defaults: the model's dt, two periods). Y, YD, YDD have shape
-    /// (P, n_dims). Does not touch the running state of step().
+    /// (P, n_dims). Does not touch the running state of step(). Anchor and amplitude are
+    /// constant here, so the filters have nothing to smooth (they act on step()).
     #[pyo3(signature = (dt=None, duration=None, derivatives=false))]
     fn open_loop<'py>(
         &self,
@@ -1279,6 +1557,55 @@ impl PyRhythmic {
         Ok(())
     }
 
+    /// Anchor filter gain alpha_g (eq. 2.15), or None (off); settable like
+    /// configure(goal_filter=...). Acts on step().
+    #[getter]
+    fn get_goal_filter(&self) -> PyResult<Option<f64>> {
+        Ok(self.live()?.st.alpha_g)
+    }
+    #[setter]
+    fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let alpha_z = self.opts.alpha_z;
+        let live = self.live_mut()?;
+        let g = match v {
+            Some(v) => filter_gain(v, "goal_filter", 0.5 * alpha_z)?,
+            None => None,
+        };
+        live.set_goal_filter(g);
+        Ok(())
+    }
+
+    /// Amplitude filter gain alpha_r (eq. 2.20), or None (off); settable like
+    /// configure(amplitude_filter=...). Acts on step().
+    #[getter]
+    fn get_amplitude_filter(&self) -> PyResult<Option<f64>> {
+        Ok(self.live()?.st.alpha_r)
+    }
+    #[setter]
+    fn set_amplitude_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let alpha_z = self.opts.alpha_z;
+        let live = self.live_mut()?;
+        let a = match v {
+            Some(v) => filter_gain(v, "amplitude_filter", 0.5 * alpha_z)?,
+            None => None,
+        };
+        live.set_amplitude_filter(a);
+        Ok(())
+    }
+
+    /// Anchor of the running state, shape (n_dims,): goal_y, or on its way there while
+    /// the goal filter smooths a change.
+    #[getter]
+    fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.st.goal))
+    }
+    /// Amplitude r of the running state, shape (n_dims,): amplitude, or on its way there
+    /// while the amplitude filter smooths a change.
+    #[getter]
+    fn current_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(py, &self.live()?.st.amplitude))
+    }
+
     /// Position of the running state, shape (n_dims,).
     #[getter]
     fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
@@ -1339,7 +1666,7 @@ impl PyRhythmic {
     /// to_json() -> str
     ///
     /// The learned model as a dmpkit model file (JSON). Holds the learned anchor and tau,
-    /// not configure()'d values.
+    /// not configure()'d values nor the filters (pickle keeps those).
     fn to_json(&self) -> PyResult<String> {
         Ok(Model::Rhythmic(self.live()?.dmp.clone()).to_json())
     }
@@ -1367,12 +1694,12 @@ impl PyRhythmic {
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (opts, model, run) = unpickle(state)?;
+        let (mut opts, scaling_given, model, run) = unpickle(state)?;
         let live = match model {
             None => None,
             Some(s) => match load_model(&s)? {
                 Loaded::Rhythmic(r) => {
-                    same_shape(&opts, &r)?;
+                    same_shape(&mut opts, scaling_given, &r)?;
                     let mut l = Live::new(r);
                     if let Some(st) = &run {
                         l.restore(st)?;
@@ -1386,6 +1713,16 @@ impl PyRhythmic {
                 }
             },
         };
+        if !scaling_given {
+            opts.scaling = ForcingScale::Amplitude;
+        }
+        if opts.scaling != ForcingScale::Amplitude {
+            return Err(PyValueError::new_err(format!(
+                "pickled RhythmicDMP options name scaling={}: a rhythmic DMP scales by the \
+                 amplitude",
+                scaling_name(opts.scaling)
+            )));
+        }
         self.ct_buf = Vec::with_capacity(opts.n_dims);
         self.opts = opts;
         self.live = live;

@@ -240,8 +240,8 @@ def test_configure_errors(dmp7):
         dmp7.configure(goal_y="far")
     with pytest.raises(TypeError):
         dmp7.configure([0.0] * 7)  # keyword-only
-    with pytest.raises(TypeError):
-        dmp7.configure(amplitude=np.ones(7))  # rhythmic only
+    with pytest.raises(ValueError, match="amplitude applies to scaling='amplitude'"):
+        dmp7.configure(amplitude=np.ones(7))  # goal_offset scaling: g - y0 scales the forcing term
 
 
 def test_failed_configure_changes_nothing(dmp7):

@@ -262,10 +262,19 @@ def test_constant_column_with_jittered_time_gets_zero_weights():
 def test_start_equals_goal_is_refused_with_a_hint():
     t = np.linspace(0.0, 1.0, 1001)
     d = dmpkit.DiscreteDMP(1)
-    fails(ValueError, lambda: d.imitate(t, np.sin(2 * np.pi * t)), "ends where it starts", "amplitude scaling")
+    fails(
+        ValueError,
+        lambda: d.imitate(t, np.sin(2 * np.pi * t)),
+        "ends where it starts",
+        "amplitude scaling",
+        'scaling="amplitude"',
+    )
     assert not d.imitated
-    # The discrete bindings expose no amplitude scaling (eq. 2.19); the rhythmic DMP, which
-    # always scales by the amplitude, learns a movement that ends where it starts.
+    # The hint is true: the amplitude scaling (eq. 2.19) learns it (test_modulation.py
+    # checks the replay), and so does the rhythmic DMP, which always scales by the amplitude.
+    a = dmpkit.DiscreteDMP(1, scaling="amplitude")
+    a.imitate(t, np.sin(2 * np.pi * t))
+    assert finite(a.weights, a.open_loop()[1])
     r = dmpkit.RhythmicDMP(1)
     t, y = rhythmic_demo()
     assert y[0, 0] == pytest.approx(y[-1, 0], abs=1e-9)
