@@ -1,6 +1,9 @@
 //! A DMP: one canonical system shared by D transformation systems, each with its own
 //! forcing term (SPEC §1, Figure 6). [`DiscreteDmp`] is eqs. 2.1–2.4, [`RhythmicDmp`]
 //! eqs. 2.1, 2.5–2.7.
+// No indexing that could panic on user data (unit tests may index); the hot loops that
+// index say beside their `allow` why every index is in bounds.
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use alloc::string::String;
 use alloc::vec;
@@ -149,6 +152,9 @@ pub struct RolloutOptions {
 pub const MAX_ROLLOUT_VALUES: usize = 200_000_000;
 
 /// Dot product with four independent accumulators (breaks the add-latency chain).
+// in bounds: `chunks_exact(4)` yields slices of exactly four values (`as_chunks` measured
+// ~1 % slower in `Dmp::step`)
+#[allow(clippy::indexing_slicing)]
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
@@ -347,8 +353,12 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             0.0
         };
         for (d, o) in out.iter_mut().enumerate() {
-            let w = self.weights.get(d * n..(d + 1) * n).unwrap_or(&[]);
-            *o = dot_window(psi, w, win) * gate * self.amp(st, d);
+            // 0 for entries of `out` beyond D (no weight row; this used to panic)
+            let acc = match self.weights.get(d * n..(d + 1) * n) {
+                Some(w) if psi.len() == n => dot_window(psi, w, win),
+                _ => 0.0,
+            };
+            *o = acc * gate * self.amp(st, d);
         }
     }
 
@@ -366,7 +376,12 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
 
     /// Rates of the whole system at `(s, y, z)`: writes `ẏ` into `dy`, `ż` into `dz`,
     /// returns `ṡ`.
-    #[allow(clippy::too_many_arguments)]
+    // in bounds: `check()` verified that the state vectors have D entries (and the scratch
+    // 10·D, split into the D-long `y`, `z`, `dy`, `dz` of RK4); `weights` (D·N) and
+    // `offset_norm` (D) keep the sizes `from_parts` gave them; `psi[lo..hi]` only when
+    // `hi ≤ N = psi.len()` (`lo ≤ hi`: a `normalized` window lies in `0..N`, see
+    // `dot_window`); `c.ct[d]` only when `c.ct.len() == dims`
+    #[allow(clippy::too_many_arguments, clippy::indexing_slicing)]
     #[inline]
     fn rates(
         &self,
@@ -477,6 +492,9 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     }
 
     /// [`Dmp::step`] with an explicit integrator.
+    // in bounds: `check()` (first line) verified that `y`, `z`, `yd`, `ydd` have D entries
+    // and `scratch` 10·D, split into ten D-long pieces; `i < d = D`, `j < 2` (`[f64; 2]`)
+    #[allow(clippy::indexing_slicing)]
     pub fn step_with(
         &self,
         st: &mut State,
@@ -775,6 +793,10 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     }
 
     /// The uncoupled rollout of [`Dmp::rollout`], block by block.
+    // in bounds: `ph`, `gates` hold stages·BLOCK and `means` stages·D·BLOCK values, with
+    // `q < stages`, `e < kb ≤ BLOCK`; `y`, `yd`, `ydd` hold rows·D with `k0 + kb ≤ rows`;
+    // `s` is `[f64; 2]`, `j < 2`
+    #[allow(clippy::indexing_slicing)]
     fn rollout_batched(
         &self,
         st: &mut State,
@@ -788,15 +810,14 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         let tau = st.tau;
         let inv_tau = 1.0 / tau;
         let tr = self.transformation;
-        let amp: Vec<f64> = (0..d)
-            .map(|j| match self.scale {
-                ForcingScale::GoalOffset => st.goal[j] - st.start[j],
-                ForcingScale::NormalizedGoalOffset => {
-                    (st.goal[j] - st.start[j]) / self.offset_norm[j]
-                }
-                ForcingScale::Amplitude => st.amplitude[j],
-            })
-            .collect();
+        let offset = st.goal.iter().zip(&st.start).map(|(g, s)| g - s);
+        let amp: Vec<f64> = match self.scale {
+            ForcingScale::GoalOffset => offset.collect(),
+            ForcingScale::NormalizedGoalOffset => {
+                offset.zip(&self.offset_norm).map(|(o, n)| o / n).collect()
+            }
+            ForcingScale::Amplitude => st.amplitude.clone(),
+        };
         let stages = match integrator {
             Integrator::Euler => 1,
             Integrator::Rk4 => 4,
@@ -927,6 +948,11 @@ impl Block<'_> {
     ///
     /// `ż = (α_z β_z g + f)/τ − (α_z β_z/τ) y − (α_z/τ) z` is eq. 2.1 rearranged so that
     /// the chain from one step to the next is short.
+    // in bounds: `rollout_batched` calls it with `j0 + G ≤ D` (`G = min(D − j0, 8)`), after
+    // `check()` made the state slices D long; `yo`, `vo`, `ao` are the block's kb·D rows,
+    // `means` stages·D·BLOCK, `gates` stages·BLOCK, `amp` and `goal` D; `q < stages`,
+    // `e < kb ≤ BLOCK`, `g < G`
+    #[allow(clippy::indexing_slicing)]
     #[inline(always)]
     fn group<const G: usize, const RK4: bool, const FMA: bool>(
         &self,

@@ -10,6 +10,9 @@
 //! `e^-50 ≈ 2·10⁻²²` is a million times smaller than double-precision epsilon, so the
 //! result is the full sum to rounding. Activations are computed relative to the largest
 //! one, so `Σ Ψ_i` never underflows to 0 and the forcing term is never NaN.
+// No indexing that could panic on user data (unit tests may index); the hot loops that
+// index say beside their `allow` why every index is in bounds.
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -167,7 +170,8 @@ pub trait Basis {
 
     /// Writes `Ψ_i / max_k Ψ_k` for the active kernels into `out[i]` and returns the
     /// window and `Σ_i Ψ_i / max_k Ψ_k` (≥ 1 whenever the basis is non-empty).
-    /// `out.len()` must be `len()`; otherwise an empty window is returned.
+    /// `out.len()` must be `len()`; otherwise an empty window is returned. The window lies
+    /// in `0..len()` (`start < len()`, `len ≤ len()`): the DMPs index with it.
     fn normalized(&self, phase: f64, out: &mut [f64]) -> (Window, f64) {
         normalized_general(self, phase, out)
     }
@@ -244,7 +248,13 @@ pub fn weighted_means_general<B: Basis + ?Sized>(
     }
 }
 
-/// `Σ_{i ∈ win} psi_i w_i`.
+/// `Σ_{i ∈ win} psi_i w_i`, for a window that [`Basis::normalized`] returned for `psi`
+/// and weights `w` at least as long as `psi`.
+// in bounds: `normalized` windows lie in `0..N` with `N = psi.len()` (`scan`, the Gaussian
+// fast path, the Fourier full window; an empty one when `psi` has the wrong length), so
+// `start < n`, `len ≤ n` and every wrapped index is below n; callers pass rows of N
+// weights. A checked form costs `Dmp::step`, which inlines it, 1.5–3 %.
+#[allow(clippy::indexing_slicing)]
 #[inline]
 pub(crate) fn dot_window(psi: &[f64], w: &[f64], win: Window) -> f64 {
     let n = psi.len().min(w.len());
@@ -263,6 +273,10 @@ pub(crate) fn dot_window(psi: &[f64], w: &[f64], win: Window) -> f64 {
 }
 
 /// [`Basis::normalized`] for any basis, from [`Basis::bound_after`].
+// in bounds: a non-empty window means `scan` accepted `out.len() == N ≥ 1`, so
+// `j ≤ out.len() − 1`; `get_mut` here makes `GaussianBasis::normalized`, which inlines
+// it, spill a register in its fast path (`Dmp::step` ~3 % slower)
+#[allow(clippy::indexing_slicing)]
 pub fn normalized_general<B: Basis + ?Sized>(b: &B, phase: f64, out: &mut [f64]) -> (Window, f64) {
     let (w, m) = scan(b, phase, true, out);
     if m == f64::NEG_INFINITY && w.len > 0 {
@@ -284,6 +298,9 @@ pub fn normalized_general<B: Basis + ?Sized>(b: &B, phase: f64, out: &mut [f64])
 
 /// Finds the window of kernels that matter and writes their log-activations into `out`.
 /// Returns the window and the largest log-activation.
+// in bounds: `out.len() == n` is checked on entry, `j` is clamped to `n − 1`, and every `i`
+// is `j ± (1 + steps)` reduced modulo `n` once, with fewer than `n` steps (`count < n`)
+#[allow(clippy::indexing_slicing)]
 fn scan<B: Basis + ?Sized>(b: &B, phase: f64, relative: bool, out: &mut [f64]) -> (Window, f64) {
     let n = b.len();
     if n == 0 || out.len() != n || !phase.is_finite() {
@@ -397,41 +414,61 @@ impl GaussianBasis {
     /// Kernels with the given centres (strictly monotone) and widths (positive).
     pub fn new(centers: Vec<f64>, widths: Vec<f64>) -> Result<Self> {
         check_kernels(&centers, &widths)?;
-        let decreasing = centers.len() < 2 || centers[1] < centers[0];
-        let monotone = centers
-            .windows(2)
-            .all(|p| if decreasing { p[1] < p[0] } else { p[1] > p[0] });
+        let decreasing = match centers.as_slice() {
+            [c0, c1, ..] => c1 < c0,
+            _ => true,
+        };
+        let monotone = centers.iter().zip(centers.iter().skip(1)).all(|(c0, c1)| {
+            if decreasing {
+                c1 < c0
+            } else {
+                c1 > c0
+            }
+        });
         if !monotone {
             return Err(Error::Model(
                 "Gaussian kernel centres must be strictly monotone".into(),
             ));
         }
         let n = widths.len();
+        // min_up[i] = min h_k over k > i, min_down[i] over k < i (∞ for none)
         let mut min_up = vec![f64::INFINITY; n];
-        for i in (0..n.saturating_sub(1)).rev() {
-            min_up[i] = min_up[i + 1].min(widths[i + 1]);
+        let mut m = f64::INFINITY;
+        for (o, &h) in min_up.iter_mut().zip(&widths).rev() {
+            *o = m;
+            m = m.min(h);
         }
         let mut min_down = vec![f64::INFINITY; n];
-        for i in 1..n {
-            min_down[i] = min_down[i - 1].min(widths[i - 1]);
+        let mut m = f64::INFINITY;
+        for (o, &h) in min_down.iter_mut().zip(&widths) {
+            *o = m;
+            m = m.min(h);
         }
-        let scale = |k: usize| 1.0 / libm::sqrt(widths[k]);
+        let scale = |h: f64| 1.0 / libm::sqrt(h);
+        let kernels = centers.iter().zip(&widths);
         let monotone = decreasing
-            && (0..n.saturating_sub(1)).all(|k| {
-                scale(k + 1) <= scale(k) * (1.0 + 1e-9)
-                    && centers[k] * scale(k + 1) >= centers[k + 1] * scale(k) * (1.0 - 1e-9)
-            });
+            && kernels
+                .clone()
+                .zip(kernels.clone().skip(1))
+                .all(|((&c0, &h0), (&c1, &h1))| {
+                    scale(h1) <= scale(h0) * (1.0 + 1e-9)
+                        && c0 * scale(h1) >= c1 * scale(h0) * (1.0 - 1e-9)
+                });
         // min_k h_k (c_k − c_i)²: O(n²), so only for bases of practical size that need it
         // (a monotone basis walks by its fast path for x ≥ 0); 0 is the weaker bound,
         // still exact, just slower
         let mut gap_up = vec![0.0; n];
         let mut gap_down = vec![0.0; n];
         if n <= 4096 && !monotone {
-            for i in 0..n {
-                let g =
-                    |k: usize| widths[k] * (centers[k] - centers[i]) * (centers[k] - centers[i]);
-                gap_up[i] = (i + 1..n).map(g).fold(f64::INFINITY, f64::min);
-                gap_down[i] = (0..i).map(g).fold(f64::INFINITY, f64::min);
+            let gaps = gap_up.iter_mut().zip(gap_down.iter_mut());
+            for (i, ((up, down), &ci)) in gaps.zip(&centers).enumerate() {
+                let g = |(&ck, &hk): (&f64, &f64)| hk * (ck - ci) * (ck - ci);
+                *up = kernels
+                    .clone()
+                    .skip(i + 1)
+                    .map(g)
+                    .fold(f64::INFINITY, f64::min);
+                *down = kernels.clone().take(i).map(g).fold(f64::INFINITY, f64::min);
             }
         }
         Ok(GaussianBasis {
@@ -462,19 +499,22 @@ impl GaussianBasis {
                 libm::exp(-alpha_x * s)
             })
             .collect();
-        let mut widths = Vec::with_capacity(n);
-        for i in 0..n {
-            let d = if n == 1 {
-                1.0
-            } else if i + 1 < n {
-                centers[i + 1] - centers[i]
-            } else {
-                centers[i] - centers[i - 1]
-            };
-            widths.push(1.0 / (WIDTH_FACTOR * d) / (WIDTH_FACTOR * d));
-        }
+        let widths = spacing_widths(&centers);
         Self::new(centers, widths)
     }
+}
+
+/// Widths `h_i = 1/(0.55 (c_{i+1} − c_i))²` from the spacing of the centres, the last
+/// spacing repeated for the last kernel (a spacing of 1 for a single kernel).
+fn spacing_widths(centers: &[f64]) -> Vec<f64> {
+    let gaps = centers
+        .iter()
+        .zip(centers.iter().skip(1))
+        .map(|(c0, c1)| c1 - c0);
+    let last = gaps.clone().next_back().unwrap_or(1.0);
+    gaps.chain(core::iter::once(last))
+        .map(|d| 1.0 / (WIDTH_FACTOR * d) / (WIDTH_FACTOR * d))
+        .collect()
 }
 
 /// Kernel counts above this are rejected (they cannot be meant and would exhaust memory).
@@ -505,18 +545,7 @@ impl GaussianBasis {
                 })
             })
             .collect();
-        let widths = (0..n)
-            .map(|i| {
-                let d = if n == 1 {
-                    1.0
-                } else if i + 1 < n {
-                    centers[i + 1] - centers[i]
-                } else {
-                    centers[i] - centers[i - 1]
-                };
-                1.0 / (WIDTH_FACTOR * d) / (WIDTH_FACTOR * d)
-            })
-            .collect();
+        let widths = spacing_widths(&centers);
         Self::new(centers, widths)
     }
 }
@@ -546,6 +575,9 @@ impl Basis for GaussianBasis {
     fn widths(&self) -> &[f64] {
         &self.widths
     }
+    // in bounds: `i < len()` is the method's precondition; the crate calls it from `scan`
+    // and `bound_after` with `i < N` (checked forms cost rhythmic rollouts ~3 %)
+    #[allow(clippy::indexing_slicing)]
     #[inline]
     fn log_activation(&self, i: usize, x: f64) -> f64 {
         let d = x - self.centers[i];
@@ -561,6 +593,9 @@ impl Basis for GaussianBasis {
             *o = -h * d * d;
         }
     }
+    // in bounds: `partition_point` gives `p ≤ n`, and the first two branches leave
+    // `1 ≤ p < n` for `c[p]` and `c[p − 1]` (a checked form costs the real-time step ~4 %)
+    #[allow(clippy::indexing_slicing)]
     #[inline]
     fn nearest(&self, x: f64) -> usize {
         let c = &self.centers;
@@ -583,6 +618,9 @@ impl Basis for GaussianBasis {
     }
     /// For `k` beyond `i`, `c_k − x = (c_k − c_i) + (c_i − x)` with both parts of one sign,
     /// so `h_k (c_k − x)² ≥ h_k (c_k − c_i)² + h_k (c_i − x)² ≥ gap_i + min h · d_i²`.
+    // in bounds: `i < len()` is the precondition (`scan` passes `i < N`), and `new` made
+    // `min_up`, `min_down`, `gap_up`, `gap_down` N long
+    #[allow(clippy::indexing_slicing)]
     #[inline]
     fn bound_after(&self, i: usize, dir: isize, x: f64) -> f64 {
         if self.monotone && x >= 0.0 {
@@ -600,6 +638,9 @@ impl Basis for GaussianBasis {
         false
     }
 
+    // in bounds: `scan` returns a window below `out.len()`; the fast path runs only when
+    // `out.len() == N` (= `centers.len()` = `widths.len()`), with `lo ≤ j < hi ≤ N`
+    #[allow(clippy::indexing_slicing)]
     fn activations(&self, x: f64, out: &mut [f64]) -> Window {
         if !(self.monotone && x >= 0.0 && x.is_finite() && out.len() == self.centers.len()) {
             let (w, _) = scan(self, x, false, out);
@@ -635,6 +676,9 @@ impl Basis for GaussianBasis {
         }
     }
 
+    // in bounds: only when `out.len() == N` (= `centers.len()` = `widths.len()`), and the
+    // walks keep `0 ≤ lo ≤ j < hi ≤ N`
+    #[allow(clippy::indexing_slicing)]
     fn normalized(&self, x: f64, out: &mut [f64]) -> (Window, f64) {
         if !(self.monotone && x >= 0.0 && x.is_finite() && out.len() == self.centers.len()) {
             return normalized_general(self, x, out);
@@ -696,6 +740,10 @@ impl Basis for GaussianBasis {
     /// The reference of each sample is the nearest kernel's log-activation, the largest
     /// one for a monotone basis, so `Σ Ψ ≥ 1`. A kernel inside another sample's window
     /// adds less than `e^CUTOFF` relative where it is outside its own.
+    // in bounds: `batch_dims` returned (so N ≥ 1), `j`, `k` stay in `0..N` (`j0` clamped,
+    // moves guarded by `k > 0`, `j + 1 < N`), `lo ≤ hi ≤ N` with `sc.idx` 2N long, and the
+    // rows of `sc.idx` are `chunks_exact(2)`
+    #[allow(clippy::indexing_slicing)]
     fn weighted_means(&self, phases: &[f64], weights: &[f64], out: &mut [f64], sc: &mut Scratch) {
         let (n, m) = (self.centers.len(), phases.len());
         let first = phases.first().copied().unwrap_or(f64::NAN);
@@ -821,7 +869,10 @@ impl Basis for GaussianBasis {
     /// For falling phases (a decaying canonical system): `ln Ψ_i ≥ CUTOFF` exactly where
     /// `|x − c_i| ≤ (−CUTOFF / h_i)^½`, a contiguous run of samples found by bisection.
     fn sample_ranges(&self, phases: &[f64], out: &mut [(usize, usize)]) -> bool {
-        let falling = phases.windows(2).all(|p| p[1] <= p[0]);
+        let falling = phases
+            .iter()
+            .zip(phases.iter().skip(1))
+            .all(|(p0, p1)| p1 <= p0);
         if !(falling && out.len() == self.centers.len() && phases.iter().all(|x| x.is_finite())) {
             return false;
         }
@@ -869,6 +920,10 @@ struct Accumulate<'a> {
 
 impl crate::simd::VectorLoop for Accumulate<'_> {
     type Output = ();
+    // in bounds: `weighted_means` made `out` D·m and `weights` D·N long (`batch_dims`),
+    // `psi`, `phases`, `refs`, `sums` m long and `ranges` 2N; a kernel is skipped unless
+    // `first ≤ last < m`; `i < N` = `c.len()` = `h.len()`, `j + 4 ≤ D` or `j < D`
+    #[allow(clippy::indexing_slicing)]
     #[inline(always)]
     fn run<const FMA: bool>(self) {
         use crate::simd::madd;
@@ -936,7 +991,10 @@ impl VonMisesBasis {
     pub fn new(centers: Vec<f64>, widths: Vec<f64>) -> Result<Self> {
         check_kernels(&centers, &widths)?;
         let ok = centers.iter().all(|c| (0.0..TWO_PI).contains(c))
-            && centers.windows(2).all(|p| p[1] > p[0]);
+            && centers
+                .iter()
+                .zip(centers.iter().skip(1))
+                .all(|(c0, c1)| c1 > c0);
         if !ok {
             return Err(Error::Model(
                 "von Mises centres must be strictly increasing in [0, 2π)".into(),
@@ -1056,9 +1114,11 @@ impl Basis for FourierBasis {
         let (w, sum) = self.inner.normalized(phi, lo);
         let (s, c) = (libm::sin(phi), libm::cos(phi));
         for i in w.indices(n) {
-            let v = lo[i];
-            lo[i] = v * s;
-            hi[i] = v * c;
+            if let (Some(l), Some(h)) = (lo.get_mut(i), hi.get_mut(i)) {
+                let v = *l;
+                *l = v * s;
+                *h = v * c;
+            }
         }
         (
             Window {
@@ -1087,10 +1147,16 @@ impl Basis for VonMisesBasis {
     fn widths(&self) -> &[f64] {
         &self.widths
     }
+    // in bounds: `i < len()` is the method's precondition; the crate calls it from `scan`
+    // with `i < N` (a checked form costs rhythmic rollouts ~3 %)
+    #[allow(clippy::indexing_slicing)]
     #[inline]
     fn log_activation(&self, i: usize, phi: f64) -> f64 {
         self.widths[i] * (libm::cos(phi - self.centers[i]) - 1.0)
     }
+    // in bounds: `new` rejects an empty basis (N ≥ 1) and `partition_point` gives `p ≤ N`,
+    // so `hi ∈ {p, 0}` and `lo ∈ {p − 1, N − 1}` are below N
+    #[allow(clippy::indexing_slicing)]
     #[inline]
     fn nearest(&self, phi: f64) -> usize {
         let c = &self.centers;
@@ -1109,6 +1175,8 @@ impl Basis for VonMisesBasis {
             lo
         }
     }
+    // in bounds: `i < len()` is the precondition (`scan` passes `i < N`)
+    #[allow(clippy::indexing_slicing)]
     #[inline]
     fn bound_after(&self, i: usize, dir: isize, phi: f64) -> f64 {
         let phi = crate::canonical::wrap_angle(phi);

@@ -1,6 +1,9 @@
 //! Learning from demonstrations (SPEC §4, eqs. 2.12–2.14): high-level parameters, the
 //! forcing-term target, batch locally weighted regression with per-kernel confidence
 //! intervals, and incremental recursive least squares with forgetting.
+// No indexing that could panic on user data (unit tests may index); the hot loops that
+// index say beside their `allow` why every index is in bounds.
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -14,7 +17,7 @@ use crate::dmp::{
 };
 use crate::error::{positive, Error, Result};
 use crate::integrate::Integrator;
-use crate::kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis};
+use crate::kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis, Window};
 use crate::trajectory::Trajectory;
 use crate::transformation::Transformation;
 
@@ -137,11 +140,22 @@ pub(crate) struct Prepared {
 }
 
 impl Prepared {
-    /// `f_target` (eq. 2.12) of sample `k`, DOF `j` (`d` DOFs).
+    /// `f_target` (eq. 2.12) of sample `k`, DOF `j` (`d` DOFs); NaN (which the weight
+    /// check rejects) outside the arrays.
     #[inline]
     fn target(&self, tr: &Transformation, k: usize, j: usize, d: usize) -> f64 {
         let i = k * d + j;
-        tr.forcing_target(self.y[i], self.yd[i], self.ydd[i], self.goal[j], self.tau)
+        match (
+            self.y.get(i),
+            self.yd.get(i),
+            self.ydd.get(i),
+            self.goal.get(j),
+        ) {
+            (Some(&y), Some(&yd), Some(&ydd), Some(&g)) => {
+                tr.forcing_target(y, yd, ydd, g, self.tau)
+            }
+            _ => f64::NAN,
+        }
     }
 }
 
@@ -237,7 +251,7 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
                     *o = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
                 }
             }
-            let sums = Sums {
+            let mut sums = Sums {
                 sp: &mut sp,
                 sp2: &mut sp2,
                 g2: &mut g2,
@@ -249,37 +263,16 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
                 kb.run(basis, d, (&xs, &gs), &ranges, sums);
                 continue;
             }
-            for (k, (&x, &gate)) in (k0..k1).zip(xs.iter().zip(&gs)) {
+            let rows = block_rows(&demo.y, k0, k1, d).zip(block_rows(&demo.yd, k0, k1, d));
+            let rows = rows.zip(block_rows(&demo.ydd, k0, k1, d));
+            for ((&x, &gate), ((y, yd), ydd)) in xs.iter().zip(&gs).zip(rows) {
                 let win = basis.activations(x, &mut psi);
-                let row = k * d..(k + 1) * d;
-                for ((((f, y), yd), ydd), g) in ft
-                    .iter_mut()
-                    .zip(&demo.y[row.clone()])
-                    .zip(&demo.yd[row.clone()])
-                    .zip(&demo.ydd[row])
-                    .zip(&demo.goal)
+                for ((((f, y), yd), ydd), g) in
+                    ft.iter_mut().zip(y).zip(yd).zip(ydd).zip(&demo.goal)
                 {
                     *f = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
                 }
-                for i in win.indices(n) {
-                    let ps = psi[i];
-                    if ps == 0.0 {
-                        continue;
-                    }
-                    sums.sp[i] += ps;
-                    sums.sp2[i] += ps * ps;
-                    sums.g2[i] += ps * gate * gate;
-                    sums.pg2[i] += ps * ps * gate * gate;
-                    let pg = ps * gate;
-                    let (nk, fk) = (
-                        &mut sums.num[i * d..(i + 1) * d],
-                        &mut sums.ff[i * d..(i + 1) * d],
-                    );
-                    for ((nv, fv), f) in nk.iter_mut().zip(fk.iter_mut()).zip(&ft) {
-                        *nv += pg * f;
-                        *fv += ps * f * f;
-                    }
-                }
+                add_sample(&psi, win, gate, &ft, &mut sums);
             }
         }
         fold_demo(
@@ -293,29 +286,37 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     let mut w = vec![0.0; d * n];
     let mut std_err = vec![f64::INFINITY; d * n];
     let mut residual_std = vec![f64::INFINITY; d * n];
-    for j in 0..d {
-        for i in 0..n {
-            let o = j * n + i;
-            if den[o] > 1e-300 {
-                w[o] = num[o] / den[o];
-                let rss = (ff[o] - 2.0 * w[o] * num[o] + w[o] * w[o] * den[o]).max(0.0);
-                let dof = sp[i] - sp2[i] / sp[i];
+    // DOF by DOF (rows of N), kernel by kernel
+    let outs = w.chunks_exact_mut(n.max(1));
+    let outs = outs.zip(
+        std_err
+            .chunks_exact_mut(n.max(1))
+            .zip(residual_std.chunks_exact_mut(n.max(1))),
+    );
+    let ins = num.chunks_exact(n.max(1)).zip(den.chunks_exact(n.max(1)));
+    let ins = ins.zip(ff.chunks_exact(n.max(1)).zip(p2x2.chunks_exact(n.max(1))));
+    for ((w, (se, rs)), ((num, den), (ff, p2x2))) in outs.zip(ins) {
+        let outs = w.iter_mut().zip(se.iter_mut().zip(rs.iter_mut()));
+        let ins = num.iter().zip(den).zip(ff.iter().zip(p2x2));
+        for (((w, (se, rs)), ((&num, &den), (&ff, &p2x2))), (&sp, &sp2)) in
+            outs.zip(ins).zip(sp.iter().zip(&sp2))
+        {
+            if den > 1e-300 {
+                *w = num / den;
+                let rss = (ff - 2.0 * *w * num + *w * *w * den).max(0.0);
+                let dof = sp - sp2 / sp;
                 if dof > 0.0 {
                     let var = rss / dof;
-                    residual_std[o] = libm::sqrt(var);
-                    std_err[o] = libm::sqrt(var * p2x2[o]) / den[o];
+                    *rs = libm::sqrt(var);
+                    *se = libm::sqrt(var * p2x2) / den;
                 }
             }
         }
     }
-    let support = (0..n)
-        .map(|i| {
-            if sp2[i] > 0.0 {
-                sp[i] * sp[i] / sp2[i]
-            } else {
-                0.0
-            }
-        })
+    let support = sp
+        .iter()
+        .zip(&sp2)
+        .map(|(&sp, &sp2)| if sp2 > 0.0 { sp * sp / sp2 } else { 0.0 })
         .collect();
     (
         w,
@@ -326,6 +327,36 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
             support,
         },
     )
+}
+
+/// Adds one sample (activations `psi` in the window `win`, gate, `f_target` of every DOF)
+/// to the kernel-major LWR sums: the path of bases without [`Basis::sample_ranges`].
+// in bounds: `regress` is instantiated only with the crate's bases (Gaussian, von Mises),
+// whose `activations` windows index below N = `psi.len()` (`scan`: `out.len() == N`);
+// `sp`, `sp2`, `g2`, `pg2` hold N and `num`, `ff` N·D values, D = `ft.len()`
+#[allow(clippy::indexing_slicing)]
+#[inline]
+fn add_sample(psi: &[f64], win: Window, gate: f64, ft: &[f64], sums: &mut Sums<'_>) {
+    let (n, d) = (psi.len(), ft.len());
+    for i in win.indices(n) {
+        let ps = psi[i];
+        if ps == 0.0 {
+            continue;
+        }
+        sums.sp[i] += ps;
+        sums.sp2[i] += ps * ps;
+        sums.g2[i] += ps * gate * gate;
+        sums.pg2[i] += ps * ps * gate * gate;
+        let pg = ps * gate;
+        let (nk, fk) = (
+            &mut sums.num[i * d..(i + 1) * d],
+            &mut sums.ff[i * d..(i + 1) * d],
+        );
+        for ((nv, fv), f) in nk.iter_mut().zip(fk.iter_mut()).zip(ft) {
+            *nv += pg * f;
+            *fv += ps * f * f;
+        }
+    }
 }
 
 /// Rows `k0 .. k1` of a sample-major `P × D` matrix.
@@ -355,14 +386,27 @@ fn fold_demo(
     (num_k, ff_k, g2, pg2): (&[f64], &[f64], &[f64], &[f64]),
     (num, ff, den, p2x2): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
 ) {
-    for j in 0..d {
-        let a = demo.amp[j];
-        for i in 0..n {
-            let o = j * n + i;
-            num[o] += a * num_k[i * d + j];
-            ff[o] += ff_k[i * d + j];
-            den[o] += a * a * g2[i];
-            p2x2[o] += a * a * pg2[i];
+    let (d, n) = (d.max(1), n.max(1));
+    let rows = num.chunks_exact_mut(n).zip(ff.chunks_exact_mut(n));
+    let rows = rows.zip(den.chunks_exact_mut(n).zip(p2x2.chunks_exact_mut(n)));
+    for (j, (((num, ff), (den, p2x2)), &a)) in rows.zip(&demo.amp).enumerate() {
+        // column j of the kernel-major N × D sums
+        let col = num_k
+            .iter()
+            .skip(j)
+            .step_by(d)
+            .zip(ff_k.iter().skip(j).step_by(d));
+        let outs = num
+            .iter_mut()
+            .zip(ff.iter_mut())
+            .zip(den.iter_mut().zip(p2x2.iter_mut()));
+        for ((((num, ff), (den, p2x2)), (nk, fk)), (g2, pg2)) in
+            outs.zip(col).zip(g2.iter().zip(pg2))
+        {
+            *num += a * nk;
+            *ff += fk;
+            *den += a * a * g2;
+            *p2x2 += a * a * pg2;
         }
     }
 }
@@ -427,6 +471,10 @@ struct LwrLoop<'a, B> {
 
 impl<'a, B: Basis> crate::simd::VectorLoop for LwrLoop<'a, B> {
     type Output = ();
+    // in bounds: a kernel is skipped unless `a < b ≤ P` = `xs.len()` = `gs.len()` and
+    // `b − a ≤ psi.len()` = `pg.len()`; `i < N`, and `regress` sized `sp`, `sp2`, `g2`,
+    // `pg2` N and `num`, `ff` N·D
+    #[allow(clippy::indexing_slicing)]
     #[inline(always)]
     fn run<const FMA: bool>(self) {
         let sum_of = crate::simd::sum_of::<1, FMA>;
@@ -473,6 +521,8 @@ impl<'a, B: Basis> crate::simd::VectorLoop for LwrLoop<'a, B> {
 
 /// `(Σ_k pg_k f_kj, Σ_k ps_k f_kj²)` for the eight DOFs `j = 8c … 8c + 7` of the
 /// sample-major rows (`w` values per row): one vector of partial sums per quantity.
+// in bounds: `r` is `row.get(8c .. 8c + 8)`, eight values, and `l < 8`
+#[allow(clippy::indexing_slicing)]
 #[inline(always)]
 fn dof_sums<const FMA: bool>(
     ps: &[f64],
@@ -521,46 +571,83 @@ pub(crate) fn least_squares<C: CanonicalSystem, B: Basis>(
     let mut a = vec![0.0; d * n * n];
     let mut b = vec![0.0; d * n];
     let mut psi = vec![0.0; n];
+    // one N × N normal matrix and one right-hand side of N per DOF
+    let (nn, n1) = ((n * n).max(1), n.max(1));
     for demo in demos {
-        let mut s = canonical.learning_state();
-        let p = demo.y.len() / d;
-        for k in 0..p {
-            let (win, sum) = basis.normalized(canonical.phase(s), &mut psi);
-            let gate = canonical.gate(s) / sum;
-            for j in 0..d {
-                let f = demo.target(tr, k, j, d);
-                let xi = gate * demo.amp[j];
-                let (aj, bj) = (
-                    &mut a[j * n * n..(j + 1) * n * n],
-                    &mut b[j * n..(j + 1) * n],
-                );
-                for r in win.indices(n) {
-                    let pr = psi[r] * xi;
-                    bj[r] += pr * f;
-                    for c in win.indices(n) {
-                        aj[r * n + c] += pr * psi[c] * xi;
-                    }
-                }
-            }
-            s = advance_phase(canonical, s, dt, demo.tau, integrator);
-        }
+        normal_sums(
+            canonical,
+            basis,
+            tr,
+            integrator,
+            dt,
+            demo,
+            d,
+            (&mut a, &mut b, &mut psi),
+        );
     }
     let mut w = vec![0.0; d * n];
-    for j in 0..d {
-        let aj = &mut a[j * n * n..(j + 1) * n * n];
-        let mean_diag = (0..n).map(|i| aj[i * n + i]).sum::<f64>() / n as f64;
+    let rows = a.chunks_exact_mut(nn).zip(b.chunks_exact(n1));
+    for ((aj, bj), wj) in rows.zip(w.chunks_exact_mut(n1)) {
+        // the diagonal of the N × N matrix: every (N + 1)-th value
+        let mean_diag = aj.iter().step_by(n + 1).sum::<f64>() / n as f64;
         if mean_diag <= 0.0 {
             continue; // a DOF that does not move: zero weights
         }
         let lam = ridge.max(1e-14) * mean_diag;
-        for i in 0..n {
-            aj[i * n + i] += lam;
+        for v in aj.iter_mut().step_by(n + 1) {
+            *v += lam;
         }
-        cholesky_solve(aj, &b[j * n..(j + 1) * n], n, &mut w[j * n..(j + 1) * n])?;
+        cholesky_solve(aj, bj, n, wj)?;
     }
     Ok(w)
 }
 
+/// Adds one demonstration to the normal equations of every DOF: `A_j += (ξ_j ψ)(ξ_j ψ)ᵀ`,
+/// `b_j += ξ_j ψ f_j` for the kernels of each sample's window.
+// in bounds: `least_squares` sized `a` D·N², `b` D·N and `psi` N = `basis.len()`; `j < D`
+// and `amp` has D entries (every learner builds it per DOF); the crate's bases (the only
+// ones this is instantiated with) return `normalized` windows that index below N
+#[allow(clippy::indexing_slicing, clippy::too_many_arguments)]
+fn normal_sums<C: CanonicalSystem, B: Basis>(
+    canonical: &C,
+    basis: &B,
+    tr: &Transformation,
+    integrator: Integrator,
+    dt: f64,
+    demo: &Prepared,
+    d: usize,
+    (a, b, psi): (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    let n = basis.len();
+    let mut s = canonical.learning_state();
+    let p = demo.y.len() / d.max(1);
+    for k in 0..p {
+        let (win, sum) = basis.normalized(canonical.phase(s), psi);
+        let gate = canonical.gate(s) / sum;
+        for j in 0..d {
+            let f = demo.target(tr, k, j, d);
+            let xi = gate * demo.amp[j];
+            let (aj, bj) = (
+                &mut a[j * n * n..(j + 1) * n * n],
+                &mut b[j * n..(j + 1) * n],
+            );
+            for r in win.indices(n) {
+                let pr = psi[r] * xi;
+                bj[r] += pr * f;
+                for c in win.indices(n) {
+                    aj[r * n + c] += pr * psi[c] * xi;
+                }
+            }
+        }
+        s = advance_phase(canonical, s, dt, demo.tau, integrator);
+    }
+}
+
+/// Solves `A x = b` for the symmetric positive definite `N × N` matrix `a` (overwritten by
+/// its Cholesky factor).
+// in bounds: `least_squares` passes one DOF's N × N block (`chunks_exact(N²)`) and its
+// N-long `b` and `x`; every index is `i·N + j` (or `i`) with `i, j < N`
+#[allow(clippy::indexing_slicing)]
 fn cholesky_solve(a: &mut [f64], b: &[f64], n: usize, x: &mut [f64]) -> Result<()> {
     for i in 0..n {
         for j in 0..=i {
@@ -775,6 +862,17 @@ fn column_bounds(y: &[f64], d: usize) -> Vec<(f64, f64)> {
     lo.into_iter().zip(hi).collect()
 }
 
+/// The first demonstration (`check_dims` has made sure there is one).
+fn first_of<T>(v: &[T]) -> Result<&T> {
+    v.first()
+        .ok_or_else(|| Error::Data("no demonstration given".into()))
+}
+
+/// The rows of `n` weights per DOF of a row-major `D × N` array.
+fn rows_of(w: &[f64], n: usize) -> Vec<Vec<f64>> {
+    w.chunks_exact(n.max(1)).map(<[f64]>::to_vec).collect()
+}
+
 /// Relative size under which `g − y0` counts as zero for eq. 2.3.
 const ZERO_OFFSET: f64 = 1e-9;
 
@@ -850,7 +948,9 @@ fn learn_point_attractor<C: CanonicalSystem>(
             let start = u.position(0).to_vec();
             let goal = u.position(p - 1).to_vec();
             let bounds = column_bounds(&u.y, d);
-            let range = |j: usize| bounds[j].1 - bounds[j].0;
+            // per DOF: g − y0, the range, and whether it moves at all
+            let offsets: Vec<f64> = goal.iter().zip(&start).map(|(g, s)| g - s).collect();
+            let ranges: Vec<f64> = bounds.iter().map(|&(lo, hi)| hi - lo).collect();
             // A DOF whose range is at rounding level (a constant resampled by the spline
             // varies by ~10⁻¹⁷) does not move: it gets zero weights, as an exactly constant one.
             let moves: Vec<bool> = bounds
@@ -859,28 +959,31 @@ fn learn_point_attractor<C: CanonicalSystem>(
                 .collect();
             let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
             if scale == ForcingScale::GoalOffset {
-                for j in 0..d {
-                    let off = goal[j] - start[j];
-                    if libm::fabs(off) <= ZERO_OFFSET * (1.0 + range(j)) && moves[j] {
+                let dofs = offsets.iter().zip(&ranges).zip(&moves).enumerate();
+                for (j, ((&off, &range), &moves)) in dofs {
+                    if libm::fabs(off) <= ZERO_OFFSET * (1.0 + range) && moves {
                         return Err(Error::demo(
                             i,
                             alloc::format!(
                                 "DOF '{}' ends where it starts (g − y0 = {off:e}): eq. 2.3 scales the \
                                  forcing term by g − y0 and cannot represent it; use the amplitude \
                                  scaling of eq. 2.19",
-                                u.names[j]
+                                u.names.get(j).map_or("?", |s| s.as_str())
                             ),
                         ));
                     }
                 }
             }
-            let amp: Vec<f64> = (0..d)
-                .map(|j| match scale {
-                    _ if !moves[j] => 0.0,
-                    ForcingScale::GoalOffset => goal[j] - start[j],
+            let amp: Vec<f64> = offsets
+                .iter()
+                .zip(&ranges)
+                .zip(&moves)
+                .map(|((&off, &range), &moves)| match scale {
+                    _ if !moves => 0.0,
+                    ForcingScale::GoalOffset => off,
                     // eq. 2.18 during fitting: the quotient (≈ ±1; +1 when g = y0)
-                    ForcingScale::NormalizedGoalOffset => fit_quotient(goal[j] - start[j]),
-                    ForcingScale::Amplitude => range(j),
+                    ForcingScale::NormalizedGoalOffset => fit_quotient(off),
+                    ForcingScale::Amplitude => range,
                 })
                 .collect();
             prepared.push(Prepared {
@@ -897,9 +1000,8 @@ fn learn_point_attractor<C: CanonicalSystem>(
         check_finite(&prepared, d)?;
         let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         check_weights(&w)?;
-        let first = &prepared[0];
-        let n = basis.len();
-        let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
+        let first = first_of(&prepared)?;
+        let weights = rows_of(&w, basis.len());
         let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
         let mut dmp = Dmp::from_parts(
             canonical,
@@ -914,15 +1016,13 @@ fn learn_point_attractor<C: CanonicalSystem>(
         match scale {
             ForcingScale::Amplitude => dmp.amplitude = first.amp.clone(),
             ForcingScale::NormalizedGoalOffset => {
-                dmp.offset_norm = (0..d)
-                    .map(|j| {
-                        libm::fabs(first.goal[j] - first.start[j]) + crate::dmp::OFFSET_EPSILON
-                    })
+                dmp.offset_norm = (first.goal.iter().zip(&first.start))
+                    .map(|(g, s)| libm::fabs(g - s) + crate::dmp::OFFSET_EPSILON)
                     .collect()
             }
             ForcingScale::GoalOffset => {}
         }
-        dmp.names = demos[0].names.clone();
+        dmp.names = first_of(demos)?.names.clone();
         dmp.integrator = o.integrator;
         dmp.dt = dt;
         dmp.stats = stats;
@@ -1010,12 +1110,12 @@ fn fit_fourier(
             let phi = canonical.phase(st);
             let (s, c) = (libm::sin(phi), libm::cos(phi));
             let win = k.activations(phi, &mut psi);
-            for j in 0..d {
+            for (j, (acc, &r)) in acc.chunks_exact_mut(n.max(1)).zip(&demo.amp).enumerate() {
                 let f = demo.target(tr, t, j, d);
-                let r = demo.amp[j];
                 for i in win.indices(n) {
-                    let ps = psi[i];
-                    let a = &mut acc[j * n + i];
+                    let (Some(&ps), Some(a)) = (psi.get(i), acc.get_mut(i)) else {
+                        continue;
+                    };
                     a[0] += ps * r * r * s * s;
                     a[1] += ps * r * r * s * c;
                     a[2] += ps * r * r * c * c;
@@ -1027,15 +1127,19 @@ fn fit_fourier(
         }
     }
     let mut w = vec![0.0; d * 2 * n];
-    for j in 0..d {
-        for i in 0..n {
-            let a = acc[j * n + i];
+    // per DOF: the N sine weights, then the N cosine weights
+    for (wj, accj) in w
+        .chunks_exact_mut(2 * n.max(1))
+        .zip(acc.chunks_exact(n.max(1)))
+    {
+        let (ws, wc) = wj.split_at_mut(n);
+        for ((ws, wc), a) in ws.iter_mut().zip(wc.iter_mut()).zip(accj) {
             let ridge = 1e-12 * (a[0] + a[2]);
             let (m00, m01, m11) = (a[0] + ridge, a[1], a[2] + ridge);
             let det = m00 * m11 - m01 * m01;
             if det > 1e-300 {
-                w[j * 2 * n + i] = (m11 * a[3] - m01 * a[4]) / det;
-                w[j * 2 * n + n + i] = (m00 * a[4] - m01 * a[3]) / det;
+                *ws = (m11 * a[3] - m01 * a[4]) / det;
+                *wc = (m00 * a[4] - m01 * a[3]) / det;
             }
         }
     }
@@ -1085,9 +1189,8 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
         check_finite(&prepared, d)?;
         let (w, stats) = fitter(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         check_weights(&w)?;
-        let first = &prepared[0];
-        let n = basis.len();
-        let weights = (0..d).map(|j| w[j * n..(j + 1) * n].to_vec()).collect();
+        let first = first_of(&prepared)?;
+        let weights = rows_of(&w, basis.len());
         let mut dmp = Dmp::from_parts(
             canonical,
             basis,
@@ -1098,7 +1201,7 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
             first.goal.clone(),
             first.tau,
         )?;
-        dmp.names = demos[0].names.clone();
+        dmp.names = first_of(demos)?.names.clone();
         dmp.integrator = o.integrator;
         dmp.dt = dt;
         dmp.stats = stats;
@@ -1172,27 +1275,33 @@ impl Rls {
         }
         let win = dmp.basis.activations(dmp.canonical.phase(s), &mut self.psi);
         let gate = dmp.canonical.gate(s);
-        for j in 0..d {
-            let f = dmp
-                .transformation
-                .forcing_target(y[j], yd[j], ydd[j], goal[j], tau);
-            let xi = gate * amp[j];
-            for i in win.indices(self.n) {
-                let ps = self.psi[i];
+        let n = self.n;
+        // the rows of this learner's weights and inverse sums for each DOF
+        let rows = self
+            .w
+            .chunks_exact_mut(n.max(1))
+            .zip(self.p.chunks_exact_mut(n.max(1)));
+        let samples = y.iter().zip(yd).zip(ydd).zip(goal).zip(amp);
+        for ((wj, pj), ((((&y, &yd), &ydd), &g), &a)) in rows.zip(samples) {
+            let f = dmp.transformation.forcing_target(y, yd, ydd, g, tau);
+            let xi = gate * a;
+            for i in win.indices(n) {
+                let (Some(&ps), Some(p), Some(w)) = (self.psi.get(i), pj.get_mut(i), wj.get_mut(i))
+                else {
+                    continue; // a window of another model's size
+                };
                 let q = ps * xi * xi;
                 if q <= 0.0 || !q.is_finite() {
                     continue;
                 }
-                let o = j * self.n + i;
                 let lam = 1.0 - (1.0 - self.lambda) * ps;
-                let p = self.p[o];
                 if p.is_infinite() {
-                    self.p[o] = 1.0 / q;
-                    self.w[o] = f / xi;
+                    *p = 1.0 / q;
+                    *w = f / xi;
                 } else {
-                    let pn = p / (lam + q * p);
-                    self.p[o] = pn;
-                    self.w[o] += pn * ps * xi * (f - self.w[o] * xi);
+                    let pn = *p / (lam + q * *p);
+                    *p = pn;
+                    *w += pn * ps * xi * (f - *w * xi);
                 }
             }
         }
@@ -1210,11 +1319,14 @@ impl Rls {
         let start = u.position(0).to_vec();
         let goal = u.position(p - 1).to_vec();
         let bounds = column_bounds(&u.y, d);
-        let amp: Vec<f64> = (0..d)
-            .map(|j| match dmp.scale {
-                ForcingScale::GoalOffset => goal[j] - start[j],
-                ForcingScale::NormalizedGoalOffset => fit_quotient(goal[j] - start[j]),
-                ForcingScale::Amplitude => bounds[j].1 - bounds[j].0,
+        let amp: Vec<f64> = goal
+            .iter()
+            .zip(&start)
+            .zip(&bounds)
+            .map(|((g, s), &(lo, hi))| match dmp.scale {
+                ForcingScale::GoalOffset => g - s,
+                ForcingScale::NormalizedGoalOffset => fit_quotient(g - s),
+                ForcingScale::Amplitude => hi - lo,
             })
             .collect();
         let tau = u.duration();
@@ -1223,18 +1335,9 @@ impl Rls {
             u.ydd.as_deref().unwrap_or(&[]),
         );
         let mut s = dmp.canonical.learning_state();
-        for k in 0..p {
-            let r = k * d..(k + 1) * d;
-            self.observe(
-                dmp,
-                s,
-                &u.y[r.clone()],
-                &yd[r.clone()],
-                &ydd[r],
-                &goal,
-                &amp,
-                tau,
-            )?;
+        let rows = u.y.chunks_exact(d.max(1)).zip(yd.chunks_exact(d.max(1)));
+        for ((y, yd), ydd) in rows.zip(ydd.chunks_exact(d.max(1))).take(p) {
+            self.observe(dmp, s, y, yd, ydd, &goal, &amp, tau)?;
             s = advance_phase(&dmp.canonical, s, dmp.dt, tau, dmp.integrator);
         }
         Ok(())

@@ -38,10 +38,17 @@
 #![warn(missing_docs)]
 // Numeric kernels index several arrays in lock-step; ranges read clearer than zips there.
 #![allow(clippy::needless_range_loop)]
-// No unwrap/expect/panic on any path of the library (tests may use them).
+// No unwrap/expect/panic and no indexing that could panic on any path of the library
+// (tests may use them); the few hot loops that index carry an `allow` with the reason
+// every index is in bounds (HARDENING.md, "Audit").
 #![cfg_attr(
     not(test),
-    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
 )]
 
 extern crate alloc;

@@ -4,6 +4,9 @@
 //! The loops themselves are plain Rust; [`with_simd`] compiles a closure once more for
 //! AVX-512F and for AVX2 and picks one by what the CPU reports (x86-64 with `std`), so one
 //! binary runs everywhere and uses what it finds. Elsewhere the closure runs as compiled.
+// No indexing that could panic on user data (unit tests may index); `sum_of` says beside
+// its `allow` why every index is in bounds.
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 /// A loop to compile for several vector units: implementations mark [`VectorLoop::run`]
 /// `#[inline(always)]`, so that [`with_simd`] gets a copy of it for each unit, and write
@@ -61,8 +64,13 @@ pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
 /// `Σ_k Π_m v_m[k]` (`M = 1`: a sum, `2`: a dot product, …) with eight independent
 /// partial sums, so that it vectorizes and breaks the add-latency chain. Runs over the
 /// shortest slice.
+// in bounds: every slice is cut to the shortest length `n` first, so each has `n / 8` chunks
+// (`c < n / 8`, lanes `l < 8`) and a remainder of `n % 8` (`k < n % 8`); `M ≥ 1` (asserted
+// at compile time), so `chunks[0]` exists
+#[allow(clippy::indexing_slicing)]
 #[inline(always)]
 pub(crate) fn sum_of<const M: usize, const FMA: bool>(v: [&[f64]; M]) -> f64 {
+    const { assert!(M >= 1) };
     let n = v.iter().map(|s| s.len()).min().unwrap_or(0);
     let chunks = v.map(|s| s[..n].as_chunks::<8>());
     let mut acc = [0.0; 8];
@@ -101,8 +109,8 @@ pub fn all_finite(v: &[f64]) -> bool {
     let (c, r) = v.as_chunks::<8>();
     let mut acc = [0.0; 8];
     for x in c {
-        for l in 0..8 {
-            acc[l] += x[l] * 0.0;
+        for (a, v) in acc.iter_mut().zip(x) {
+            *a += v * 0.0;
         }
     }
     acc.iter().chain(r).all(|a| (a * 0.0) == 0.0)
