@@ -115,12 +115,12 @@ pub fn finite(a: &Arr, name: &str) -> PyResult<()> {
     if dmpkit_core::all_finite(&a.data) {
         return Ok(());
     }
-    if let Some(k) = a.data.iter().position(|v| !v.is_finite()) {
+    if let Some((k, bad)) = a.data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         let mut idx = vec![0usize; a.shape.len()];
         let mut rest = k;
-        for (i, &n) in a.shape.iter().enumerate().rev() {
+        for (slot, &n) in idx.iter_mut().zip(&a.shape).rev() {
             if n > 0 {
-                idx[i] = rest % n;
+                *slot = rest % n;
                 rest /= n;
             }
         }
@@ -136,8 +136,7 @@ pub fn finite(a: &Arr, name: &str) -> PyResult<()> {
             )
         };
         return Err(PyValueError::new_err(format!(
-            "{name}{at} is {}: values must be finite",
-            a.data[k]
+            "{name}{at} is {bad}: values must be finite"
         )));
     }
     Ok(())
@@ -173,10 +172,9 @@ pub fn vector_into(
                         s.len()
                     )));
                 }
-                if let Some(k) = s.iter().position(|v| !v.is_finite()) {
+                if let Some((k, bad)) = s.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                     return Err(PyValueError::new_err(format!(
-                        "{name}[{k}] is {}: values must be finite",
-                        s[k]
+                        "{name}[{k}] is {bad}: values must be finite"
                     )));
                 }
                 buf.clear();

@@ -2,6 +2,16 @@
 //! core with movement_primitives-style verbs (`imitate`, `configure`, `reset`, `step`,
 //! `open_loop`). Each object keeps a Rust `State`, so `step` runs the core's
 //! allocation-free step and only creates the three numpy arrays it returns.
+// User data crosses here: no unwrap/expect/panic and no unchecked indexing (tests may).
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
 
 use std::f64::consts::TAU as TWO_PI;
 
@@ -460,13 +470,13 @@ fn demos(
                             (_, Ok(l)) => l.iter().collect(),
                             _ => Vec::new(),
                         };
-                    if pair.len() != 2 {
-                        return Err(PyTypeError::new_err(format!(
+                    match pair.as_slice() {
+                        [t, y] => demo(t, y, d, Some(i)),
+                        _ => Err(PyTypeError::new_err(format!(
                             "demonstration {} must be a (T, Y) pair",
                             i + 1
-                        )));
+                        ))),
                     }
-                    demo(&pair[0], &pair[1], d, Some(i))
                 })
                 .collect()
         }
@@ -486,13 +496,15 @@ fn demo(
     };
     let t = array(T, &tag("T"))?;
     let y = array(Y, &tag("Y"))?;
-    if t.shape.len() != 1 {
-        return Err(PyValueError::new_err(tag(&format!(
-            "T must have shape (P,) (one time per sample), got shape {}",
-            shape_str(&t.shape)
-        ))));
-    }
-    let p = t.shape[0];
+    let p = match t.shape.as_slice() {
+        [p] => *p,
+        _ => {
+            return Err(PyValueError::new_err(tag(&format!(
+                "T must have shape (P,) (one time per sample), got shape {}",
+                shape_str(&t.shape)
+            ))))
+        }
+    };
     let ok = match y.shape.as_slice() {
         [rows, cols] => *rows == p && *cols == d,
         [rows] => d == 1 && *rows == p,
@@ -671,11 +683,11 @@ const MAX_SETTING: f64 = 1e300;
 /// A start, goal or amplitude: one value per DOF, each at most `MAX_SETTING` in magnitude.
 fn setting(obj: &Bound<'_, PyAny>, name: &str, d: usize) -> PyResult<Vec<f64>> {
     let v = vector(obj, name, d)?;
-    if let Some(k) = v.iter().position(|x| x.abs() > MAX_SETTING) {
+    if let Some((k, x)) = v.iter().enumerate().find(|(_, x)| x.abs() > MAX_SETTING) {
         return Err(PyValueError::new_err(format!(
             "{name}[{k}] = {} is too large: at most 1e300 in magnitude (the DMP's spring \
              term would overflow double precision)",
-            short(v[k])
+            short(*x)
         )));
     }
     Ok(v)
