@@ -4,6 +4,15 @@
 //! Everything is in data coordinates; a [`Figure`] is a caption line above rows of
 //! [`Panel`]s. Long time series are thinned to a min/max envelope per pixel column before
 //! drawing, so SVG files stay small without losing peaks.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
 
 use std::path::Path;
 
@@ -43,7 +52,11 @@ pub const PALETTE: [Rgb; 10] = [
 
 /// Colour `i` of [`PALETTE`] (cycling).
 pub fn color(i: usize) -> Rgb {
-    PALETTE[i % PALETTE.len()]
+    // `i % len` is always in range; the fallback is never taken
+    PALETTE
+        .get(i % PALETTE.len())
+        .copied()
+        .unwrap_or(Rgb(0, 0, 0))
 }
 
 /// How a line is stroked.
@@ -374,18 +387,23 @@ fn small_rect(line: &str) -> Option<(&str, &str, &str, &str, &str)> {
 /// drawn in one batch) becomes one `<path>` per fill colour, and `opacity="1"` (the
 /// default) is dropped. Cells do not overlap, so the picture is unchanged.
 fn compact_svg(svg: &str) -> String {
-    let lines: Vec<&str> = svg.lines().collect();
+    let mut lines = svg.lines().peekable();
     let mut out = String::with_capacity(svg.len() / 2);
-    let mut i = 0;
-    while i < lines.len() {
-        let mut j = i;
-        while j < lines.len() && small_rect(lines[j]).is_some() {
-            j += 1;
+    let mut run = Vec::new();
+    loop {
+        // the run of small rectangles starting here (possibly empty)
+        run.clear();
+        while let Some((line, rect)) = lines
+            .peek()
+            .copied()
+            .and_then(|l| small_rect(l).map(|r| (l, r)))
+        {
+            run.push((line, rect));
+            lines.next();
         }
-        if j - i >= 50 {
+        if run.len() >= 50 {
             let mut by_fill: Vec<(&str, String)> = Vec::new();
-            for line in &lines[i..j] {
-                let (x, y, w, h, fill) = small_rect(line).expect("checked");
+            for &(_, (x, y, w, h, fill)) in &run {
                 let d = format!("M{x} {y}h{w}v{h}h-{w}z");
                 match by_fill.iter_mut().find(|(f, _)| *f == fill) {
                     Some((_, path)) => path.push_str(&d),
@@ -395,14 +413,18 @@ fn compact_svg(svg: &str) -> String {
             for (fill, d) in by_fill {
                 out.push_str(&format!("<path fill=\"{fill}\" d=\"{d}\"/>\n"));
             }
-            i = j;
+        } else if run.is_empty() {
+            // one other line
+            let Some(line) = lines.next() else {
+                break;
+            };
+            out.push_str(&line.replace(" opacity=\"1\"", ""));
+            out.push('\n');
         } else {
-            let end = j.max(i + 1);
-            for line in &lines[i..end] {
+            for &(line, _) in &run {
                 out.push_str(&line.replace(" opacity=\"1\"", ""));
                 out.push('\n');
             }
-            i = end;
         }
     }
     out
@@ -416,7 +438,7 @@ fn breakpoints(total: u32, weights: &[f64]) -> Vec<i32> {
     let sum: f64 = weights.iter().sum();
     let mut acc = 0.0;
     let mut out = Vec::new();
-    for w in &weights[..weights.len().saturating_sub(1)] {
+    for w in weights.iter().take(weights.len().saturating_sub(1)) {
         acc += w;
         out.push((total as f64 * acc / sum).round() as i32);
     }
@@ -529,7 +551,10 @@ fn widen(r: (f64, f64), len: f64) -> (f64, f64) {
 /// line keeps a point once it is a pixel away from the last one kept (`sx`, `sy`: data
 /// units per pixel), so the drawn line is within a pixel of the data.
 fn thin(points: &[(f64, f64)], px: usize, sx: f64, sy: f64) -> Vec<(f64, f64)> {
-    let monotone = points.windows(2).all(|w| w[1].0 >= w[0].0);
+    let monotone = points
+        .iter()
+        .zip(points.iter().skip(1))
+        .all(|(a, b)| b.0 >= a.0);
     let bucketed;
     let points = if monotone && points.len() > 4 * px.max(50) {
         bucketed = buckets(points, (px / 2).max(50));
@@ -541,14 +566,16 @@ fn thin(points: &[(f64, f64)], px: usize, sx: f64, sy: f64) -> Vec<(f64, f64)> {
         return Vec::new();
     };
     let mut out = vec![first];
-    for &p in &points[1..] {
-        let l = out[out.len() - 1];
+    // the last point kept
+    let mut l = first;
+    for &p in points.iter().skip(1) {
         if ((p.0 - l.0) / sx).hypot((p.1 - l.1) / sy) >= 1.0 {
             out.push(p);
+            l = p;
         }
     }
     if let Some(&last) = points.last() {
-        if out.len() == 1 || out[out.len() - 1] != last {
+        if out.len() == 1 || l != last {
             out.push(last);
         }
     }
@@ -557,31 +584,30 @@ fn thin(points: &[(f64, f64)], px: usize, sx: f64, sy: f64) -> Vec<(f64, f64)> {
 
 /// First, min, max and last point of each of `n` equal x buckets (x increasing).
 fn buckets(points: &[(f64, f64)], n: usize) -> Vec<(f64, f64)> {
-    let (x0, x1) = (points[0].0, points[points.len() - 1].0);
+    let (Some(&(x0, _)), Some(&(x1, _))) = (points.first(), points.last()) else {
+        return Vec::new();
+    };
     let width = (x1 - x0).max(1e-300);
+    let bucket = |x: f64| (((x - x0) / width) * n as f64) as usize;
     let mut out = Vec::with_capacity(4 * n);
-    let mut start = 0;
-    while start < points.len() {
-        let b = (((points[start].0 - x0) / width) * n as f64) as usize;
-        let mut end = start + 1;
-        while end < points.len() && (((points[end].0 - x0) / width) * n as f64) as usize == b {
-            end += 1;
-        }
-        let seg = &points[start..end];
-        let (mut lo, mut hi) = (0, 0);
+    // consecutive points in the same bucket
+    for seg in points.chunk_by(|a, b| bucket(a.0) == bucket(b.0)) {
+        let Some(&(_, y0)) = seg.first() else {
+            continue;
+        };
+        let (mut lo, mut lo_y, mut hi, mut hi_y) = (0, y0, 0, y0);
         for (i, p) in seg.iter().enumerate() {
-            if p.1 < seg[lo].1 {
-                lo = i;
+            if p.1 < lo_y {
+                (lo, lo_y) = (i, p.1);
             }
-            if p.1 > seg[hi].1 {
-                hi = i;
+            if p.1 > hi_y {
+                (hi, hi_y) = (i, p.1);
             }
         }
         let mut idx = vec![0, lo, hi, seg.len() - 1];
         idx.sort_unstable();
         idx.dedup();
-        out.extend(idx.into_iter().map(|i| seg[i]));
-        start = end;
+        out.extend(idx.into_iter().filter_map(|i| seg.get(i).copied()));
     }
     out
 }
@@ -869,20 +895,18 @@ where
         .map_err(err)?;
     // cells, merged along each row where the grey level repeats
     let mut rects = Vec::new();
-    for i in 0..h.n {
+    for (i, row) in h.values.chunks_exact(h.n.max(1)).take(h.n).enumerate() {
         let mut j = 0;
-        while j < h.n {
-            let g = h.grey(h.values[i * h.n + j]);
-            let mut k = j + 1;
-            while k < h.n && h.grey(h.values[i * h.n + k]) == g {
-                k += 1;
-            }
-            if g < 255 {
-                let y = i as f64;
-                rects.push(Rectangle::new(
-                    [(j as f64, y), (k as f64, y + 1.0)],
-                    RGBColor(g, g, g).filled(),
-                ));
+        for cells in row.chunk_by(|&a, &b| h.grey(a) == h.grey(b)) {
+            let k = j + cells.len();
+            if let Some(g) = cells.first().map(|&v| h.grey(v)) {
+                if g < 255 {
+                    let y = i as f64;
+                    rects.push(Rectangle::new(
+                        [(j as f64, y), (k as f64, y + 1.0)],
+                        RGBColor(g, g, g).filled(),
+                    ));
+                }
             }
             j = k;
         }

@@ -1,6 +1,15 @@
 //! `dmp plot`: position, velocity and acceleration over time for each DOF of a rollout,
 //! with a demonstration dashed beside it; for 2-D data also the path in the plane, for 3-D
 //! the path in two projections.
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
 
 use std::path::Path;
 
@@ -35,17 +44,27 @@ pub fn with_derivatives(tr: &Trajectory) -> Result<Trajectory, String> {
     Ok(out)
 }
 
+/// Rows of `d` values of a sample-major buffer (none when `d` is 0).
+fn samples(values: &[f64], d: usize) -> std::slice::ChunksExact<'_, f64> {
+    values.chunks_exact(d.max(1))
+}
+
 fn series(tr: &Trajectory, values: &[f64], dof: usize) -> Vec<(f64, f64)> {
-    let d = tr.dims();
     tr.t.iter()
-        .enumerate()
-        .map(|(k, &t)| (t, values[k * d + dof]))
+        .zip(samples(values, tr.dims()))
+        .filter_map(|(&t, row)| row.get(dof).map(|&v| (t, v)))
         .collect()
 }
 
+/// Coordinates `a` and `b` of `p`, when both exist.
+fn pair(p: &[f64], a: usize, b: usize) -> Option<(f64, f64)> {
+    Some((*p.get(a)?, *p.get(b)?))
+}
+
 fn path(tr: &Trajectory, a: usize, b: usize) -> Vec<(f64, f64)> {
-    let d = tr.dims();
-    tr.y.chunks(d).map(|p| (p[a], p[b])).collect()
+    samples(&tr.y, tr.dims())
+        .filter_map(|p| pair(p, a, b))
+        .collect()
 }
 
 /// The figure of `dmp plot`: one row per DOF (position, velocity, acceleration over
@@ -78,7 +97,9 @@ pub fn plot_trajectories(
             .cloned()
             .unwrap_or_else(|| format!("y{}", j + 1));
         let mut panels = Vec::new();
-        let rising = r.y[r.y.len() - d + j] >= r.y[j];
+        let first = r.position(0).get(j);
+        let last = r.position(r.len().saturating_sub(1)).get(j);
+        let rising = matches!((first, last), (Some(f), Some(l)) if l >= f);
         for (q, what) in quantities.iter().enumerate() {
             let pick = |t: &Trajectory| -> Vec<f64> {
                 match q {
@@ -139,11 +160,12 @@ pub fn plot_trajectories(
             if let Some(m) = &m {
                 p = p.line(Line::new(path(m, a, b), dc).dashed().label("demo"));
             }
-            let s = r.position(0);
-            let g = r.position(r.len() - 1);
-            p = p
-                .marker((s[a], s[b]), color(2), Some("start"), None)
-                .marker((g[a], g[b]), color(3), Some("end"), None);
+            if let Some(s) = pair(r.position(0), a, b) {
+                p = p.marker(s, color(2), Some("start"), None);
+            }
+            if let Some(g) = pair(r.position(r.len().saturating_sub(1)), a, b) {
+                p = p.marker(g, color(3), Some("end"), None);
+            }
             panels.push(p);
         }
         let mut row = Row::new(panels);
