@@ -21,10 +21,17 @@ pub(crate) trait VectorLoop {
 /// Runs `l` compiled for the widest vector unit the CPU has (AVX-512F or AVX2, with FMA).
 #[inline(always)]
 pub(crate) fn with_simd<L: VectorLoop>(l: L) -> L::Output {
+    #[cfg(test)]
+    let force = FORCE.load(core::sync::atomic::Ordering::Relaxed);
+    #[cfg(not(test))]
+    let force = 0u8;
+    if force == 1 {
+        return l.run::<false>();
+    }
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     {
         if std::is_x86_feature_detected!("fma") {
-            if std::is_x86_feature_detected!("avx512f") {
+            if force != 2 && std::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports AVX-512F and FMA (checked just above).
                 return unsafe { avx512(l) };
             }
@@ -36,6 +43,11 @@ pub(crate) fn with_simd<L: VectorLoop>(l: L) -> L::Output {
     }
     l.run::<false>()
 }
+
+/// Tests only: 0 = choose by the CPU, 1 = the baseline code, 2 = at most AVX2 (so that
+/// every compiled variant is exercised on any test machine).
+#[cfg(test)]
+pub(crate) static FORCE: core::sync::atomic::AtomicU8 = core::sync::atomic::AtomicU8::new(0);
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[target_feature(enable = "avx512f,fma")]
@@ -114,4 +126,65 @@ pub fn all_finite(v: &[f64]) -> bool {
         }
     }
     acc.iter().chain(r).all(|a| (a * 0.0) == 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{DiscreteDmp, Integrator, LearnOptions, RolloutOptions, Trajectory};
+    use core::sync::atomic::Ordering;
+
+    /// Every compiled variant of the batched loops (baseline, AVX2 + FMA, the widest) learns
+    /// the same weights and rolls out the same movement: they differ only by the rounding
+    /// of fused multiply-adds. (Other tests running at the same time may take either
+    /// variant; all must be right.)
+    #[test]
+    fn every_vector_variant_gives_the_same_results() {
+        let demo = Trajectory::from_fn(7, 0.001, 1.0, |t, y| {
+            for (j, v) in y.iter_mut().enumerate() {
+                *v = (0.5 + 0.25 * j as f64) * t * t * (3.0 - 2.0 * t) + 0.05 * (9.0 * t).sin();
+            }
+        })
+        .unwrap();
+        let run = |mode: u8, integrator: Integrator| {
+            FORCE.store(mode, Ordering::Relaxed);
+            let o = LearnOptions {
+                n_basis: 50,
+                integrator,
+                ..Default::default()
+            };
+            let dmp = DiscreteDmp::learn(core::slice::from_ref(&demo), &o).unwrap();
+            let out = dmp.rollout(&RolloutOptions::default()).unwrap();
+            FORCE.store(0, Ordering::Relaxed);
+            (dmp.weights_flat().to_vec(), out.y, out.ydd.unwrap())
+        };
+        for integrator in [Integrator::Euler, Integrator::Rk4] {
+            let (w0, y0, a0) = run(1, integrator);
+            let wmax = w0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let amax = a0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for mode in [0, 2] {
+                let (w, y, a) = run(mode, integrator);
+                let dw = w
+                    .iter()
+                    .zip(&w0)
+                    .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+                println!("{integrator:?}, variant {mode} vs baseline: weights differ by {dw:e}");
+                for (p, q) in w.iter().zip(&w0) {
+                    assert!(
+                        (p - q).abs() <= 1e-12 * wmax,
+                        "weights {p} vs {q} (mode {mode})"
+                    );
+                }
+                for (p, q) in y.iter().zip(&y0) {
+                    assert!((p - q).abs() <= 1e-12, "y {p} vs {q} (mode {mode})");
+                }
+                for (p, q) in a.iter().zip(&a0) {
+                    assert!(
+                        (p - q).abs() <= 1e-10 * amax,
+                        "ydd {p} vs {q} (mode {mode})"
+                    );
+                }
+            }
+        }
+    }
 }
