@@ -810,6 +810,13 @@ fn filter_arg(arg: FilterArg<'_, '_>, name: &str, alpha_z: f64) -> PyResult<Opti
     }
 }
 
+/// The value assigned to a filter property: None = off, else as in configure().
+fn setter_gain(v: Option<&Bound<'_, PyAny>>, name: &str, alpha_z: f64) -> PyResult<Option<f64>> {
+    Ok(v.map(|v| filter_gain(v, name, 0.5 * alpha_z))
+        .transpose()?
+        .flatten())
+}
+
 /// A discrete DMP's amplitude means something only with the amplitude scaling.
 fn amplitude_scaling(s: ForcingScale) -> PyResult<()> {
     if s == ForcingScale::Amplitude {
@@ -1130,10 +1137,7 @@ impl PyDiscrete {
     fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
-        let g = match v {
-            Some(v) => filter_gain(v, "goal_filter", 0.5 * alpha_z)?,
-            None => None,
-        };
+        let g = setter_gain(v, "goal_filter", alpha_z)?;
         live.set_goal_filter(g);
         Ok(())
     }
@@ -1579,10 +1583,7 @@ impl PyRhythmic {
     fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
-        let g = match v {
-            Some(v) => filter_gain(v, "goal_filter", 0.5 * alpha_z)?,
-            None => None,
-        };
+        let g = setter_gain(v, "goal_filter", alpha_z)?;
         live.set_goal_filter(g);
         Ok(())
     }
@@ -1597,10 +1598,7 @@ impl PyRhythmic {
     fn set_amplitude_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
-        let a = match v {
-            Some(v) => filter_gain(v, "amplitude_filter", 0.5 * alpha_z)?,
-            None => None,
-        };
+        let a = setter_gain(v, "amplitude_filter", alpha_z)?;
         live.set_amplitude_filter(a);
         Ok(())
     }
