@@ -156,6 +156,8 @@ impl Options {
             Fit::Lwr => Regression::Lwr,
             Fit::LeastSquares => Regression::LeastSquares { ridge: self.ridge },
         };
+        // the per-kernel statistics are not exposed here: do not compute them
+        o.stats = false;
         o
     }
 
@@ -520,7 +522,14 @@ fn demo(
             shape_str(&y.shape)
         ))));
     }
-    Trajectory::new(t.data, y.data, d).map_err(|e| PyValueError::new_err(tag(&e.to_string())))
+    // not validated here: learning validates every demonstration (naming it) anyway
+    Ok(Trajectory {
+        names: (1..=d).map(|j| format!("y{j}")).collect(),
+        t: t.data,
+        y: y.data,
+        yd: None,
+        ydd: None,
+    })
 }
 
 fn weights_array<'py, C: CanonicalSystem, B: Basis>(

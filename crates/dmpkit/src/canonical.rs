@@ -6,8 +6,11 @@
 // No indexing that could panic on user data (unit tests may index).
 #![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
+use alloc::vec::Vec;
 use core::f64::consts::TAU as TWO_PI;
 use serde::{Deserialize, Serialize};
+
+use crate::integrate::Integrator;
 
 /// A phase generator. All rates are returned multiplied by τ (the paper's `τ ẋ = …`
 /// form); the integrator divides by τ.
@@ -36,6 +39,54 @@ pub trait CanonicalSystem {
     fn wrap(&self, s: &mut [f64; 2]) {
         let _ = s;
     }
+    /// Phases and gates of `n` uncoupled steps of `h = dt/τ` from `s` (of the state
+    /// before each step), appended to `x` and `g`; returns the state after them. Learning
+    /// sweeps the phase of a whole demonstration with it. Default: step by step.
+    fn sweep(
+        &self,
+        s: [f64; 2],
+        h: f64,
+        integrator: Integrator,
+        n: usize,
+        (x, g): (&mut Vec<f64>, &mut Vec<f64>),
+    ) -> [f64; 2] {
+        let mut s = s;
+        for _ in 0..n {
+            x.push(self.phase(s));
+            g.push(self.gate(s));
+            s = advance(self, s, h, integrator);
+        }
+        s
+    }
+}
+
+/// One uncoupled step of `h = dt/τ` of the canonical system alone, as [`crate::Dmp::step`]
+/// takes it.
+pub(crate) fn advance<C: CanonicalSystem + ?Sized>(
+    c: &C,
+    s: [f64; 2],
+    h: f64,
+    integrator: Integrator,
+) -> [f64; 2] {
+    let mut out = match integrator {
+        Integrator::Euler => {
+            let r = c.rate(s, 0.0);
+            [s[0] + h * r[0], s[1] + h * r[1]]
+        }
+        Integrator::Rk4 => {
+            let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
+            let k1 = c.rate(s, 0.0);
+            let k2 = c.rate(add(s, k1, 0.5 * h), 0.0);
+            let k3 = c.rate(add(s, k2, 0.5 * h), 0.0);
+            let k4 = c.rate(add(s, k3, h), 0.0);
+            [
+                s[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+                s[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            ]
+        }
+    };
+    c.wrap(&mut out);
+    out
 }
 
 /// Eq. 2.2: `τ ẋ = −α_x x + C_c`, `x(0) = 1`; point attractive at `x = 0`.
@@ -72,6 +123,36 @@ impl CanonicalSystem for ExponentialDecay {
     #[inline]
     fn wrap(&self, s: &mut [f64; 2]) {
         flush_tiny(s);
+    }
+    /// Linear: each step multiplies `x` by the integrator's factor (`1 − α_x h` for Euler,
+    /// its fourth-order Taylor polynomial for RK4), so four interleaved products replace the
+    /// step-by-step chain (equal to stepping to a few ulps: rounding differs).
+    fn sweep(
+        &self,
+        s: [f64; 2],
+        h: f64,
+        integrator: Integrator,
+        n: usize,
+        (x, g): (&mut Vec<f64>, &mut Vec<f64>),
+    ) -> [f64; 2] {
+        let z = self.alpha_x * h;
+        let r = match integrator {
+            Integrator::Euler => 1.0 - z,
+            Integrator::Rk4 => 1.0 - z * (1.0 - z / 2.0 * (1.0 - z / 3.0 * (1.0 - z / 4.0))),
+        };
+        let flush = |v: f64| if v.abs() < 1e-300 { 0.0 } else { v };
+        let (r2, x0) = (r * r, s[0]);
+        let r4 = r2 * r2;
+        let mut q = [x0, flush(x0 * r), flush(x0 * r2), flush(x0 * r2 * r)];
+        let start = x.len();
+        for _ in 0..n / 4 {
+            x.extend_from_slice(&q);
+            q = q.map(|v| flush(v * r4));
+        }
+        x.extend(q.iter().take(n % 4));
+        let end = q.get(n % 4).copied().unwrap_or(0.0);
+        g.extend_from_slice(x.get(start..).unwrap_or(&[]));
+        [end, s[1]]
     }
 }
 
@@ -255,5 +336,50 @@ mod tests {
             assert!(libm::fabs(libm::sin(w) - libm::sin(a)) < 1e-6);
         }
         assert_eq!(wrap_angle(f64::NAN), 0.0);
+    }
+
+    /// The closed-form sweep of the decay equals stepping to rounding (relative 1e-12 over
+    /// 10⁴ steps, where stepping itself drifts by ~10⁴ ulps), flushes like `wrap`, and the
+    /// default sweep of other systems is stepping exactly.
+    #[test]
+    fn sweeps_follow_the_steps() {
+        let c = ExponentialDecay {
+            alpha_x: 25.0 / 3.0,
+        };
+        for (integrator, h, n) in [
+            (Integrator::Euler, 1e-3, 10_001),
+            (Integrator::Rk4, 1e-3, 10_001),
+            (Integrator::Euler, 0.2, 37),
+            (Integrator::Rk4, 0.01, 90_000),
+        ] {
+            let (mut x, mut g) = (Vec::new(), Vec::new());
+            let end = c.sweep([1.0, 0.0], h, integrator, n, (&mut x, &mut g));
+            assert_eq!((x.len(), g.len()), (n, n));
+            let mut s = c.initial_state();
+            for (k, (&xk, &gk)) in x.iter().zip(&g).enumerate() {
+                assert_eq!(xk, gk);
+                let tol = 1e-12 * s[0].abs() + 1e-300;
+                assert!(
+                    (xk - s[0]).abs() <= tol,
+                    "{integrator:?} h={h} step {k}: {xk} vs {}",
+                    s[0]
+                );
+                s = advance(&c, s, h, integrator);
+            }
+            assert!((end[0] - s[0]).abs() <= 1e-12 * s[0].abs() + 1e-300);
+            // after 90 000 RK4 steps of 0.01 the phase is below 1e-300: flushed to 0
+            if n == 90_000 {
+                assert_eq!(end[0], 0.0);
+            }
+        }
+        let (mut x, mut g) = (Vec::new(), Vec::new());
+        let end = PhaseOscillator.sweep([0.5, 0.0], 0.01, Integrator::Rk4, 1000, (&mut x, &mut g));
+        let mut s = [0.5, 0.0];
+        for &xk in &x {
+            assert_eq!(xk, s[0]);
+            s = advance(&PhaseOscillator, s, 0.01, Integrator::Rk4);
+        }
+        assert_eq!(end, s);
+        assert!(g.iter().all(|&v| v == 1.0));
     }
 }

@@ -869,17 +869,20 @@ impl Basis for GaussianBasis {
     /// For falling phases (a decaying canonical system): `ln Ψ_i ≥ CUTOFF` exactly where
     /// `|x − c_i| ≤ (−CUTOFF / h_i)^½`, a contiguous run of samples found by bisection.
     fn sample_ranges(&self, phases: &[f64], out: &mut [(usize, usize)]) -> bool {
+        // folds, not `all`: without the early exit they vectorize
         let falling = phases
             .iter()
             .zip(phases.iter().skip(1))
-            .all(|(p0, p1)| p1 <= p0);
-        if !(falling && out.len() == self.centers.len() && phases.iter().all(|x| x.is_finite())) {
+            .fold(true, |a, (p0, p1)| a & (p1 <= p0));
+        if !(falling && out.len() == self.centers.len() && crate::simd::all_finite(phases)) {
             return false;
         }
+        // both ends move forward from kernel to kernel when the centres fall (`sweep`)
+        let (mut first, mut end) = (0, 0);
         for ((o, &c), &h) in out.iter_mut().zip(&self.centers).zip(&self.widths) {
             let r = libm::sqrt(-CUTOFF / h);
-            let first = phases.partition_point(|&x| x > c + r);
-            let end = phases.partition_point(|&x| x >= c - r);
+            first = sweep(phases, first, |x| x > c + r);
+            end = sweep(phases, end, |x| x >= c - r);
             *o = (first, end.max(first));
         }
         true

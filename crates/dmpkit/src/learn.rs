@@ -5,6 +5,7 @@
 // index say beside their `allow` why every index is in bounds.
 #![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
+use alloc::borrow::Cow;
 use alloc::vec;
 use alloc::vec::Vec;
 use core::f64::consts::TAU as TWO_PI;
@@ -47,6 +48,9 @@ pub struct LearnOptions {
     /// Forcing-term scaling; `None` = `(g − y0)` (discrete, eq. 2.3) or `r` (rhythmic).
     /// Discrete DMPs may use eq. 2.18 or 2.19 (start = goal); rhythmic ones only `Amplitude`.
     pub scaling: Option<ForcingScale>,
+    /// LWR only: also compute the per-kernel statistics ([`Dmp::fit_stats`]); about a
+    /// third of the fit's time. Default `true`.
+    pub stats: bool,
 }
 
 /// Fitting method for the weights.
@@ -79,6 +83,7 @@ impl Default for LearnOptions {
             regression: Regression::Lwr,
             period: None,
             scaling: None,
+            stats: true,
         }
     }
 }
@@ -126,48 +131,203 @@ impl FitStats {
     }
 }
 
-/// A demonstration ready for regression: uniform grid at `dt`, derivatives present,
-/// high-level parameters chosen.
+/// A demonstration ready for regression: uniform grid at `dt`, high-level parameters
+/// chosen. Positions are borrowed from the demonstration when it is already on the grid.
 #[derive(Debug, Clone)]
-pub(crate) struct Prepared {
-    pub y: Vec<f64>,
-    pub yd: Vec<f64>,
-    pub ydd: Vec<f64>,
+pub(crate) struct Prepared<'a> {
+    pub y: Cow<'a, [f64]>,
+    /// Velocities and accelerations `P × D`; both empty: the second-order differences of
+    /// `y` at `dt` ([`Trajectory::differentiate`]), computed where they are needed.
+    pub yd: Cow<'a, [f64]>,
+    pub ydd: Cow<'a, [f64]>,
+    pub dt: f64,
     pub tau: f64,
     pub goal: Vec<f64>,
     pub start: Vec<f64>,
     pub amp: Vec<f64>,
 }
 
-impl Prepared {
+impl Prepared<'_> {
+    /// `(y, ẏ, ÿ)` of sample `k`, DOF `j` (`d` DOFs): from the arrays, or the differences
+    /// of [`Trajectory::differentiate`]; `None` outside the arrays.
+    fn derivatives(&self, k: usize, j: usize, d: usize) -> Option<(f64, f64, f64)> {
+        let i = k * d + j;
+        let y = *self.y.get(i)?;
+        if !self.yd.is_empty() || !self.ydd.is_empty() {
+            return Some((y, *self.yd.get(i)?, *self.ydd.get(i)?));
+        }
+        let p = self.y.len() / d.max(1);
+        let h = self.dt;
+        let at = |k: usize| self.y.get(k * d + j).copied();
+        if p < 3 || k >= p {
+            return None;
+        }
+        let l = p - 1;
+        // the end rows of `diff1`/`diff2`, interior rows from k − 1, k, k + 1
+        let (yd, ydd) = if k == 0 || k == l {
+            let (a, b, c) = if k == 0 {
+                (at(0)?, at(1)?, at(2)?)
+            } else {
+                (at(l)?, at(l - 1)?, at(l - 2)?)
+            };
+            let yd = if k == 0 {
+                (-3.0 * a + 4.0 * b - c) / (2.0 * h)
+            } else {
+                (3.0 * a - 4.0 * b + c) / (2.0 * h)
+            };
+            let ydd = if p >= 4 {
+                let e = if k == 0 { at(3)? } else { at(l - 3)? };
+                (2.0 * a - 5.0 * b + 4.0 * c - e) / (h * h)
+            } else {
+                (at(2)? - 2.0 * at(1)? + at(0)?) * (1.0 / (h * h))
+            };
+            (yd, ydd)
+        } else {
+            let (a, c) = (at(k - 1)?, at(k + 1)?);
+            ((c - a) * (0.5 / h), (c - 2.0 * y + a) * (1.0 / (h * h)))
+        };
+        Some((y, yd, ydd))
+    }
+
     /// `f_target` (eq. 2.12) of sample `k`, DOF `j` (`d` DOFs); NaN (which the weight
     /// check rejects) outside the arrays.
     #[inline]
     fn target(&self, tr: &Transformation, k: usize, j: usize, d: usize) -> f64 {
-        let i = k * d + j;
-        match (
-            self.y.get(i),
-            self.yd.get(i),
-            self.ydd.get(i),
-            self.goal.get(j),
-        ) {
-            (Some(&y), Some(&yd), Some(&ydd), Some(&g)) => {
-                tr.forcing_target(y, yd, ydd, g, self.tau)
-            }
+        match (self.derivatives(k, j, d), self.goal.get(j)) {
+            (Some((y, yd, ydd)), Some(&g)) => tr.forcing_target(y, yd, ydd, g, self.tau),
             _ => f64::NAN,
+        }
+    }
+
+    /// The goals of [`TILE`] samples in a row, for [`Prepared::targets`].
+    fn goal_tile(&self, d: usize) -> Vec<f64> {
+        self.goal.iter().copied().cycle().take(TILE * d).collect()
+    }
+
+    /// `f_target` (eq. 2.12) of samples `k0 .. k1` (at most [`TILE`]) into `out`, `D` values
+    /// per sample; `tile` from [`Prepared::goal_tile`]. Interior rows are one flat loop over
+    /// the values, so it vectorizes; equal to [`Prepared::target`] value by value.
+    #[inline(always)]
+    fn targets(
+        &self,
+        tr: &Transformation,
+        d: usize,
+        tile: &[f64],
+        (k0, k1): (usize, usize),
+        out: &mut [f64],
+    ) {
+        let p = self.y.len() / d.max(1);
+        let (tau, az, bz) = (self.tau, tr.alpha_z, tr.beta_z);
+        let f =
+            |y: f64, yd: f64, ydd: f64, g: f64| tau * tau * ydd - az * (bz * (g - y) - tau * yd);
+        fn rows(v: &[f64], a: usize, b: usize, d: usize) -> &[f64] {
+            v.get(a * d..b * d).unwrap_or(&[])
+        }
+        if !self.yd.is_empty() || !self.ydd.is_empty() {
+            let (y, yd, ydd) = (
+                rows(&self.y, k0, k1, d),
+                rows(&self.yd, k0, k1, d),
+                rows(&self.ydd, k0, k1, d),
+            );
+            let each = out.iter_mut().zip(y).zip(yd).zip(ydd).zip(tile);
+            for ((((o, &y), &yd), &ydd), &g) in each {
+                *o = f(y, yd, ydd, g);
+            }
+            return;
+        }
+        // interior rows r0 .. r1 from their neighbours, then the end rows
+        let (r0, r1) = (k0.max(1), k1.min(p.saturating_sub(1)));
+        if r0 < r1 {
+            let (inv, inv_h2) = (0.5 / self.dt, 1.0 / (self.dt * self.dt));
+            let (a, b, c) = (
+                rows(&self.y, r0 - 1, r1 - 1, d),
+                rows(&self.y, r0, r1, d),
+                rows(&self.y, r0 + 1, r1 + 1, d),
+            );
+            let o = out.get_mut((r0 - k0) * d..).unwrap_or(&mut []);
+            // the tile starts at DOF 0: so does row r0
+            let each = o.iter_mut().zip(a).zip(b).zip(c).zip(tile);
+            for ((((o, &a), &b), &c), &g) in each {
+                *o = f(b, (c - a) * inv, (c - 2.0 * b + a) * inv_h2, g);
+            }
+        }
+        for k in [0, p.saturating_sub(1)] {
+            if (k0..k1).contains(&k) {
+                let row = out
+                    .get_mut((k - k0) * d..(k - k0 + 1) * d)
+                    .unwrap_or(&mut []);
+                for (j, o) in row.iter_mut().enumerate() {
+                    *o = self.target(tr, k, j, d);
+                }
+            }
+        }
+    }
+
+    /// The error for a non-finite `f_target` of sample `k`, DOF `j` of demonstration `i`:
+    /// which of velocity, acceleration or the target itself overflows.
+    fn overflow(&self, i: usize, k: usize, j: usize, d: usize) -> Error {
+        let what = match self.derivatives(k, j, d) {
+            Some((_, yd, _)) if !yd.is_finite() => "velocity",
+            Some((_, _, ydd)) if !ydd.is_finite() => "acceleration",
+            _ => "forcing target (eq. 2.12)",
+        };
+        Error::demo(
+            i,
+            alloc::format!(
+                "{what} of DOF {} at sample {} (resampled and differentiated at dt) \
+                 overflows double precision: the values are too large",
+                j + 1,
+                k + 1
+            ),
+        )
+    }
+}
+
+/// Rows per chunk of the flat loops over `P × D` values that need the DOF of each value
+/// ([`Prepared::targets`], [`column_bounds`]): a chunk of `TILE·D` values starts at DOF 0.
+/// Long enough that the vectorized loop, not its scalar remainder, does most of the work.
+const TILE: usize = 64;
+
+/// `f_target` (eq. 2.12) of samples `k0 .. k1` into `out` through [`Prepared::targets`],
+/// [`TILE`] samples (the goals' tile) at a time, compiled for the vector unit.
+struct Targets<'a, 'b> {
+    demo: &'a Prepared<'b>,
+    tr: &'a Transformation,
+    d: usize,
+    tile: &'a [f64],
+    rows: (usize, usize),
+    out: &'a mut [f64],
+}
+
+impl crate::simd::VectorLoop for Targets<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const FMA: bool>(self) {
+        let (k0, k1) = self.rows;
+        for (c, out) in self.out.chunks_mut(TILE * self.d.max(1)).enumerate() {
+            let a = k0 + TILE * c;
+            self.demo
+                .targets(self.tr, self.d, self.tile, (a, (a + TILE).min(k1)), out);
         }
     }
 }
 
-fn uniform(demo: &Trajectory, dt: f64) -> Result<Trajectory> {
+/// The demonstration on the grid of step `dt`: itself when it already is (validated, not
+/// copied), else resampled.
+fn uniform(demo: &Trajectory, dt: f64) -> Result<Cow<'_, Trajectory>> {
     demo.validate()?;
-    let mut tr = if demo.is_uniform(dt) {
-        demo.clone()
+    Ok(if demo.is_uniform(dt) {
+        Cow::Borrowed(demo)
     } else {
-        demo.resample(dt)?
-    };
-    tr.differentiate(dt);
-    Ok(tr)
+        Cow::Owned(demo.resample(dt)?)
+    })
+}
+
+/// [`uniform`], with velocities and accelerations.
+fn differentiated(demo: &Trajectory, dt: f64) -> Result<Trajectory> {
+    let mut u = uniform(demo, dt)?.into_owned();
+    u.differentiate(dt);
+    Ok(u)
 }
 
 fn check_dims(demos: &[Trajectory]) -> Result<usize> {
@@ -193,7 +353,8 @@ fn tagged<T>(i: usize, r: Result<T>) -> Result<T> {
     })
 }
 
-/// Accumulates the LWR sums of eq. 2.14 over demonstrations and returns weights and stats.
+/// Accumulates the LWR sums of eq. 2.14 over demonstrations and returns the weights and,
+/// when `stats`, the per-kernel statistics. Fails on a non-finite `f_target`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     canonical: &C,
@@ -201,10 +362,12 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     tr: &Transformation,
     integrator: Integrator,
     dt: f64,
-    demos: &[Prepared],
+    demos: &[Prepared<'_>],
     d: usize,
-) -> (Vec<f64>, FitStats) {
+    stats: bool,
+) -> Result<(Vec<f64>, Option<FitStats>)> {
     let n = basis.len();
+    let d1 = d.max(1);
     // ξ = gate · amp_j with amp_j constant per demonstration, so the sums over ξ² are one
     // per kernel (Σ Ψ gate², Σ Ψ² gate²) scaled by amp_j² per demonstration; the per-DOF
     // sums are kept kernel-major (n × d) while a demonstration is accumulated.
@@ -215,7 +378,6 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     let mut sp = vec![0.0; n]; // Σ Ψ
     let mut sp2 = vec![0.0; n]; // Σ Ψ²
     let mut psi = vec![0.0; n];
-    let mut ft = vec![0.0; d];
     let mut num_k = vec![0.0; n * d]; // Σ Ψ gate f  (kernel-major, this demo)
     let mut ff_k = vec![0.0; n * d]; // Σ Ψ f²
     let mut g2 = vec![0.0; n]; // Σ Ψ gate²
@@ -223,33 +385,33 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     let (mut xs, mut gs) = (Vec::new(), Vec::new());
     let mut ranges = vec![(0, 0); n];
     let mut kb = KernelMajor::default();
-    for demo in demos {
-        num_k.iter_mut().for_each(|v| *v = 0.0);
-        ff_k.iter_mut().for_each(|v| *v = 0.0);
-        g2.iter_mut().for_each(|v| *v = 0.0);
-        pg2.iter_mut().for_each(|v| *v = 0.0);
-        let p = demo.y.len() / d;
+    for (i, demo) in demos.iter().enumerate() {
+        for v in [&mut num_k, &mut ff_k, &mut g2, &mut pg2] {
+            v.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let p = demo.y.len() / d1;
+        let tile = demo.goal_tile(d);
         let mut s = canonical.learning_state();
         // blocks of samples bound the extra memory and keep the buffers in the cache
         for k0 in (0..p).step_by(LEARN_BLOCK) {
             let k1 = (k0 + LEARN_BLOCK).min(p);
-            // phases, gates and f_target of the block in one pass (the phase recurrence
-            // is a latency chain; the rows of f_target fill its wait)
             xs.clear();
             gs.clear();
             kb.f.clear();
-            let w = d.div_ceil(8) * 8;
-            kb.f.resize(w * (k1 - k0), 0.0);
-            let each = block_rows(&demo.y, k0, k1, d).zip(block_rows(&demo.yd, k0, k1, d));
-            let each = each.zip(block_rows(&demo.ydd, k0, k1, d));
-            for (out, ((y, yd), ydd)) in kb.f.chunks_exact_mut(w).zip(each) {
-                xs.push(canonical.phase(s));
-                gs.push(canonical.gate(s));
-                s = advance_phase(canonical, s, dt, demo.tau, integrator);
-                let vals = y.iter().zip(yd).zip(ydd).zip(&demo.goal);
-                for (o, (((y, yd), ydd), g)) in out.iter_mut().zip(vals) {
-                    *o = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
-                }
+            kb.f.resize((k1 - k0) * d + 8, 0.0);
+            s = canonical.sweep(s, dt / demo.tau, integrator, k1 - k0, (&mut xs, &mut gs));
+            let out = kb.f.get_mut(..(k1 - k0) * d).unwrap_or(&mut []);
+            crate::simd::with_simd(Targets {
+                demo,
+                tr,
+                d,
+                tile: &tile,
+                rows: (k0, k1),
+                out,
+            });
+            if !crate::simd::all_finite(&kb.f) {
+                let k = kb.f.iter().position(|v| !v.is_finite()).unwrap_or(0);
+                return Err(demo.overflow(i, k0 + k / d1, k % d1, d));
             }
             let mut sums = Sums {
                 sp: &mut sp,
@@ -260,19 +422,13 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
                 ff: &mut ff_k,
             };
             if basis.sample_ranges(&xs, &mut ranges) {
-                kb.run(basis, d, (&xs, &gs), &ranges, sums);
+                kb.run(basis, d, (&xs, &gs), &ranges, stats, sums);
                 continue;
             }
-            let rows = block_rows(&demo.y, k0, k1, d).zip(block_rows(&demo.yd, k0, k1, d));
-            let rows = rows.zip(block_rows(&demo.ydd, k0, k1, d));
-            for ((&x, &gate), ((y, yd), ydd)) in xs.iter().zip(&gs).zip(rows) {
+            let rows = kb.f.chunks_exact(d1);
+            for ((&x, &gate), ft) in xs.iter().zip(&gs).zip(rows) {
                 let win = basis.activations(x, &mut psi);
-                for ((((f, y), yd), ydd), g) in
-                    ft.iter_mut().zip(y).zip(yd).zip(ydd).zip(&demo.goal)
-                {
-                    *f = tr.forcing_target(*y, *yd, *ydd, *g, demo.tau);
-                }
-                add_sample(&psi, win, gate, &ft, &mut sums);
+                add_sample(&psi, win, gate, ft, &mut sums);
             }
         }
         fold_demo(
@@ -283,33 +439,36 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
             (&mut num, &mut ff, &mut den, &mut p2x2),
         );
     }
-    let mut w = vec![0.0; d * n];
+    // w = num / den where the kernel saw data; written so that it vectorizes
+    let w: Vec<f64> = num
+        .iter()
+        .zip(&den)
+        .map(|(&num, &den)| if den > 1e-300 { num / den } else { 0.0 })
+        .collect();
+    if !stats {
+        return Ok((w, None));
+    }
     let mut std_err = vec![f64::INFINITY; d * n];
     let mut residual_std = vec![f64::INFINITY; d * n];
     // DOF by DOF (rows of N), kernel by kernel
-    let outs = w.chunks_exact_mut(n.max(1));
-    let outs = outs.zip(
-        std_err
-            .chunks_exact_mut(n.max(1))
-            .zip(residual_std.chunks_exact_mut(n.max(1))),
-    );
-    let ins = num.chunks_exact(n.max(1)).zip(den.chunks_exact(n.max(1)));
+    let outs = std_err
+        .chunks_exact_mut(n.max(1))
+        .zip(residual_std.chunks_exact_mut(n.max(1)));
+    let ins = w.chunks_exact(n.max(1)).zip(num.chunks_exact(n.max(1)));
+    let ins = ins.zip(den.chunks_exact(n.max(1)));
     let ins = ins.zip(ff.chunks_exact(n.max(1)).zip(p2x2.chunks_exact(n.max(1))));
-    for ((w, (se, rs)), ((num, den), (ff, p2x2))) in outs.zip(ins) {
-        let outs = w.iter_mut().zip(se.iter_mut().zip(rs.iter_mut()));
-        let ins = num.iter().zip(den).zip(ff.iter().zip(p2x2));
-        for (((w, (se, rs)), ((&num, &den), (&ff, &p2x2))), (&sp, &sp2)) in
+    for ((se, rs), (((w, num), den), (ff, p2x2))) in outs.zip(ins) {
+        let outs = se.iter_mut().zip(rs.iter_mut());
+        let ins = w.iter().zip(num).zip(den.iter().zip(ff.iter().zip(p2x2)));
+        for (((se, rs), ((&w, &num), (&den, (&ff, &p2x2)))), (&sp, &sp2)) in
             outs.zip(ins).zip(sp.iter().zip(&sp2))
         {
-            if den > 1e-300 {
-                *w = num / den;
-                let rss = (ff - 2.0 * *w * num + *w * *w * den).max(0.0);
-                let dof = sp - sp2 / sp;
-                if dof > 0.0 {
-                    let var = rss / dof;
-                    *rs = libm::sqrt(var);
-                    *se = libm::sqrt(var * p2x2) / den;
-                }
+            let rss = (ff - 2.0 * w * num + w * w * den).max(0.0);
+            let dof = sp - sp2 / sp;
+            let var = rss / dof;
+            if den > 1e-300 && dof > 0.0 {
+                *rs = libm::sqrt(var);
+                *se = libm::sqrt(var * p2x2) / den;
             }
         }
     }
@@ -318,15 +477,13 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
         .zip(&sp2)
         .map(|(&sp, &sp2)| if sp2 > 0.0 { sp * sp / sp2 } else { 0.0 })
         .collect();
-    (
-        w,
-        FitStats {
-            n_basis: n,
-            std_err,
-            residual_std,
-            support,
-        },
-    )
+    let stats = FitStats {
+        n_basis: n,
+        std_err,
+        residual_std,
+        support,
+    };
+    Ok((w, Some(stats)))
 }
 
 /// Adds one sample (activations `psi` in the window `win`, gate, `f_target` of every DOF)
@@ -359,11 +516,6 @@ fn add_sample(psi: &[f64], win: Window, gate: f64, ft: &[f64], sums: &mut Sums<'
     }
 }
 
-/// Rows `k0 .. k1` of a sample-major `P × D` matrix.
-fn block_rows(v: &[f64], k0: usize, k1: usize, d: usize) -> core::slice::ChunksExact<'_, f64> {
-    v.get(k0 * d..k1 * d).unwrap_or(&[]).chunks_exact(d.max(1))
-}
-
 /// Samples per block of the LWR sums.
 const LEARN_BLOCK: usize = 2048;
 
@@ -380,7 +532,7 @@ struct Sums<'a> {
 /// Adds one demonstration's kernel-major sums, scaled by its `amp_j`, to the DOF-major
 /// totals `(num, ff, den, p2x2)`.
 fn fold_demo(
-    demo: &Prepared,
+    demo: &Prepared<'_>,
     d: usize,
     n: usize,
     (num_k, ff_k, g2, pg2): (&[f64], &[f64], &[f64], &[f64]),
@@ -416,20 +568,22 @@ fn fold_demo(
 /// sample walking its window of kernels.
 #[derive(Default)]
 struct KernelMajor {
-    /// `f_target` (eq. 2.12) of the block, sample-major, rows padded to 8 DOFs
+    /// `f_target` (eq. 2.12) of the block, `D` values per sample, then eight zeros
     f: Vec<f64>,
     psi: Vec<f64>,
     pg: Vec<f64>,
 }
 
 impl KernelMajor {
-    /// Adds the block (phases `xs`, gates `gs`, `f_target` rows in `self.f`) to the sums.
+    /// Adds the block (phases `xs`, gates `gs`, `f_target` rows in `self.f`) to the sums;
+    /// the sums only statistics need when `stats`.
     fn run<B: Basis>(
         &mut self,
         basis: &B,
         d: usize,
         (xs, gs): (&[f64], &[f64]),
         ranges: &[(usize, usize)],
+        stats: bool,
         s: Sums<'_>,
     ) {
         // the per-kernel buffers need only the longest run of samples
@@ -442,7 +596,7 @@ impl KernelMajor {
             b.clear();
             b.resize(longest, 0.0);
         }
-        crate::simd::with_simd(LwrLoop {
+        let l = LwrLoop {
             basis,
             d,
             xs,
@@ -452,7 +606,12 @@ impl KernelMajor {
             psi: &mut self.psi,
             pg: &mut self.pg,
             s,
-        });
+        };
+        if stats {
+            crate::simd::with_simd(WithStats::<_, true>(l));
+        } else {
+            crate::simd::with_simd(WithStats::<_, false>(l));
+        }
     }
 }
 
@@ -469,7 +628,10 @@ struct LwrLoop<'a, B> {
     s: Sums<'a>,
 }
 
-impl<'a, B: Basis> crate::simd::VectorLoop for LwrLoop<'a, B> {
+/// [`LwrLoop`] with (`true`) or without the sums of the statistics.
+struct WithStats<L, const STATS: bool>(L);
+
+impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrLoop<'a, B>, STATS> {
     type Output = ();
     // in bounds: a kernel is skipped unless `a < b ≤ P` = `xs.len()` = `gs.len()` and
     // `b − a ≤ psi.len()` = `pg.len()`; `i < N`, and `regress` sized `sp`, `sp2`, `g2`,
@@ -477,17 +639,18 @@ impl<'a, B: Basis> crate::simd::VectorLoop for LwrLoop<'a, B> {
     #[allow(clippy::indexing_slicing)]
     #[inline(always)]
     fn run<const FMA: bool>(self) {
+        let l = self.0;
         let sum_of = crate::simd::sum_of::<1, FMA>;
         let dot = crate::simd::sum_of::<2, FMA>;
-        let (xs, gs, f, d, s) = (self.xs, self.gs, self.f, self.d, self.s);
+        let (xs, gs, f, d, s) = (l.xs, l.gs, l.f, l.d, l.s);
         let p = xs.len();
-        for (i, &(a, b)) in self.ranges.iter().enumerate().take(self.basis.len()) {
-            if a >= b || b > p || b - a > self.psi.len() {
+        for (i, &(a, b)) in l.ranges.iter().enumerate().take(l.basis.len()) {
+            if a >= b || b > p || b - a > l.psi.len() {
                 continue;
             }
-            let (ps, pgs) = (&mut self.psi[..b - a], &mut self.pg[..b - a]);
+            let (ps, pgs) = (&mut l.psi[..b - a], &mut l.pg[..b - a]);
             // three simple loops: the exp one vectorizes
-            self.basis.log_activations(i, &xs[a..b], ps);
+            l.basis.log_activations(i, &xs[a..b], ps);
             for ps in ps.iter_mut() {
                 *ps = crate::kernels::exp_clamped::<FMA>(*ps);
             }
@@ -495,54 +658,132 @@ impl<'a, B: Basis> crate::simd::VectorLoop for LwrLoop<'a, B> {
                 *pg = ps * g;
             }
             let (ps, pgs) = (&*ps, &*pgs);
-            s.sp[i] += sum_of([ps]);
-            s.sp2[i] += dot([ps, ps]);
             s.g2[i] += dot([pgs, &gs[a..b]]);
-            s.pg2[i] += dot([pgs, pgs]);
-            // Σ Ψ ξ f_j and Σ Ψ f_j², eight DOFs (one row chunk of `f`) at a time
-            let w = f.len() / p.max(1);
-            let rows = f.get(a * w..b * w).unwrap_or(&[]);
+            if STATS {
+                s.sp[i] += sum_of([ps]);
+                s.sp2[i] += dot([ps, ps]);
+                s.pg2[i] += dot([pgs, pgs]);
+            }
+            // Σ Ψ ξ f_j (and Σ Ψ f_j²), eight DOFs at a time
+            let rows = f.get(a * d..).unwrap_or(&[]);
             let (num, ff) = (
                 &mut s.num[i * d..(i + 1) * d],
                 &mut s.ff[i * d..(i + 1) * d],
             );
-            for c in 0..w / 8 {
-                let (an, af) = dof_sums::<FMA>(ps, pgs, rows, w, c);
+            for c in 0..d.div_ceil(8) {
+                let (an, af) = match d {
+                    1 => dof_sums_n::<1, FMA, STATS>(ps, pgs, rows),
+                    2 => dof_sums_n::<2, FMA, STATS>(ps, pgs, rows),
+                    3 => dof_sums_n::<3, FMA, STATS>(ps, pgs, rows),
+                    4 => dof_sums_n::<4, FMA, STATS>(ps, pgs, rows),
+                    5 => dof_sums_n::<5, FMA, STATS>(ps, pgs, rows),
+                    6 => dof_sums_n::<6, FMA, STATS>(ps, pgs, rows),
+                    7 => dof_sums_n::<7, FMA, STATS>(ps, pgs, rows),
+                    8 => dof_sums_n::<8, FMA, STATS>(ps, pgs, rows),
+                    _ => dof_sums::<FMA, STATS>(ps, pgs, rows, d, c),
+                };
                 for (o, v) in num.iter_mut().skip(8 * c).zip(an) {
                     *o += v;
                 }
-                for (o, v) in ff.iter_mut().skip(8 * c).zip(af) {
-                    *o += v;
+                if STATS {
+                    for (o, v) in ff.iter_mut().skip(8 * c).zip(af) {
+                        *o += v;
+                    }
                 }
             }
         }
     }
 }
 
-/// `(Σ_k pg_k f_kj, Σ_k ps_k f_kj²)` for the eight DOFs `j = 8c … 8c + 7` of the
-/// sample-major rows (`w` values per row): one vector of partial sums per quantity.
-// in bounds: `r` is `row.get(8c .. 8c + 8)`, eight values, and `l < 8`
-#[allow(clippy::indexing_slicing)]
+/// [`dof_sums`] for exactly `D ≤ 8` DOFs: rows as `[f64; D]`, so no read is checked.
 #[inline(always)]
-fn dof_sums<const FMA: bool>(
+fn dof_sums_n<const D: usize, const FMA: bool, const STATS: bool>(
     ps: &[f64],
     pg: &[f64],
     rows: &[f64],
-    w: usize,
+) -> ([f64; 8], [f64; 8]) {
+    use crate::simd::madd;
+    let (mut an, mut af) = ([[0.0; D]; 4], [[0.0; D]; 4]);
+    let (rows, _) = rows.as_chunks::<D>();
+    let quads = ps.chunks_exact(4).zip(pg.chunks_exact(4));
+    let n4 = quads.len() * 4;
+    for ((p4, q4), r4) in quads.zip(rows.chunks_exact(4)) {
+        let lanes = an.iter_mut().zip(af.iter_mut()).zip(p4.iter().zip(q4));
+        for (((an, af), (&p, &q)), r) in lanes.zip(r4) {
+            for ((a, f), &x) in an.iter_mut().zip(af.iter_mut()).zip(r) {
+                *a = madd::<FMA>(q, x, *a);
+                if STATS {
+                    *f = madd::<FMA>(p * x, x, *f);
+                }
+            }
+        }
+    }
+    let rest = ps.iter().zip(pg).zip(rows).skip(n4);
+    for ((&p, &q), r) in rest {
+        for ((a, f), &x) in an[0].iter_mut().zip(af[0].iter_mut()).zip(r) {
+            *a = madd::<FMA>(q, x, *a);
+            if STATS {
+                *f = madd::<FMA>(p * x, x, *f);
+            }
+        }
+    }
+    let total = |v: [[f64; D]; 4]| {
+        let mut t = [0.0; 8];
+        for (l, t) in t.iter_mut().enumerate().take(D) {
+            *t = v.iter().map(|q| q.get(l).copied().unwrap_or(0.0)).sum();
+        }
+        t
+    };
+    (total(an), total(af))
+}
+
+/// `(Σ_k pg_k f_kj, Σ_k ps_k f_kj²)` for the eight DOFs `j = 8c … 8c + 7` of the rows of
+/// `D` values (`rows` starts at the first sample and holds eight values past the last
+/// row, so every eight-value read is in the slice; lanes past `D` are not used): four
+/// samples at a time into independent partial sums, which breaks the add-latency chain.
+#[inline(always)]
+fn dof_sums<const FMA: bool, const STATS: bool>(
+    ps: &[f64],
+    pg: &[f64],
+    rows: &[f64],
+    d: usize,
     c: usize,
 ) -> ([f64; 8], [f64; 8]) {
     use crate::simd::madd;
-    let (mut an, mut af) = ([0.0; 8], [0.0; 8]);
-    for ((p, q), row) in ps.iter().zip(pg).zip(rows.chunks_exact(w.max(1))) {
-        let Some(r) = row.get(8 * c..8 * c + 8) else {
-            break;
-        };
-        for l in 0..8 {
-            an[l] = madd::<FMA>(*q, r[l], an[l]);
-            af[l] = madd::<FMA>(p * r[l], r[l], af[l]);
+    let (mut an, mut af) = ([[0.0; 8]; 4], [[0.0; 8]; 4]);
+    let row = |k: usize| rows.get(k * d + 8 * c..).and_then(|r| r.first_chunk::<8>());
+    let quads = ps.chunks_exact(4).zip(pg.chunks_exact(4));
+    let n4 = quads.len() * 4;
+    for (m, (p4, q4)) in quads.enumerate() {
+        let lanes = an.iter_mut().zip(af.iter_mut()).zip(p4.iter().zip(q4));
+        for (u, ((an, af), (&p, &q))) in lanes.enumerate() {
+            let Some(r) = row(4 * m + u) else { continue };
+            for ((a, f), &x) in an.iter_mut().zip(af.iter_mut()).zip(r) {
+                *a = madd::<FMA>(q, x, *a);
+                if STATS {
+                    *f = madd::<FMA>(p * x, x, *f);
+                }
+            }
         }
     }
-    (an, af)
+    let rest = ps.iter().zip(pg).enumerate().skip(n4);
+    for (k, (&p, &q)) in rest {
+        let Some(r) = row(k) else { continue };
+        for ((a, f), &x) in an[0].iter_mut().zip(af[0].iter_mut()).zip(r) {
+            *a = madd::<FMA>(q, x, *a);
+            if STATS {
+                *f = madd::<FMA>(p * x, x, *f);
+            }
+        }
+    }
+    let total = |v: [[f64; 8]; 4]| {
+        let mut t = [0.0; 8];
+        for (l, t) in t.iter_mut().enumerate() {
+            *t = v.iter().map(|q| q.get(l).copied().unwrap_or(0.0)).sum();
+        }
+        t
+    };
+    (total(an), total(af))
 }
 
 /// Global least squares of eq. 2.3/2.6 on the normalized kernels (see [`Regression`]).
@@ -692,10 +933,7 @@ fn fit<C: CanonicalSystem, B: Basis>(
     d: usize,
 ) -> Result<(Vec<f64>, Option<FitStats>)> {
     match o.regression {
-        Regression::Lwr => {
-            let (w, s) = regress(canonical, basis, tr, o.integrator, dt, demos, d);
-            Ok((w, Some(s)))
-        }
+        Regression::Lwr => regress(canonical, basis, tr, o.integrator, dt, demos, d, o.stats),
         Regression::LeastSquares { ridge } => Ok((
             least_squares(canonical, basis, tr, o.integrator, dt, demos, d, ridge)?,
             None,
@@ -711,26 +949,7 @@ pub(crate) fn advance_phase<C: CanonicalSystem>(
     tau: f64,
     integrator: Integrator,
 ) -> [f64; 2] {
-    let h = dt / tau;
-    let mut out = match integrator {
-        Integrator::Euler => {
-            let r = c.rate(s, 0.0);
-            [s[0] + h * r[0], s[1] + h * r[1]]
-        }
-        Integrator::Rk4 => {
-            let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
-            let k1 = c.rate(s, 0.0);
-            let k2 = c.rate(add(s, k1, 0.5 * h), 0.0);
-            let k3 = c.rate(add(s, k2, 0.5 * h), 0.0);
-            let k4 = c.rate(add(s, k3, h), 0.0);
-            [
-                s[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-                s[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            ]
-        }
-    };
-    c.wrap(&mut out);
-    out
+    crate::canonical::advance(c, s, dt / tau, integrator)
 }
 
 /// The learned model must be able to run at its own step. Euler is stable for the
@@ -798,12 +1017,19 @@ fn check_size(d: usize, n: usize, r: &Regression) -> Result<()> {
     Ok(())
 }
 
-/// Positions and derivatives of every prepared demonstration must be finite (finite
-/// positions of 10³⁰⁰ have infinite finite differences).
-fn check_finite(demos: &[Prepared], d: usize) -> Result<()> {
+/// Positions and the given derivatives of every prepared demonstration must be finite
+/// (finite positions of 10³⁰⁰ have infinite finite differences); derivatives computed from
+/// the positions are checked where they are used ([`check_targets`], [`regress`]).
+fn check_finite(demos: &[Prepared<'_>], d: usize) -> Result<()> {
     for (i, p) in demos.iter().enumerate() {
+        // borrowed positions are the demonstration's own, which `validate` checked
+        let y: &[f64] = if matches!(p.y, Cow::Borrowed(_)) {
+            &[]
+        } else {
+            &p.y
+        };
         for (what, v) in [
-            ("position", &p.y),
+            ("position", y),
             ("velocity", &p.yd),
             ("acceleration", &p.ydd),
         ] {
@@ -820,6 +1046,22 @@ fn check_finite(demos: &[Prepared], d: usize) -> Result<()> {
                         k / d.max(1) + 1
                     ),
                 ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every `f_target` (eq. 2.12) must be finite: the check of the fits that do not make it
+/// as they go.
+fn check_targets(demos: &[Prepared<'_>], tr: &Transformation, d: usize) -> Result<()> {
+    for (i, demo) in demos.iter().enumerate() {
+        let p = demo.y.len() / d.max(1);
+        for k in 0..p {
+            for j in 0..d {
+                if !demo.target(tr, k, j, d).is_finite() {
+                    return Err(demo.overflow(i, k, j, d));
+                }
             }
         }
     }
@@ -850,16 +1092,38 @@ fn fit_quotient(off: f64) -> f64 {
 
 /// `(min, max)` of every column of a sample-major `P × D` matrix, in one pass.
 fn column_bounds(y: &[f64], d: usize) -> Vec<(f64, f64)> {
-    let mut lo = vec![f64::INFINITY; d];
-    let mut hi = vec![f64::NEG_INFINITY; d];
-    for row in y.chunks_exact(d.max(1)) {
-        for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(row) {
-            // comparisons, not f64::min/max: they vectorize (NaN was rejected before)
-            *l = if v < *l { v } else { *l };
-            *h = if v > *h { v } else { *h };
+    crate::simd::with_simd(Bounds { y, d })
+}
+
+/// The loop of [`column_bounds`]: running bounds of [`TILE`] rows at a time (so every chunk
+/// starts at DOF 0 and the loop is flat), folded into `D` columns at the end.
+struct Bounds<'a> {
+    y: &'a [f64],
+    d: usize,
+}
+
+impl crate::simd::VectorLoop for Bounds<'_> {
+    type Output = Vec<(f64, f64)>;
+    #[inline(always)]
+    fn run<const FMA: bool>(self) -> Self::Output {
+        let (y, d) = (self.y, self.d.max(1));
+        let mut lo = vec![f64::INFINITY; TILE * d];
+        let mut hi = vec![f64::NEG_INFINITY; TILE * d];
+        for chunk in y.chunks(TILE * d) {
+            for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(chunk) {
+                // comparisons, not f64::min/max: they vectorize (NaN was rejected before)
+                *l = if v < *l { v } else { *l };
+                *h = if v > *h { v } else { *h };
+            }
         }
+        let mut out = vec![(f64::INFINITY, f64::NEG_INFINITY); d];
+        for (l, h) in lo.chunks_exact(d).zip(hi.chunks_exact(d)) {
+            for ((o, &l), &h) in out.iter_mut().zip(l).zip(h) {
+                *o = (o.0.min(l), o.1.max(h));
+            }
+        }
+        out
     }
-    lo.into_iter().zip(hi).collect()
 }
 
 /// The first demonstration (`check_dims` has made sure there is one).
@@ -937,11 +1201,15 @@ fn learn_point_attractor<C: CanonicalSystem>(
         let dt = positive("dt", o.dt)?;
         let mut prepared = Vec::with_capacity(demos.len());
         for (i, demo) in demos.iter().enumerate() {
+            // on the grid without derivatives: borrowed, differentiated where needed
             let mut u = tagged(i, uniform(demo, dt))?;
+            if o.trim || u.yd.is_some() || u.ydd.is_some() {
+                u.to_mut().differentiate(dt);
+            }
             let mut tau = u.duration();
             if o.trim {
                 let (cut, t) = tagged(i, u.trim(0.02))?;
-                u = cut;
+                u = Cow::Owned(cut);
                 tau = t;
             }
             let p = u.len();
@@ -986,10 +1254,19 @@ fn learn_point_attractor<C: CanonicalSystem>(
                     ForcingScale::Amplitude => range,
                 })
                 .collect();
+            let [y, yd, ydd]: [Cow<'_, [f64]>; 3] = match u {
+                Cow::Borrowed(t) => [Cow::Borrowed(&t.y), Cow::Borrowed(&[]), Cow::Borrowed(&[])],
+                Cow::Owned(t) => [
+                    t.y.into(),
+                    t.yd.unwrap_or_default().into(),
+                    t.ydd.unwrap_or_default().into(),
+                ],
+            };
             prepared.push(Prepared {
-                yd: u.yd.take().unwrap_or_default(),
-                ydd: u.ydd.take().unwrap_or_default(),
-                y: u.y,
+                y,
+                yd,
+                ydd,
+                dt,
                 tau,
                 goal,
                 start,
@@ -998,6 +1275,9 @@ fn learn_point_attractor<C: CanonicalSystem>(
         }
         check_step(dt, &tr, &prepared, rates)?;
         check_finite(&prepared, d)?;
+        if o.regression != Regression::Lwr {
+            check_targets(&prepared, &tr, d)?;
+        }
         let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
         check_weights(&w)?;
         let first = first_of(&prepared)?;
@@ -1166,7 +1446,7 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
         let dt = positive("dt", o.dt)?;
         let mut prepared = Vec::with_capacity(demos.len());
         for (i, demo) in demos.iter().enumerate() {
-            let mut u = tagged(i, uniform(demo, dt))?;
+            let mut u = tagged(i, differentiated(demo, dt))?;
             let period = match o.period {
                 Some(p) => positive("period", p)?,
                 None => tagged(i, u.dominant_period(dt))?,
@@ -1176,10 +1456,11 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
                 .map(|&(lo, hi)| 0.5 * (lo + hi))
                 .collect();
             prepared.push(Prepared {
-                yd: u.yd.take().unwrap_or_default(),
-                ydd: u.ydd.take().unwrap_or_default(),
+                yd: u.yd.take().unwrap_or_default().into(),
+                ydd: u.ydd.take().unwrap_or_default().into(),
                 start: u.position(0).to_vec(),
-                y: u.y,
+                y: u.y.into(),
+                dt,
                 tau: period / TWO_PI,
                 goal,
                 amp: vec![1.0; d],
@@ -1313,7 +1594,7 @@ impl Rls {
         if demo.dims() != self.d {
             return Err(Error::dim("demonstration DOFs", self.d, demo.dims()));
         }
-        let u = uniform(demo, dmp.dt)?;
+        let u = differentiated(demo, dmp.dt)?;
         let d = self.d;
         let p = u.len();
         let start = u.position(0).to_vec();
@@ -1353,6 +1634,45 @@ impl Rls {
 mod tests {
     use super::*;
     use crate::kernels::Window;
+
+    /// `stats: false` fits the same weights (the statistics' sums are separate) and keeps
+    /// no statistics; a demonstration with its own derivatives uses them.
+    #[test]
+    fn statistics_are_optional_and_given_derivatives_are_used() {
+        let demo = Trajectory::from_fn(3, 0.001, 1.0, |t, y| {
+            for (j, v) in y.iter_mut().enumerate() {
+                *v = (1.0 + j as f64) * t * t * (3.0 - 2.0 * t);
+            }
+        })
+        .unwrap();
+        let o = LearnOptions::with_basis(30);
+        let with = DiscreteDmp::learn(std::slice::from_ref(&demo), &o).unwrap();
+        let without = DiscreteDmp::learn(
+            std::slice::from_ref(&demo),
+            &LearnOptions {
+                stats: false,
+                ..o.clone()
+            },
+        )
+        .unwrap();
+        assert!(with.fit_stats().is_some() && without.fit_stats().is_none());
+        assert_eq!(with.weights_flat(), without.weights_flat());
+        // the same demonstration with the differences it would get, given: equal weights
+        let mut given = demo.clone();
+        given.differentiate(0.001);
+        let g = DiscreteDmp::learn(&[given.clone()], &o).unwrap();
+        for (a, b) in g.weights_flat().iter().zip(with.weights_flat()) {
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
+        }
+        // and given velocities of zero change the fit: they are used, not recomputed
+        given.yd.as_mut().unwrap().iter_mut().for_each(|v| *v = 0.0);
+        let z = DiscreteDmp::learn(&[given], &o).unwrap();
+        assert!(z
+            .weights_flat()
+            .iter()
+            .zip(with.weights_flat())
+            .any(|(a, b)| (a - b).abs() > 1.0));
+    }
 
     /// The Gaussian basis without `sample_ranges`: learning walks sample by sample.
     struct SampleMajor(GaussianBasis);
@@ -1417,13 +1737,14 @@ mod tests {
             let prepared: Vec<Prepared> = demos
                 .iter()
                 .map(|u| {
-                    let mut u = uniform(u, dt).unwrap();
+                    let mut u = differentiated(u, dt).unwrap();
                     let p = u.len();
                     let (start, goal) = (u.position(0).to_vec(), u.position(p - 1).to_vec());
                     Prepared {
-                        yd: u.yd.take().unwrap(),
-                        ydd: u.ydd.take().unwrap(),
-                        y: u.y,
+                        yd: u.yd.take().unwrap().into(),
+                        ydd: u.ydd.take().unwrap().into(),
+                        y: u.y.into(),
+                        dt,
                         tau: u.t[p - 1],
                         amp: (0..d).map(|j| goal[j] - start[j]).collect(),
                         goal,
@@ -1431,7 +1752,18 @@ mod tests {
                     }
                 })
                 .collect();
-            let (w, st) = regress(fast.canonical(), &basis, &tr, integrator, dt, &prepared, d);
+            let (w, st) = regress(
+                fast.canonical(),
+                &basis,
+                &tr,
+                integrator,
+                dt,
+                &prepared,
+                d,
+                true,
+            )
+            .unwrap();
+            let st = st.unwrap();
             let fs = fast.fit_stats().unwrap();
             let max = w.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             for (k, (a, b)) in w.iter().zip(fast.weights_flat()).enumerate() {

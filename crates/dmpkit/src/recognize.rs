@@ -533,16 +533,29 @@ fn fit_with_amplitude(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp
         })
         .collect();
     let prepared = [Prepared {
-        yd: u.yd.take().unwrap_or_default(),
-        ydd: u.ydd.take().unwrap_or_default(),
-        y: u.y,
+        yd: u.yd.take().unwrap_or_default().into(),
+        ydd: u.ydd.take().unwrap_or_default().into(),
+        y: u.y.into(),
+        dt,
         tau,
         goal: goal.clone(),
         start: start.clone(),
         amp: amp.clone(),
     }];
     let w = match o.regression {
-        Regression::Lwr => regress(&canonical, &basis, &tr, o.integrator, dt, &prepared, d).0,
+        Regression::Lwr => {
+            regress(
+                &canonical,
+                &basis,
+                &tr,
+                o.integrator,
+                dt,
+                &prepared,
+                d,
+                false,
+            )?
+            .0
+        }
         Regression::LeastSquares { ridge } => least_squares(
             &canonical,
             &basis,

@@ -201,14 +201,18 @@ impl Trajectory {
             }
             Ok(())
         };
-        if let Some((k, x)) = self.t.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-            return Err(Error::Data(format!("time at sample {} is {x}", k + 1)));
-        }
-        if let Some((k, (a, b))) = pairs(&self.t).enumerate().find(|(_, (a, b))| b <= a) {
-            return Err(Error::Data(format!(
-                "time is not strictly increasing at sample {} ({b} after {a})",
-                k + 2,
-            )));
+        // a fold over all samples (it vectorizes), the search only to name a bad sample
+        let increasing = pairs(&self.t).fold(true, |ok, (a, b)| ok & (b > a));
+        if !(increasing && crate::simd::all_finite(&self.t)) {
+            if let Some((k, x)) = self.t.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(Error::Data(format!("time at sample {} is {x}", k + 1)));
+            }
+            if let Some((k, (a, b))) = pairs(&self.t).enumerate().find(|(_, (a, b))| b <= a) {
+                return Err(Error::Data(format!(
+                    "time is not strictly increasing at sample {} ({b} after {a})",
+                    k + 2,
+                )));
+            }
         }
         check("position", &self.y)?;
         if let Some(v) = &self.yd {

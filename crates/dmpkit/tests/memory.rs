@@ -1,7 +1,8 @@
-//! Learning uses memory linear in the demonstration's size: a counting global allocator
-//! records the peak of live heap bytes while a discrete DMP is learned from 10⁵ and 10⁶
-//! samples (uniform, so used as they are, and non-uniform, so resampled by a spline);
-//! the ratio of the peaks must be ≈ 10.
+//! Learning memory: a counting global allocator records the peak of live heap bytes while
+//! a discrete DMP is learned from 10⁵ and 10⁶ samples. A uniform demonstration is used in
+//! place (its derivatives and f_target are made block by block), so the peak must not grow
+//! with its length; a non-uniform one is resampled by a spline, so its peak must be linear
+//! (ratio ≈ 10).
 //!
 //! `cargo test --release -p dmpkit --test memory -- --nocapture` prints bytes per sample.
 use dmpkit::{DiscreteDmp, LearnOptions, RhythmicDmp, Trajectory};
@@ -104,22 +105,22 @@ fn learning_memory_is_linear_in_the_demo() {
             peaks[1].1,
             per_sample / dims as f64
         ));
-        assert!(
-            (9.0..=10.5).contains(&ratio),
-            "{what}: peak memory ratio {ratio} between 10⁶ and 10⁵ samples is not ≈ 10"
-        );
-        // uniform: a copy of t and y plus ẏ, ÿ (8 + 24 D bytes per sample) and a fixed
-        // amount (the learning blocks of 2048 samples: a few hundred kB, < 2 B per sample
-        // at 10⁶ samples)
-        let bound = if jitter {
-            200.0
+        if jitter {
+            assert!(
+                (9.0..=10.5).contains(&ratio),
+                "{what}: peak memory ratio {ratio} between 10⁶ and 10⁵ samples is not ≈ 10"
+            );
+            assert!(per_sample <= 200.0, "{what}: {per_sample} bytes per sample");
         } else {
-            8.0 + 24.0 * dims as f64 + 2.0
-        };
-        assert!(
-            per_sample <= bound,
-            "{what}: {per_sample} bytes per sample (bound {bound})"
-        );
+            // the learning blocks of 2048 samples: their phases, gates, f_target and the
+            // kernels' buffers, ≈ (24 + 8 D) · 2048 B, whatever the demonstration's length
+            let bound = (24.0 + 8.0 * dims as f64) * 2048.0 + 64e3;
+            assert!(
+                ratio <= 1.05 && (peaks[1].1 as f64) <= bound,
+                "{what}: peak {} B at 10⁶ samples (bound {bound} B, ratio to 10⁵: {ratio})",
+                peaks[1].1
+            );
+        }
     }
     // rhythmic: the period search pads to a power of two ≥ 4 P for its FFT
     let mut peaks = Vec::new();
