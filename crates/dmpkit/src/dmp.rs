@@ -15,7 +15,9 @@ use crate::canonical::{
 };
 use crate::error::{positive, Error, Result};
 use crate::integrate::Integrator;
-use crate::kernels::{dot_window, Basis, FourierBasis, GaussianBasis, Scratch, VonMisesBasis};
+use crate::kernels::{
+    dot_window, kernel_rows, row_lanes, Basis, FourierBasis, GaussianBasis, Scratch, VonMisesBasis,
+};
 use crate::learn::FitStats;
 use crate::trajectory::Trajectory;
 use crate::transformation::Transformation;
@@ -686,8 +688,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     /// Equal to calling [`Dmp::step`] at every sample (to rounding), but batched: the
     /// canonical system does not depend on the transformation systems, so the phases of a
     /// block of steps are integrated first, their forcing terms come from one
-    /// [`Basis::weighted_means`] call per integrator stage, and then the transformation
-    /// systems are integrated through the block.
+    /// [`Basis::weighted_rows`] call per integrator stage, and then the transformation
+    /// systems are integrated through the block, all DOFs of a sample side by side.
     pub fn rollout(&self, o: &RolloutOptions) -> Result<Trajectory> {
         let (mut st, dt, steps, integrator) = self.rollout_setup(o)?;
         self.rollout_batched(&mut st, dt, steps, integrator)
@@ -793,9 +795,9 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     }
 
     /// The uncoupled rollout of [`Dmp::rollout`], block by block.
-    // in bounds: `ph`, `gates` hold stages·BLOCK and `means` stages·D·BLOCK values, with
-    // `q < stages`, `e < kb ≤ BLOCK`; `y`, `yd`, `ydd` hold rows·D with `k0 + kb ≤ rows`;
-    // `s` is `[f64; 2]`, `j < 2`
+    // in bounds: `ph`, `gates` hold stages·BLOCK and `means` stages·BLOCK·L values, with
+    // `q < stages`, `e < kb ≤ BLOCK`; the block buffers hold BLOCK·D + 8 ≥ kb·D; `s` is
+    // `[f64; 2]`, `j < 2`
     #[allow(clippy::indexing_slicing)]
     fn rollout_batched(
         &self,
@@ -806,6 +808,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     ) -> Result<Trajectory> {
         self.check(st, dt, &Coupling::default())?;
         let d = self.dims();
+        let n = self.basis.len();
         let rows = steps + 1;
         let tau = st.tau;
         let inv_tau = 1.0 / tau;
@@ -823,15 +826,26 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             Integrator::Rk4 => 4,
         };
         let t: Vec<f64> = (0..rows).map(|k| k as f64 * dt).collect();
-        let mut y = vec![0.0; rows * d];
-        let mut yd = vec![0.0; rows * d];
-        let mut ydd = vec![0.0; rows * d];
+        let mut y = Vec::with_capacity(rows * d);
+        let mut yd = Vec::with_capacity(rows * d);
+        let mut ydd = Vec::with_capacity(rows * d);
+        // a block's rows, and room for the lanes of a vector past the last DOF of the last
+        let mut block_out = [
+            vec![0.0; BLOCK * d + 8],
+            vec![0.0; BLOCK * d + 8],
+            vec![0.0; BLOCK * d + 8],
+        ];
         let mut sc = Scratch::default();
+        // the kernels' weights as rows of L lanes: the D DOFs, then 1 (the normalizer)
+        let lanes = row_lanes(d);
+        let mut wt = Vec::new();
+        kernel_rows(&self.weights, n, lanes, &mut wt);
         // stage q of block row e: kernel input ph[q·BLOCK + e], gate gates[…], and the
-        // normalized kernel means of DOF j in means[q·d·BLOCK + j·kb + e]
+        // kernel sums of all DOFs side by side in means[(q·BLOCK + e)·L ..][..L], with the
+        // normalizer Σψ in lane D
         let mut ph = vec![0.0; stages * BLOCK];
         let mut gates = vec![0.0; stages * BLOCK];
-        let mut means = vec![0.0; stages * d * BLOCK];
+        let mut means = vec![0.0; stages * BLOCK * lanes];
         let cs = &self.canonical;
         let mut s = st.phase;
         let (yv, zv, vd, goal) = (&mut st.y, &mut st.z, &mut st.yd, &st.goal);
@@ -877,19 +891,16 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 cs.wrap(&mut s);
             }
             for q in 0..stages {
-                let mq = &mut means[q * d * BLOCK..q * d * BLOCK + d * kb];
-                self.basis.weighted_means(
-                    &ph[q * BLOCK..q * BLOCK + kb],
-                    &self.weights,
-                    mq,
-                    &mut sc,
-                );
+                let mq = &mut means[q * BLOCK * lanes..(q * BLOCK + kb) * lanes];
+                self.basis
+                    .weighted_rows(&ph[q * BLOCK..q * BLOCK + kb], d, &wt, mq, &mut sc);
             }
             let b = Block {
                 tr,
                 tau,
                 dt,
                 d,
+                lanes,
                 kb,
                 evaluate_last: k0 + kb == rows,
                 means: &means,
@@ -897,11 +908,14 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 amp: &amp,
                 goal,
             };
-            let blk = k0 * d..(k0 + kb) * d;
-            let out = (&mut y[blk.clone()], &mut yd[blk.clone()], &mut ydd[blk]);
-            // up to eight DOFs per pass through the block: their chains run side by side
-            let mut j0 = 0;
-            while j0 < d {
+            // A group stores whole vectors, whose lanes past its last DOF spill into the
+            // next row, which is written later (the groups run from the last DOFs to the
+            // first, each row after the previous), or into the room after the last row.
+            let [yb, vb, ab] = &mut block_out;
+            let out = (&mut yb[..], &mut vb[..], &mut ab[..]);
+            // up to eight DOFs per pass through the block, as the lanes of one vector
+            let mut j0 = (d - 1) / 8 * 8;
+            loop {
                 let g = (d - j0).min(8);
                 crate::simd::with_simd(Group {
                     b: &b,
@@ -911,8 +925,14 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                     state: (&mut yv[..], &mut zv[..], &mut vd[..]),
                     out: (&mut *out.0, &mut *out.1, &mut *out.2),
                 });
-                j0 += g;
+                if j0 == 0 {
+                    break;
+                }
+                j0 -= 8;
             }
+            y.extend_from_slice(&yb[..kb * d]);
+            yd.extend_from_slice(&vb[..kb * d]);
+            ydd.extend_from_slice(&ab[..kb * d]);
             k0 += kb;
         }
         Ok(Trajectory {
@@ -925,13 +945,15 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     }
 }
 
-/// The transformation systems of one block of the batched rollout: the kernel means of
-/// every stage (DOF-major), the gates, and what scales the forcing terms.
+/// The transformation systems of one block of the batched rollout: the kernel sums of
+/// every stage (sample-major rows of `lanes`), the gates over the normalizers, and what
+/// scales the forcing terms.
 struct Block<'a> {
     tr: Transformation,
     tau: f64,
     dt: f64,
     d: usize,
+    lanes: usize,
     kb: usize,
     /// the block's last row is the end of the rollout: evaluated, not stepped
     evaluate_last: bool,
@@ -941,17 +963,40 @@ struct Block<'a> {
     goal: &'a [f64],
 }
 
+/// Writes the `G` lanes of `v` at `out[o..]`, or the first `real` of them where the slice
+/// ends (the lanes beyond `real` belong to the next row, written later).
+#[inline(always)]
+fn store<const G: usize>(out: &mut [f64], o: usize, v: [f64; G], real: usize) {
+    match out.get_mut(o..o + G).map(<&mut [f64; G]>::try_from) {
+        Some(Ok(dst)) => *dst = v,
+        _ => store_tail(out, o, v, real),
+    }
+}
+
+/// The end of [`store`], kept out of line: merged into the fast path it turns every store
+/// into a call of `memcpy` with a length chosen at run time (and `v` taken by value, so
+/// that the caller's vectors need not live in memory).
+#[cold]
+#[inline(never)]
+fn store_tail<const G: usize>(out: &mut [f64], o: usize, v: [f64; G], real: usize) {
+    let dst = out.iter_mut().skip(o).take(real);
+    for (d, s) in dst.zip(v) {
+        *d = s;
+    }
+}
+
 impl Block<'_> {
-    /// Integrates DOFs `j0 .. j0 + G` through the block (Euler, or RK4 when `RK4`),
-    /// keeping their states in registers from step to step; writes `y`, `ẏ` before each
-    /// step and the acceleration it applied into the block's rows.
+    /// Integrates DOFs `j0 .. j0 + r` (`r = min(D − j0, G)`) through the block (Euler, or
+    /// RK4 when `RK4`) as the `G` lanes of one vector, keeping their states in registers
+    /// from step to step; writes `y`, `ẏ` before each step and the acceleration it applied
+    /// into the block's rows. Lanes beyond `r` compute zeros (no goal, no amplitude).
     ///
     /// `ż = (α_z β_z g + f)/τ − (α_z β_z/τ) y − (α_z/τ) z` is eq. 2.1 rearranged so that
     /// the chain from one step to the next is short.
-    // in bounds: `rollout_batched` calls it with `j0 + G ≤ D` (`G = min(D − j0, 8)`), after
-    // `check()` made the state slices D long; `yo`, `vo`, `ao` are the block's kb·D rows,
-    // `means` stages·D·BLOCK, `gates` stages·BLOCK, `amp` and `goal` D; `q < stages`,
-    // `e < kb ≤ BLOCK`, `g < G`
+    // in bounds: `rollout_batched` calls it with `j0 < D`, `j0 + G ≤ L` (`j0` a multiple
+    // of 8 and `L` of 8 when `D ≥ 8`; `j0 = 0`, `G ≤ L` below), after `check()` made the
+    // state slices D long; `means` holds stages·BLOCK·L (lane `D < L`), `gates`
+    // stages·BLOCK, `amp` and `goal` D; `q < stages`, `e < kb ≤ BLOCK`, `g < r`
     #[allow(clippy::indexing_slicing)]
     #[inline(always)]
     fn group<const G: usize, const RK4: bool, const FMA: bool>(
@@ -961,65 +1006,102 @@ impl Block<'_> {
         (yo, vo, ao): (&mut [f64], &mut [f64], &mut [f64]),
     ) {
         use crate::simd::madd;
-        let (d, kb, dt, tau) = (self.d, self.kb, self.dt, self.tau);
+        let (d, l, kb, dt, tau) = (self.d, self.lanes, self.kb, self.dt, self.tau);
+        let r = (d - j0).min(G);
         let inv_tau = 1.0 / tau;
         let ab = self.tr.alpha_z * self.tr.beta_z;
         let (ka, kz) = (ab * inv_tau, self.tr.alpha_z * inv_tau);
         let (mut y, mut z, mut v) = ([0.0; G], [0.0; G], [0.0; G]);
         let (mut cg, mut fa) = ([0.0; G], [0.0; G]);
-        for g in 0..G {
+        for g in 0..r {
             let j = j0 + g;
             (y[g], z[g], v[g]) = (ys[j], zs[j], vs[j]);
             cg[g] = ab * self.goal[j] * inv_tau;
             fa[g] = self.amp[j] * inv_tau;
         }
-        // ż at (y, z) with the forcing term of stage q, sample e
-        let zdot = |q: usize, e: usize, g: usize, y: f64, z: f64| {
-            let m = self.means[q * d * BLOCK + (j0 + g) * kb + e];
-            let c = madd::<FMA>(m * self.gates[q * BLOCK + e], fa[g], cg[g]);
-            madd::<FMA>(-kz, z, madd::<FMA>(-ka, y, c))
+        // the kernel sums of stage q, sample e, and the gate over their normalizer (a
+        // division off the chain from step to step)
+        let row = |q: usize, e: usize| -> ([f64; G], f64) {
+            let o = (q * BLOCK + e) * l;
+            let mut m = [0.0; G];
+            m.copy_from_slice(&self.means[o + j0..o + j0 + G]);
+            let sum = self.means[o + d];
+            let k = if sum > 0.0 {
+                self.gates[q * BLOCK + e] / sum
+            } else {
+                0.0
+            };
+            (m, k)
+        };
+        // ż of every lane at (y, z) with kernel sums m and factor k
+        let zdot = |(m, k): &([f64; G], f64), y: &[f64; G], z: &[f64; G]| {
+            let mut a = [0.0; G];
+            for g in 0..G {
+                let c = madd::<FMA>(m[g] * k, fa[g], cg[g]);
+                a[g] = madd::<FMA>(-kz, z[g], madd::<FMA>(-ka, y[g], c));
+            }
+            a
         };
         let steps = if self.evaluate_last { kb - 1 } else { kb };
+        let h6 = dt / 6.0;
         for e in 0..steps {
-            for g in 0..G {
-                let o = e * d + j0 + g;
-                yo[o] = y[g];
-                vo[o] = v[g];
-                let a1 = zdot(0, e, g, y[g], z[g]);
-                if RK4 {
-                    let (y0, z0) = (y[g], z[g]);
-                    let ky1 = z0 * inv_tau;
-                    let (yt, zt) = (y0 + 0.5 * dt * ky1, z0 + 0.5 * dt * a1);
-                    let ky2 = zt * inv_tau;
-                    let a2 = zdot(1, e, g, yt, zt);
-                    let (yt, zt) = (y0 + 0.5 * dt * ky2, z0 + 0.5 * dt * a2);
-                    let ky3 = zt * inv_tau;
-                    let a3 = zdot(2, e, g, yt, zt);
-                    let (yt, zt) = (y0 + dt * ky3, z0 + dt * a3);
-                    let ky4 = zt * inv_tau;
-                    let a4 = zdot(3, e, g, yt, zt);
-                    let h6 = dt / 6.0;
-                    y[g] += h6 * (ky1 + 2.0 * ky2 + 2.0 * ky3 + ky4);
-                    z[g] += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-                } else {
-                    y[g] = madd::<FMA>(dt * inv_tau, z[g], y[g]);
-                    z[g] = madd::<FMA>(dt, a1, z[g]);
+            let o = e * d + j0;
+            store(yo, o, y, r);
+            store(vo, o, v, r);
+            let a1 = zdot(&row(0, e), &y, &z);
+            if RK4 {
+                let (y0, z0) = (y, z);
+                let (mut yt, mut zt) = ([0.0; G], [0.0; G]);
+                let mut ky1 = [0.0; G];
+                for g in 0..G {
+                    ky1[g] = z0[g] * inv_tau;
+                    (yt[g], zt[g]) = (y0[g] + 0.5 * dt * ky1[g], z0[g] + 0.5 * dt * a1[g]);
                 }
-                v[g] = z[g] * inv_tau;
-                ao[o] = a1 * inv_tau;
+                let a2 = zdot(&row(1, e), &yt, &zt);
+                let mut ky2 = [0.0; G];
+                for g in 0..G {
+                    ky2[g] = zt[g] * inv_tau;
+                    (yt[g], zt[g]) = (y0[g] + 0.5 * dt * ky2[g], z0[g] + 0.5 * dt * a2[g]);
+                }
+                let a3 = zdot(&row(2, e), &yt, &zt);
+                let mut ky3 = [0.0; G];
+                for g in 0..G {
+                    ky3[g] = zt[g] * inv_tau;
+                    (yt[g], zt[g]) = (y0[g] + dt * ky3[g], z0[g] + dt * a3[g]);
+                }
+                let a4 = zdot(&row(3, e), &yt, &zt);
+                for g in 0..G {
+                    let ky4 = zt[g] * inv_tau;
+                    y[g] += h6 * (ky1[g] + 2.0 * ky2[g] + 2.0 * ky3[g] + ky4);
+                    z[g] += h6 * (a1[g] + 2.0 * a2[g] + 2.0 * a3[g] + a4[g]);
+                }
+            } else {
+                for g in 0..G {
+                    y[g] = madd::<FMA>(dt * inv_tau, z[g], y[g]);
+                    z[g] = madd::<FMA>(dt, a1[g], z[g]);
+                }
             }
+            let mut acc = [0.0; G];
+            for g in 0..G {
+                v[g] = z[g] * inv_tau;
+                acc[g] = a1[g] * inv_tau;
+            }
+            store(ao, o, acc, r);
         }
         if self.evaluate_last {
             let e = kb - 1;
+            let o = e * d + j0;
+            store(yo, o, y, r);
+            store(vo, o, v, r);
+            let a = zdot(&row(0, e), &y, &z);
+            let mut acc = [0.0; G];
             for g in 0..G {
-                let o = e * d + j0 + g;
-                yo[o] = y[g];
-                vo[o] = v[g];
                 v[g] = z[g] * inv_tau;
-                ao[o] = zdot(0, e, g, y[g], z[g]) / tau;
+                acc[g] = a[g] / tau;
             }
+            store(ao, o, acc, r);
         }
-        for g in 0..G {
+        for g in 0..r {
             let j = j0 + g;
             (ys[j], zs[j], vs[j]) = (y[g], z[g], v[g]);
         }
@@ -1048,23 +1130,14 @@ impl crate::simd::VectorLoop for Group<'_, '_> {
             state: s,
             out: o,
         } = self;
+        // vectors of 2, 4 or 8 lanes (`row_lanes` leaves room for them)
         match (g, rk4) {
-            (8.., false) => b.group::<8, false, FMA>(j0, s, o),
-            (7, false) => b.group::<7, false, FMA>(j0, s, o),
-            (6, false) => b.group::<6, false, FMA>(j0, s, o),
-            (5, false) => b.group::<5, false, FMA>(j0, s, o),
-            (4, false) => b.group::<4, false, FMA>(j0, s, o),
-            (3, false) => b.group::<3, false, FMA>(j0, s, o),
-            (2, false) => b.group::<2, false, FMA>(j0, s, o),
-            (_, false) => b.group::<1, false, FMA>(j0, s, o),
-            (8.., true) => b.group::<8, true, FMA>(j0, s, o),
-            (7, true) => b.group::<7, true, FMA>(j0, s, o),
-            (6, true) => b.group::<6, true, FMA>(j0, s, o),
-            (5, true) => b.group::<5, true, FMA>(j0, s, o),
-            (4, true) => b.group::<4, true, FMA>(j0, s, o),
-            (3, true) => b.group::<3, true, FMA>(j0, s, o),
-            (2, true) => b.group::<2, true, FMA>(j0, s, o),
-            (_, true) => b.group::<1, true, FMA>(j0, s, o),
+            (5.., false) => b.group::<8, false, FMA>(j0, s, o),
+            (3..=4, false) => b.group::<4, false, FMA>(j0, s, o),
+            (_, false) => b.group::<2, false, FMA>(j0, s, o),
+            (5.., true) => b.group::<8, true, FMA>(j0, s, o),
+            (3..=4, true) => b.group::<4, true, FMA>(j0, s, o),
+            (_, true) => b.group::<2, true, FMA>(j0, s, o),
         }
     }
 }

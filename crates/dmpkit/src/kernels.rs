@@ -196,6 +196,27 @@ pub trait Basis {
         weighted_means_general(self, phases, weights, out, sc);
     }
 
+    /// The sample-major form of [`Basis::weighted_means`] that the batched rollouts use:
+    /// `out` holds one row of `L = out.len() / phases.len()` lanes per phase, and `wt` one
+    /// row of `L` lanes per kernel (`wt[i·L + j]` the weight of kernel `i` for DOF
+    /// `j < dofs`, **ones** in lane `dofs`, zeros beyond; see [`kernel_rows`]). Writes
+    /// `out[e·L + l] = Σ_i Ψ̃_i(p_e) wt[i·L + l]`, with lane `dofs` the normalizer
+    /// `Σ_i Ψ̃_i(p_e)`, where `Ψ̃_i = Ψ_i / r_e` is relative to a reference `r_e` of the
+    /// sample that keeps every `Ψ̃_i ≤ 1` and the normalizer far from underflow (≥ e⁻³⁰).
+    /// So `out[e·L + j] / out[e·L + dofs]` is the normalized mean of DOF `j`, equal to
+    /// [`Basis::weighted_means`] to rounding. Sizes that do not fit (`wt` not `N·L` long,
+    /// `dofs ≥ L`) leave `out` zeroed.
+    fn weighted_rows(
+        &self,
+        phases: &[f64],
+        dofs: usize,
+        wt: &[f64],
+        out: &mut [f64],
+        sc: &mut Scratch,
+    ) {
+        weighted_rows_general(self, phases, dofs, wt, out, sc);
+    }
+
     /// For a whole sequence of phases, the samples `[first, end)` where kernel `i`'s
     /// log-activation is at least [`CUTOFF`], into `out[i]` — the unnormalized activations
     /// of learning, kernel by kernel. `false` (the default) when the basis cannot tell for
@@ -212,6 +233,119 @@ pub struct Scratch {
     f: Vec<f64>,
     g: Vec<f64>,
     idx: Vec<usize>,
+    /// kernel rows and sample rows of [`GaussianBasis::weighted_means`]
+    wt: Vec<f64>,
+    rows: Vec<f64>,
+    tiles: Vec<usize>,
+}
+
+/// Lanes per sample of [`Basis::weighted_rows`] for `d` DOFs: the smallest of 2, 4, 8 or a
+/// multiple of 8 that holds the `d` DOFs and the normalizer lane.
+pub fn row_lanes(d: usize) -> usize {
+    match d + 1 {
+        0..=2 => 2,
+        3..=4 => 4,
+        l => l.div_ceil(8) * 8,
+    }
+}
+
+/// The kernel rows of [`Basis::weighted_rows`] from `D × N` row-major `weights`: `L` lanes
+/// per kernel, `wt[i·L + j] = weights[j·N + i]` for `j < D`, `1` in lane `D`, zeros beyond
+/// (`wt` is resized to `N·L`; `L ≤ D` leaves it empty).
+pub fn kernel_rows(weights: &[f64], n: usize, lanes: usize, wt: &mut Vec<f64>) {
+    wt.clear();
+    if n == 0 || !weights.len().is_multiple_of(n) || weights.len() / n >= lanes {
+        return;
+    }
+    let d = weights.len() / n;
+    wt.resize(n * lanes, 0.0);
+    for (i, row) in wt.chunks_exact_mut(lanes).enumerate() {
+        for (j, o) in row.iter_mut().enumerate().take(d + 1) {
+            *o = if j == d {
+                1.0
+            } else {
+                weights.get(j * n + i).copied().unwrap_or(0.0)
+            };
+        }
+    }
+}
+
+/// The lanes `L` when `wt` and `out` fit `n` kernels, `m` phases and `dofs < L`.
+fn rows_dims(n: usize, m: usize, dofs: usize, wt: &[f64], out: &[f64]) -> Option<usize> {
+    if n == 0 || m == 0 || !out.len().is_multiple_of(m) {
+        return None;
+    }
+    let l = out.len() / m;
+    (dofs < l && wt.len() == n * l).then_some(l)
+}
+
+/// [`Basis::weighted_rows`] one phase at a time, through [`Basis::normalized`] (the
+/// normalizer lane gets the sum it returns).
+pub fn weighted_rows_general<B: Basis + ?Sized>(
+    b: &B,
+    phases: &[f64],
+    dofs: usize,
+    wt: &[f64],
+    out: &mut [f64],
+    sc: &mut Scratch,
+) {
+    let (n, m) = (b.len(), phases.len());
+    out.iter_mut().for_each(|v| *v = 0.0);
+    let Some(l) = rows_dims(n, m, dofs, wt, out) else {
+        return;
+    };
+    sc.f.clear();
+    sc.f.resize(n, 0.0);
+    match l {
+        2 => rows_general::<2, B>(b, phases, dofs, wt, out, &mut sc.f),
+        4 => rows_general::<4, B>(b, phases, dofs, wt, out, &mut sc.f),
+        8 => rows_general::<8, B>(b, phases, dofs, wt, out, &mut sc.f),
+        _ => {
+            for (&p, row) in phases.iter().zip(out.chunks_exact_mut(l)) {
+                let (win, sum) = b.normalized(p, &mut sc.f);
+                for i in win.indices(n) {
+                    let (Some(&psi), Some(w)) = (sc.f.get(i), wt.get(i * l..(i + 1) * l)) else {
+                        continue;
+                    };
+                    for (o, &w) in row.iter_mut().zip(w) {
+                        *o += psi * w;
+                    }
+                }
+                if let Some(o) = row.get_mut(dofs) {
+                    *o = sum;
+                }
+            }
+        }
+    }
+}
+
+/// [`weighted_rows_general`] for rows of a constant `L` lanes (`wt` N·L, `out` m·L).
+fn rows_general<const L: usize, B: Basis + ?Sized>(
+    b: &B,
+    phases: &[f64],
+    dofs: usize,
+    wt: &[f64],
+    out: &mut [f64],
+    psi: &mut [f64],
+) {
+    let n = psi.len();
+    let (wt, _) = wt.as_chunks::<L>();
+    let (out, _) = out.as_chunks_mut::<L>();
+    for (&p, row) in phases.iter().zip(out.iter_mut()) {
+        let (win, sum) = b.normalized(p, psi);
+        let mut acc = [0.0; L];
+        for i in win.indices(n) {
+            if let (Some(&f), Some(w)) = (psi.get(i), wt.get(i)) {
+                for (a, w) in acc.iter_mut().zip(w) {
+                    *a += f * w;
+                }
+            }
+        }
+        *row = acc;
+        if let Some(o) = row.get_mut(dofs) {
+            *o = sum;
+        }
+    }
 }
 
 /// `(D, m)` when `weights` and `out` fit `n` kernels and `m` phases, zeroing `out`.
@@ -399,7 +533,16 @@ pub struct GaussianBasis {
     /// [`GaussianBasis::equally_spaced_in_time`]). Checked to 10⁻⁹ relative, which moves a
     /// log-activation near the cut-off by ~10⁻⁸: far below anything measurable.
     monotone: bool,
+    /// `S = max_i h_i h_{i+1} (c_i − c_{i+1})² / (√h_i + √h_{i+1})²`, the depth of the
+    /// deepest crossing of adjacent log-activations: between two adjacent centres the
+    /// larger of the two is at least `−S`, so anywhere in the span of the centres the
+    /// largest log-activation is `≥ −S` (≈ 0.83 for the SPEC width rule).
+    span_gap: f64,
 }
+
+/// [`GaussianBasis::weighted_rows`] takes 0 as the reference of a sample inside the span
+/// of the centres only when `S` (`span_gap`) is at most this, so the normalizer is `≥ e⁻³⁰`.
+const SPAN_GAP_MAX: f64 = 30.0;
 
 /// Serialized form of a basis: centres and widths.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -471,6 +614,15 @@ impl GaussianBasis {
                 *down = kernels.clone().take(i).map(g).fold(f64::INFINITY, f64::min);
             }
         }
+        let span_gap = kernels
+            .clone()
+            .zip(kernels.clone().skip(1))
+            .map(|((&c0, &h0), (&c1, &h1))| {
+                let (s0, s1) = (libm::sqrt(h0), libm::sqrt(h1));
+                let t = s0 * s1 * libm::fabs(c0 - c1) / (s0 + s1);
+                t * t
+            })
+            .fold(0.0, f64::max);
         Ok(GaussianBasis {
             centers,
             widths,
@@ -480,6 +632,7 @@ impl GaussianBasis {
             gap_down,
             decreasing,
             monotone,
+            span_gap,
         })
     }
 
@@ -733,136 +886,49 @@ impl Basis for GaussianBasis {
         )
     }
 
-    /// Kernel-major when the basis is [`monotone`](GaussianBasis) and the phases fall
-    /// (a decaying canonical system): a sweep over the samples moves the window of
-    /// kernels that matter along with the phase, then every kernel adds its activations
-    /// to the samples it reaches in one contiguous, vectorized loop ([`accumulate`]).
-    /// The reference of each sample is the nearest kernel's log-activation, the largest
-    /// one for a monotone basis, so `Σ Ψ ≥ 1`. A kernel inside another sample's window
-    /// adds less than `e^CUTOFF` relative where it is outside its own.
-    // in bounds: `batch_dims` returned (so N ≥ 1), `j`, `k` stay in `0..N` (`j0` clamped,
-    // moves guarded by `k > 0`, `j + 1 < N`), `lo ≤ hi ≤ N` with `sc.idx` 2N long, and the
-    // rows of `sc.idx` are `chunks_exact(2)`
+    /// Through [`GaussianBasis::weighted_rows`] when the basis is
+    /// [`monotone`](GaussianBasis) and the phases fall (then transposed to DOF-major and
+    /// normalized); one phase at a time otherwise.
+    // in bounds: `kernel_rows` made `wt` N·L long (`L = row_lanes(D) > D`) and `rows` is
+    // m·L, so every row of `chunks_exact(L)` has lane `D`; `batch_dims` made `out` D·m
     #[allow(clippy::indexing_slicing)]
     fn weighted_means(&self, phases: &[f64], weights: &[f64], out: &mut [f64], sc: &mut Scratch) {
         let (n, m) = (self.centers.len(), phases.len());
-        let first = phases.first().copied().unwrap_or(f64::NAN);
-        if !(self.monotone && first.is_finite() && first >= 0.0) {
-            return weighted_means_general(self, phases, weights, out, sc);
-        }
         let Some(d) = batch_dims(n, m, weights, out) else {
             return;
         };
-        let (c, h) = (&self.centers[..], &self.widths[..]);
-        sc.g.clear();
-        sc.g.resize(2 * m, 0.0);
-        sc.idx.clear();
-        sc.idx.resize(2 * n, 0);
-        for r in sc.idx.chunks_exact_mut(2) {
-            r[0] = usize::MAX;
-        }
-        let (refs, sums) = sc.g.split_at_mut(m);
-        // the reference of each sample: the largest log-activation, found by climbing
-        // from the kernel with the nearest centre (with unequal widths a farther, wider
-        // kernel can be the largest)
-        let j0 = self.nearest(first).min(n - 1);
-        let (mut j, mut prev, mut lowest) = (j0, first, 0.0f64);
-        for (&x, r) in phases.iter().zip(refs.iter_mut()) {
-            if !(x <= prev && x >= 0.0) {
-                // not falling: one phase at a time
-                return weighted_means_general(self, phases, weights, out, sc);
-            }
-            prev = x;
-            while j + 1 < n && libm::fabs(c[j + 1] - x) < libm::fabs(c[j] - x) {
-                j += 1;
-            }
-            let la = |i: usize| {
-                let t = x - c[i];
-                -h[i] * t * t
-            };
-            let (mut k, mut top) = (j, la(j));
-            while k > 0 && la(k - 1) > top {
-                k -= 1;
-                top = la(k);
-            }
-            while k + 1 < n && la(k + 1) > top {
-                k += 1;
-                top = la(k);
-            }
-            *r = top;
-            lowest = lowest.min(top);
-        }
-        if lowest == f64::NEG_INFINITY {
-            // overflowing distances: the general path takes the limit
-            return weighted_means_general(self, phases, weights, out, sc);
-        }
-        if lowest >= -4.0 {
-            // Within the kernels' span (reference ≥ −4): a kernel matters only where its
-            // log-activation is above lowest + CUTOFF, i.e. within a radius of its centre,
-            // a run of the falling phases. Both ends move forward from kernel to kernel
-            // (falling centres), so they are found by sweeping, with bisection whenever
-            // an end would have to move back.
-            let (mut a, mut b) = (0, 0);
-            for ((r, &ci), &hi) in sc.idx.chunks_exact_mut(2).zip(c).zip(h) {
-                let rad = libm::sqrt(-(CUTOFF + lowest) / hi);
-                let (top, bottom) = (ci + rad, ci - rad);
-                a = sweep(phases, a, |x| x > top);
-                b = sweep(phases, b, |x| x >= bottom);
-                if a < b {
-                    (r[0], r[1]) = (a, b - 1);
-                }
-            }
-        } else {
-            // Past the last kernel the references fall far: walk each sample's window
-            // (activations fall monotonically away from the nearest kernel, and the
-            // window's ends only move up as the phase falls).
-            let (mut j, mut lo, mut hi) = (j0, j0, j0 + 1);
-            for (e, (&x, &mx)) in phases.iter().zip(refs.iter()).enumerate() {
-                while j + 1 < n && libm::fabs(c[j + 1] - x) < libm::fabs(c[j] - x) {
-                    j += 1;
-                }
-                let la = |i: usize| {
-                    let t = x - c[i];
-                    -h[i] * t * t
-                };
-                let thr = mx + CUTOFF;
-                hi = hi.max(j + 1);
-                while hi < n && la(hi) >= thr {
-                    hi += 1;
-                }
-                lo = lo.min(j);
-                while lo < j && la(lo) < thr {
-                    lo += 1;
-                }
-                while lo > 0 && la(lo - 1) >= thr {
-                    lo -= 1;
-                }
-                for k in sc.idx[2 * lo..2 * hi].chunks_exact_mut(2) {
-                    k[0] = k[0].min(e);
-                    k[1] = e;
+        let l = row_lanes(d);
+        let (mut wt, mut rows) = (core::mem::take(&mut sc.wt), core::mem::take(&mut sc.rows));
+        kernel_rows(weights, n, l, &mut wt);
+        rows.clear();
+        rows.resize(m * l, 0.0);
+        let fast = self.rows_falling(phases, d, &wt, &mut rows, sc);
+        if fast {
+            for (e, row) in rows.chunks_exact(l).enumerate() {
+                let inv = if row[d] > 0.0 { 1.0 / row[d] } else { 0.0 };
+                for (j, &v) in row[..d].iter().enumerate() {
+                    out[j * m + e] = v * inv;
                 }
             }
         }
-        sc.f.clear();
-        sc.f.resize(m, 0.0);
-        crate::simd::with_simd(Accumulate {
-            c,
-            h,
-            phases,
-            refs,
-            ranges: &sc.idx,
-            weights,
-            psi: &mut sc.f,
-            sums,
-            out,
-        });
-        for s in sums.iter_mut() {
-            *s = 1.0 / *s;
+        (sc.wt, sc.rows) = (wt, rows);
+        if !fast {
+            weighted_means_general(self, phases, weights, out, sc);
         }
-        for o in out.chunks_exact_mut(m).take(d) {
-            for (o, s) in o.iter_mut().zip(sums.iter()) {
-                *o *= s;
-            }
+    }
+
+    /// Kernel-major when the basis is [`monotone`](GaussianBasis) and the phases fall
+    /// (see `rows_falling`); one phase at a time otherwise.
+    fn weighted_rows(
+        &self,
+        phases: &[f64],
+        dofs: usize,
+        wt: &[f64],
+        out: &mut [f64],
+        sc: &mut Scratch,
+    ) {
+        if !self.rows_falling(phases, dofs, wt, out, sc) {
+            weighted_rows_general(self, phases, dofs, wt, out, sc);
         }
     }
 
@@ -886,6 +952,172 @@ impl Basis for GaussianBasis {
     }
 }
 
+impl GaussianBasis {
+    /// [`Basis::weighted_rows`] for a [`monotone`](GaussianBasis) basis and falling phases
+    /// (a decaying canonical system); `false` (and `out` untouched) otherwise. A sweep over
+    /// the samples fixes each sample's reference and the run of samples each kernel
+    /// reaches, hence the kernels that reach each tile of eight samples; then each tile
+    /// sums its kernels' rows in registers ([`Accumulate`]).
+    ///
+    /// The reference need not be the largest log-activation, only keep `Ψ̃ ≤ 1` and the
+    /// normalizer from underflowing: inside the span of the centres it is 0 (the largest
+    /// log-activation is then `≥ −S`, see `span_gap`); outside, the largest one, found by
+    /// climbing from the end kernel. A kernel contributes wherever its log-activation is
+    /// above `lowest + CUTOFF`, `lowest` a lower bound of every sample's largest one: a
+    /// superset of each sample's own window (where a kernel outside it adds less than
+    /// `e^CUTOFF` relative), so the rows equal the per-phase sums to rounding.
+    // in bounds: `rows_dims` returned (so N ≥ 1), `j`, `k` stay in `0..N` (moves guarded
+    // by `k > 0`, `j + 1 < N`), `lo ≤ hi ≤ N` with `sc.idx` 2N long, and the rows of
+    // `sc.idx` are `chunks_exact(2)`; a kernel's range `first ≤ last < m` gives tiles
+    // `first / 8 ..= last / 8 < ⌈m / 8⌉`, the length of `tiles`
+    #[allow(clippy::indexing_slicing)]
+    fn rows_falling(
+        &self,
+        phases: &[f64],
+        dofs: usize,
+        wt: &[f64],
+        out: &mut [f64],
+        sc: &mut Scratch,
+    ) -> bool {
+        let (n, m) = (self.centers.len(), phases.len());
+        let first = phases.first().copied().unwrap_or(f64::NAN);
+        if !(self.monotone && first.is_finite() && first >= 0.0) {
+            return false;
+        }
+        let Some(lanes) = rows_dims(n, m, dofs, wt, out) else {
+            return false;
+        };
+        let (c, h) = (&self.centers[..], &self.widths[..]);
+        let (c_top, c_bottom) = (c[0], c[n - 1]);
+        let gap = self.span_gap;
+        let span = gap <= SPAN_GAP_MAX;
+        let inside = |x: f64| span && x <= c_top && x >= c_bottom;
+        sc.g.clear();
+        sc.g.resize(m, 0.0);
+        sc.idx.clear();
+        sc.idx.resize(2 * n, 0);
+        for r in sc.idx.chunks_exact_mut(2) {
+            r[0] = usize::MAX;
+        }
+        let refs = &mut sc.g[..];
+        let (mut j, mut prev, mut lowest) = (0, first, 0.0f64);
+        for (&x, r) in phases.iter().zip(refs.iter_mut()) {
+            if !(x <= prev && x >= 0.0) {
+                // not falling: one phase at a time
+                return false;
+            }
+            prev = x;
+            if inside(x) {
+                *r = 0.0;
+                lowest = lowest.min(-gap);
+                continue;
+            }
+            // the largest log-activation, by climbing from the kernel with the nearest
+            // centre (with unequal widths a farther, wider kernel can be the largest)
+            while j + 1 < n && libm::fabs(c[j + 1] - x) < libm::fabs(c[j] - x) {
+                j += 1;
+            }
+            let la = |i: usize| {
+                let t = x - c[i];
+                -h[i] * t * t
+            };
+            let (mut k, mut top) = (j, la(j));
+            while k > 0 && la(k - 1) > top {
+                k -= 1;
+                top = la(k);
+            }
+            while k + 1 < n && la(k + 1) > top {
+                k += 1;
+                top = la(k);
+            }
+            *r = top;
+            lowest = lowest.min(top);
+        }
+        if lowest == f64::NEG_INFINITY {
+            // overflowing distances: the general path takes the limit
+            return false;
+        }
+        if lowest >= -4.0 {
+            // Within the kernels' span (lowest ≥ −4): a kernel matters only where its
+            // log-activation is above lowest + CUTOFF, i.e. within a radius of its centre,
+            // a run of the falling phases. Both ends move forward from kernel to kernel
+            // (falling centres), so they are found by sweeping, with bisection whenever
+            // an end would have to move back.
+            let (mut a, mut b) = (0, 0);
+            for ((r, &ci), &hi) in sc.idx.chunks_exact_mut(2).zip(c).zip(h) {
+                let rad = libm::sqrt(-(CUTOFF + lowest) / hi);
+                let (top, bottom) = (ci + rad, ci - rad);
+                a = sweep(phases, a, |x| x > top);
+                b = sweep(phases, b, |x| x >= bottom);
+                if a < b {
+                    (r[0], r[1]) = (a, b - 1);
+                }
+            }
+        } else {
+            // Past the last kernel the references fall far: walk each sample's window
+            // (activations fall monotonically away from the nearest kernel, and the
+            // window's ends only move up as the phase falls).
+            let (mut j, mut lo, mut hi) = (0, 0, 1);
+            for (e, (&x, &r)) in phases.iter().zip(refs.iter()).enumerate() {
+                while j + 1 < n && libm::fabs(c[j + 1] - x) < libm::fabs(c[j] - x) {
+                    j += 1;
+                }
+                let la = |i: usize| {
+                    let t = x - c[i];
+                    -h[i] * t * t
+                };
+                let thr = if inside(x) { -gap } else { r } + CUTOFF;
+                hi = hi.max(j + 1);
+                while hi < n && la(hi) >= thr {
+                    hi += 1;
+                }
+                lo = lo.min(j);
+                while lo < j && la(lo) < thr {
+                    lo += 1;
+                }
+                while lo > 0 && la(lo - 1) >= thr {
+                    lo -= 1;
+                }
+                for k in sc.idx[2 * lo..2 * hi].chunks_exact_mut(2) {
+                    k[0] = k[0].min(e);
+                    k[1] = e;
+                }
+            }
+        }
+        // the kernels that reach each tile of eight samples: `lo..hi` at `2t`, `2t + 1`
+        let tiles = &mut sc.tiles;
+        tiles.clear();
+        tiles.resize(2 * m.div_ceil(8), 0);
+        for t in tiles.chunks_exact_mut(2) {
+            t[0] = usize::MAX;
+        }
+        for (i, r) in sc.idx.chunks_exact(2).enumerate() {
+            let (first, last) = (r[0], r[1]);
+            if first > last || last >= m {
+                continue;
+            }
+            for t in tiles[2 * (first / 8)..2 * (last / 8 + 1)].chunks_exact_mut(2) {
+                t[0] = t[0].min(i);
+                t[1] = t[1].max(i + 1);
+            }
+        }
+        sc.f.clear();
+        sc.f.resize(8 * n, 0.0);
+        crate::simd::with_simd(Accumulate {
+            c,
+            h,
+            phases,
+            refs,
+            tiles,
+            wt,
+            lanes,
+            psi: &mut sc.f,
+            out,
+        });
+        true
+    }
+}
+
 /// `phases.partition_point(pred)` for a predicate that holds on a prefix, starting the
 /// search at the previous answer `from`: a forward sweep when the answer did not move
 /// back, bisection otherwise.
@@ -902,74 +1134,94 @@ fn sweep(phases: &[f64], from: usize, pred: impl Fn(f64) -> bool) -> usize {
     k
 }
 
-/// The kernel-major loop of [`GaussianBasis::weighted_means`]: for every kernel `i` and
-/// the samples `e` of its range, `Ψ = exp(la_i(p_e) − ref_e)` is added to `sums[e]` and
-/// `w_ji Ψ` to `out[j·m + e]`.
+/// The loop of [`GaussianBasis::weighted_rows`], tile by tile: for the kernels `i` that
+/// reach a tile of eight samples `e`, `Ψ = exp(la_i(p_e) − ref_e)` (eight lanes at once),
+/// then the tile's rows `Σ_i Ψ · wt_i`, summed in registers and stored once. (A kernel
+/// adds to every sample of a tile that it reaches at all: more than needed, never less, and
+/// never above 1, since each reference is at least every log-activation of its sample.)
 struct Accumulate<'a> {
     c: &'a [f64],
     h: &'a [f64],
     phases: &'a [f64],
     refs: &'a [f64],
-    /// first and last sample of kernel `i` at `2i`, `2i + 1` (first > last: none)
-    ranges: &'a [usize],
-    weights: &'a [f64],
+    /// first and end kernel of tile `t` at `2t`, `2t + 1` (first ≥ end: none)
+    tiles: &'a [usize],
+    /// N rows of `lanes`
+    wt: &'a [f64],
+    lanes: usize,
+    /// 8 N: the activations of a tile, kernel by kernel
     psi: &'a mut [f64],
-    sums: &'a mut [f64],
+    /// m rows of `lanes`
     out: &'a mut [f64],
 }
 
 impl crate::simd::VectorLoop for Accumulate<'_> {
     type Output = ();
-    // in bounds: `weighted_means` made `out` D·m and `weights` D·N long (`batch_dims`),
-    // `psi`, `phases`, `refs`, `sums` m long and `ranges` 2N; a kernel is skipped unless
-    // `first ≤ last < m`; `i < N` = `c.len()` = `h.len()`, `j + 4 ≤ D` or `j < D`
-    #[allow(clippy::indexing_slicing)]
     #[inline(always)]
     fn run<const FMA: bool>(self) {
+        match self.lanes {
+            l if l.is_multiple_of(8) => self.rows::<8, FMA>(),
+            l if l.is_multiple_of(4) => self.rows::<4, FMA>(),
+            l if l.is_multiple_of(2) => self.rows::<2, FMA>(),
+            _ => self.rows::<1, FMA>(),
+        }
+    }
+}
+
+impl Accumulate<'_> {
+    /// The loop, with rows of `L = lanes` summed `K` lanes at a time (`K` divides `L`).
+    // in bounds: `rows_falling` made `out` m·L and `wt` N·L long (`rows_dims`), `phases`
+    // and `refs` m, `psi` 8N and `tiles` 2⌈m/8⌉ long; tile `t` covers samples
+    // `8t .. 8t + cnt`, `1 ≤ cnt ≤ 8`, below m, and kernels `lo..hi`, `hi ≤ N` (clamped);
+    // lane chunk `q < L / K`
+    #[allow(clippy::indexing_slicing)]
+    #[inline(always)]
+    fn rows<const K: usize, const FMA: bool>(self) {
         use crate::simd::madd;
-        let (psi, sums, out) = (self.psi, self.sums, self.out);
+        let (psi, out, l) = (self.psi, self.out, self.lanes);
         let (n, m) = (self.c.len(), self.phases.len());
-        for (i, r) in self.ranges.chunks_exact(2).enumerate().take(n) {
-            let (first, last) = (r[0], r[1]);
-            if first > last || last >= m {
-                continue;
+        for (t, win) in self.tiles.chunks_exact(2).enumerate() {
+            let e0 = 8 * t;
+            let cnt = (m - e0).min(8);
+            let (lo, hi) = (win[0].min(n), win[1].min(n));
+            let hi = hi.max(lo);
+            // the tile's phases and references (a short last tile repeats its last sample)
+            let (mut x, mut r) = ([0.0; 8], [0.0; 8]);
+            for s in 0..8 {
+                let e = e0 + s.min(cnt - 1);
+                (x[s], r[s]) = (self.phases[e], self.refs[e]);
             }
-            let (ci, hi) = (self.c[i], self.h[i]);
-            let ps = &mut psi[first..=last];
-            for ((p, &x), &r) in ps
+            let (pk, _) = psi[..8 * (hi - lo)].as_chunks_mut::<8>();
+            for (p, (&ci, &hi)) in pk
                 .iter_mut()
-                .zip(&self.phases[first..=last])
-                .zip(&self.refs[first..=last])
+                .zip(self.c[lo..hi].iter().zip(&self.h[lo..hi]))
             {
-                let t = x - ci;
-                *p = exp_clamped::<FMA>(madd::<FMA>(-hi * t, t, -r));
-            }
-            for (s, p) in sums[first..=last].iter_mut().zip(ps.iter()) {
-                *s += *p;
-            }
-            // four DOFs per pass over the samples (one load of Ψ for four updates)
-            let d = out.len() / m.max(1);
-            let w = |j: usize| self.weights[j * n + i];
-            let mut j = 0;
-            while j + 4 <= d {
-                let (w0, w1, w2, w3) = (w(j), w(j + 1), w(j + 2), w(j + 3));
-                let (o0, rest) = out[j * m..(j + 4) * m].split_at_mut(m);
-                let (o1, rest) = rest.split_at_mut(m);
-                let (o2, o3) = rest.split_at_mut(m);
-                let o = o0[first..=last].iter_mut().zip(&mut o1[first..=last]);
-                let o = o.zip(o2[first..=last].iter_mut().zip(&mut o3[first..=last]));
-                for (((a, b), (c, e)), &p) in o.zip(ps.iter()) {
-                    *a = madd::<FMA>(w0, p, *a);
-                    *b = madd::<FMA>(w1, p, *b);
-                    *c = madd::<FMA>(w2, p, *c);
-                    *e = madd::<FMA>(w3, p, *e);
+                // never taken (widths are positive): a second exit keeps the loop
+                // vectorizer from running eight kernels side by side (with gathers and
+                // spills) instead of the eight samples of one kernel
+                if hi <= 0.0 {
+                    break;
                 }
-                j += 4;
+                for s in 0..8 {
+                    let d = x[s] - ci;
+                    p[s] = exp_clamped::<FMA>(madd::<FMA>(-hi * d, d, -r[s]));
+                }
             }
-            for j in j..d {
-                let wj = w(j);
-                for (o, &p) in out[j * m + first..=j * m + last].iter_mut().zip(ps.iter()) {
-                    *o = madd::<FMA>(wj, p, *o);
+            let w = &self.wt[lo * l..hi * l];
+            let rows = &mut out[e0 * l..(e0 + cnt) * l];
+            for q in 0..l / K {
+                let mut acc = [[0.0; K]; 8];
+                for (p, wi) in pk.iter().zip(w.chunks_exact(l)) {
+                    let mut wq = [0.0; K];
+                    wq.copy_from_slice(&wi[q * K..(q + 1) * K]);
+                    for s in 0..8 {
+                        for k in 0..K {
+                            acc[s][k] = madd::<FMA>(wq[k], p[s], acc[s][k]);
+                        }
+                    }
+                }
+                for (row, a) in rows.chunks_exact_mut(l).zip(&acc) {
+                    row[q * K..(q + 1) * K].copy_from_slice(a);
                 }
             }
         }
