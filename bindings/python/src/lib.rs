@@ -653,8 +653,10 @@ where
     let o = live.rollout_options(dt, duration);
     let dmp = &live.dmp;
     let tr = py.detach(|| dmp.rollout(&o)).map_err(lib_err)?;
-    // Dmp::rollout (unlike Model::rollout) does not refuse an overflowing rollout.
-    let bad = [Some(&tr.y), tr.yd.as_ref(), tr.ydd.as_ref()]
+    // Dmp::rollout (unlike Model::rollout) does not refuse an overflowing rollout; the
+    // arrays returned must be finite.
+    let derived = [tr.yd.as_ref(), tr.ydd.as_ref()].map(|v| v.filter(|_| derivatives));
+    let bad = [Some(&tr.y), derived[0], derived[1]]
         .into_iter()
         .flatten()
         .filter(|v| !dmpkit_core::all_finite(v))

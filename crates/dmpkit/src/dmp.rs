@@ -853,7 +853,13 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         let mut k0 = 0;
         while k0 < rows {
             let kb = (rows - k0).min(BLOCK);
-            for e in 0..kb {
+            if stages == 1 {
+                // Euler: the phases before each step (and the last sample, evaluated)
+                ph.clear();
+                gates.clear();
+                s = cs.sweep(s, dt * inv_tau, integrator, kb, (&mut ph, &mut gates));
+            }
+            for e in (0..kb).filter(|_| stages > 1) {
                 let mut put = |q: usize, s: [f64; 2]| {
                     ph[q * BLOCK + e] = cs.phase(s);
                     gates[q * BLOCK + e] = cs.gate(s);
@@ -870,23 +876,20 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                     [r[0] * inv_tau, r[1] * inv_tau]
                 };
                 let adv = |s: [f64; 2], r: [f64; 2], h: f64| [s[0] + h * r[0], s[1] + h * r[1]];
+                // RK4: the phases of its four stages
                 put(0, s);
                 let r1 = rate(s);
-                if stages == 1 {
-                    s = adv(s, r1, dt);
-                } else {
-                    let sa = adv(s, r1, 0.5 * dt);
-                    put(1, sa);
-                    let r2 = rate(sa);
-                    let sb = adv(s, r2, 0.5 * dt);
-                    put(2, sb);
-                    let r3 = rate(sb);
-                    let sc4 = adv(s, r3, dt);
-                    put(3, sc4);
-                    let r4 = rate(sc4);
-                    for j in 0..2 {
-                        s[j] += h6 * (r1[j] + 2.0 * r2[j] + 2.0 * r3[j] + r4[j]);
-                    }
+                let sa = adv(s, r1, 0.5 * dt);
+                put(1, sa);
+                let r2 = rate(sa);
+                let sb = adv(s, r2, 0.5 * dt);
+                put(2, sb);
+                let r3 = rate(sb);
+                let sc4 = adv(s, r3, dt);
+                put(3, sc4);
+                let r4 = rate(sc4);
+                for j in 0..2 {
+                    s[j] += h6 * (r1[j] + 2.0 * r2[j] + 2.0 * r3[j] + r4[j]);
                 }
                 cs.wrap(&mut s);
             }

@@ -671,17 +671,7 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
                 &mut s.ff[i * d..(i + 1) * d],
             );
             for c in 0..d.div_ceil(8) {
-                let (an, af) = match d {
-                    1 => dof_sums_n::<1, FMA, STATS>(ps, pgs, rows),
-                    2 => dof_sums_n::<2, FMA, STATS>(ps, pgs, rows),
-                    3 => dof_sums_n::<3, FMA, STATS>(ps, pgs, rows),
-                    4 => dof_sums_n::<4, FMA, STATS>(ps, pgs, rows),
-                    5 => dof_sums_n::<5, FMA, STATS>(ps, pgs, rows),
-                    6 => dof_sums_n::<6, FMA, STATS>(ps, pgs, rows),
-                    7 => dof_sums_n::<7, FMA, STATS>(ps, pgs, rows),
-                    8 => dof_sums_n::<8, FMA, STATS>(ps, pgs, rows),
-                    _ => dof_sums::<FMA, STATS>(ps, pgs, rows, d, c),
-                };
+                let (an, af) = dof_sums::<FMA, STATS>(ps, pgs, rows, d, c);
                 for (o, v) in num.iter_mut().skip(8 * c).zip(an) {
                     *o += v;
                 }
@@ -693,48 +683,6 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
             }
         }
     }
-}
-
-/// [`dof_sums`] for exactly `D ≤ 8` DOFs: rows as `[f64; D]`, so no read is checked.
-#[inline(always)]
-fn dof_sums_n<const D: usize, const FMA: bool, const STATS: bool>(
-    ps: &[f64],
-    pg: &[f64],
-    rows: &[f64],
-) -> ([f64; 8], [f64; 8]) {
-    use crate::simd::madd;
-    let (mut an, mut af) = ([[0.0; D]; 4], [[0.0; D]; 4]);
-    let (rows, _) = rows.as_chunks::<D>();
-    let quads = ps.chunks_exact(4).zip(pg.chunks_exact(4));
-    let n4 = quads.len() * 4;
-    for ((p4, q4), r4) in quads.zip(rows.chunks_exact(4)) {
-        let lanes = an.iter_mut().zip(af.iter_mut()).zip(p4.iter().zip(q4));
-        for (((an, af), (&p, &q)), r) in lanes.zip(r4) {
-            for ((a, f), &x) in an.iter_mut().zip(af.iter_mut()).zip(r) {
-                *a = madd::<FMA>(q, x, *a);
-                if STATS {
-                    *f = madd::<FMA>(p * x, x, *f);
-                }
-            }
-        }
-    }
-    let rest = ps.iter().zip(pg).zip(rows).skip(n4);
-    for ((&p, &q), r) in rest {
-        for ((a, f), &x) in an[0].iter_mut().zip(af[0].iter_mut()).zip(r) {
-            *a = madd::<FMA>(q, x, *a);
-            if STATS {
-                *f = madd::<FMA>(p * x, x, *f);
-            }
-        }
-    }
-    let total = |v: [[f64; D]; 4]| {
-        let mut t = [0.0; 8];
-        for (l, t) in t.iter_mut().enumerate().take(D) {
-            *t = v.iter().map(|q| q.get(l).copied().unwrap_or(0.0)).sum();
-        }
-        t
-    };
-    (total(an), total(af))
 }
 
 /// `(Σ_k pg_k f_kj, Σ_k ps_k f_kj²)` for the eight DOFs `j = 8c … 8c + 7` of the rows of
