@@ -145,12 +145,17 @@ impl CanonicalSystem for ExponentialDecay {
         let r4 = r2 * r2;
         let mut q = [x0, flush(x0 * r), flush(x0 * r2), flush(x0 * r2 * r)];
         let start = x.len();
-        for _ in 0..n / 4 {
-            x.extend_from_slice(&q);
+        x.resize(start + n, 0.0);
+        let out = x.get_mut(start..).unwrap_or(&mut []);
+        let mut quads = out.chunks_exact_mut(4);
+        for o in &mut quads {
+            o.copy_from_slice(&q);
             q = q.map(|v| flush(v * r4));
         }
-        x.extend(q.iter().take(n % 4));
-        let end = q.get(n % 4).copied().unwrap_or(0.0);
+        let rest = quads.into_remainder();
+        let k = rest.len();
+        rest.copy_from_slice(q.get(..k).unwrap_or(&[]));
+        let end = q.get(k).copied().unwrap_or(0.0);
         g.extend_from_slice(x.get(start..).unwrap_or(&[]));
         [end, s[1]]
     }
