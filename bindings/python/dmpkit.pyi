@@ -309,5 +309,68 @@ class RhythmicDMP:
 def from_json(s: str) -> Union[DiscreteDMP, RhythmicDMP]:
     """Load a dmpkit model file of either kind."""
 
+# ---------------------------------------------------------------------------------------
+# Movement recognition (paper section 3.3; the core's dmpkit::recognize)
 
-__all__ = ["DiscreteDMP", "RhythmicDMP", "from_json", "__version__"]
+_Feature = Literal["forcing", "weights", "gated"]
+
+def features(
+    demos: Sequence[_Demo],
+    n_basis: int = 20,
+    feature: _Feature = "forcing",
+    *,
+    alpha_z: float = 25.0,
+) -> _FloatArray:
+    """Feature vectors (M, F) of M demonstrations, one row each, in the order given.
+
+    Each (T, Y) pair (T of shape (P,), Y of shape (P, D) or (P,) for one DOF, the same D
+    for all) is fitted by a discrete DMP with n_basis kernels per DOF (default gains from
+    alpha_z, dt = 0.001; a DOF that ends where it starts is scaled by its amplitude,
+    eq. 2.19). feature: "forcing" (default) the forcing term at the kernel centres but the
+    last, divided per DOF by the DOF's position range, F = D (n_basis - 1): invariant to
+    scaling each axis and to the speed of the movement; "weights" the paper's raw
+    weights, F = D n_basis; "gated" the weights times the phase at their centre,
+    F = D n_basis. Rows are DOF-major (DOF 1's values, then DOF 2's, ...).
+    """
+
+def correlation(a: _ArrayLike, b: _ArrayLike) -> float:
+    """The paper's similarity a.b / (|a| |b|) of two feature vectors of shape (F,); 0 if
+    either is zero."""
+
+def similarity(F: _ArrayLike) -> _FloatArray:
+    """The correlation of every pair of rows of F (M, F): an (M, M) symmetric matrix with
+    1 on the diagonal (0 for a zero row), as in the paper's Figure 13."""
+
+def dtw(Y1: _ArrayLike, Y2: _ArrayLike, band: Optional[int] = None) -> float:
+    """Dynamic time warping distance of two position sequences (P1, D) and (P2, D) (or
+    (P,)): Euclidean local cost, steps (1,0), (0,1), (1,1), the accumulated cost (not
+    divided by the path length). band: Sakoe-Chiba half-width in samples (widened to
+    |P1 - P2|), None = no band. O(P1 P2): subsample long recordings (Y[::10])."""
+
+def leave_one_out(
+    S: _ArrayLike,
+    labels: Sequence[Any],
+    *,
+    higher_is_better: bool = True,
+) -> Tuple[float, List[Any], npt.NDArray[np.int64]]:
+    """Leave-one-out 1-nearest-neighbour classification on a square score matrix S (M, M).
+
+    Each instance gets the label of the other instance with the highest score
+    (correlations, e.g. similarity(features(demos))) or, with higher_is_better=False, the
+    lowest (distances, e.g. DTW); ties go to the lower index. labels: one hashable label
+    per instance (M >= 2). Returns (accuracy, predicted labels, nearest-neighbour index of
+    each instance).
+    """
+
+
+__all__ = [
+    "DiscreteDMP",
+    "RhythmicDMP",
+    "from_json",
+    "features",
+    "correlation",
+    "similarity",
+    "dtw",
+    "leave_one_out",
+    "__version__",
+]

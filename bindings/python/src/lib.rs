@@ -25,6 +25,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 mod convert;
+mod recognize;
 use convert::{array, count, filter_gain, positive, shape_str, vector, vector_into};
 
 /// Most DOFs a model may have.
@@ -1789,6 +1790,7 @@ fn dmpkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyDiscrete>()?;
     m.add_class::<PyRhythmic>()?;
     m.add_function(wrap_pyfunction!(from_json, m)?)?;
+    recognize::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
