@@ -125,7 +125,7 @@ impl CanonicalSystem for ExponentialDecay {
         flush_tiny(s);
     }
     /// Linear: each step multiplies `x` by the integrator's factor (`1 − α_x h` for Euler,
-    /// its fourth-order Taylor polynomial for RK4), so four interleaved products replace the
+    /// its fourth-order Taylor polynomial for RK4), so sixteen interleaved products replace the
     /// step-by-step chain (equal to stepping to a few ulps: rounding differs).
     fn sweep(
         &self,
@@ -141,18 +141,23 @@ impl CanonicalSystem for ExponentialDecay {
             Integrator::Rk4 => 1.0 - z * (1.0 - z / 2.0 * (1.0 - z / 3.0 * (1.0 - z / 4.0))),
         };
         let flush = |v: f64| if v.abs() < 1e-300 { 0.0 } else { v };
-        let (r2, x0) = (r * r, s[0]);
-        let r4 = r2 * r2;
-        let mut q = [x0, flush(x0 * r), flush(x0 * r2), flush(x0 * r2 * r)];
+        // sixteen interleaved chains x_{k+16} = x_k r^16, seeded x0, x0 r, …, x0 r^15
+        let mut q = [s[0]; 16];
+        let mut p = s[0];
+        for v in q.iter_mut() {
+            *v = flush(p);
+            p *= r;
+        }
+        let r16 = (0..16).fold(1.0, |a, _| a * r);
         let start = x.len();
         x.resize(start + n, 0.0);
         let out = x.get_mut(start..).unwrap_or(&mut []);
-        let mut quads = out.chunks_exact_mut(4);
-        for o in &mut quads {
+        let mut chunks = out.chunks_exact_mut(16);
+        for o in &mut chunks {
             o.copy_from_slice(&q);
-            q = q.map(|v| flush(v * r4));
+            q = q.map(|v| flush(v * r16));
         }
-        let rest = quads.into_remainder();
+        let rest = chunks.into_remainder();
         let k = rest.len();
         rest.copy_from_slice(q.get(..k).unwrap_or(&[]));
         let end = q.get(k).copied().unwrap_or(0.0);

@@ -206,7 +206,7 @@ impl Prepared<'_> {
 
     /// `f_target` (eq. 2.12) of samples `k0 .. k1` (at most [`TILE`]) into `out`, `D` values
     /// per sample; `tile` from [`Prepared::goal_tile`]. Interior rows are one flat loop over
-    /// the values, so it vectorizes; equal to [`Prepared::target`] value by value.
+    /// the values ([`interior`]), so it vectorizes; equal to [`Prepared::target`] to rounding.
     #[inline(always)]
     fn targets(
         &self,
@@ -246,10 +246,12 @@ impl Prepared<'_> {
             );
             let o = out.get_mut((r0 - k0) * d..).unwrap_or(&mut []);
             // the tile starts at DOF 0: so does row r0
-            let each = o.iter_mut().zip(a).zip(b).zip(c).zip(tile);
-            for ((((o, &a), &b), &c), &g) in each {
-                *o = f(b, (c - a) * inv, (c - 2.0 * b + a) * inv_h2, g);
-            }
+            interior(
+                (a, b, c),
+                tile,
+                o,
+                [tau * tau * inv_h2, az * tau * inv, az * bz],
+            );
         }
         for k in [0, p.saturating_sub(1)] {
             if (k0..k1).contains(&k) {
@@ -280,6 +282,18 @@ impl Prepared<'_> {
                 k + 1
             ),
         )
+    }
+}
+
+/// `f_target` (eq. 2.12) of interior samples from the positions before (`a`), at (`b`)
+/// and after (`c`) them: `τ²ÿ + α_z τ ẏ − α_z β_z (g − y)` with `ẏ = (c − a)/2h` and
+/// `ÿ = (c − 2b + a)/h²`, the constants folded: `k = [τ²/h², α_z τ/2h, α_z β_z]` (equal to
+/// [`Prepared::target`] to rounding).
+#[inline(always)]
+fn interior((a, b, c): (&[f64], &[f64], &[f64]), tile: &[f64], o: &mut [f64], k: [f64; 3]) {
+    let [k2, k1, k0] = k;
+    for ((((o, &a), &b), &c), &g) in o.iter_mut().zip(a).zip(b).zip(c).zip(tile) {
+        *o = k2 * (c - 2.0 * b + a) + k1 * (c - a) - k0 * (g - b);
     }
 }
 

@@ -118,14 +118,26 @@ pub(crate) fn sum_of<const M: usize, const FMA: bool>(v: [&[f64]; M]) -> f64 {
 /// ```
 #[inline]
 pub fn all_finite(v: &[f64]) -> bool {
-    let (c, r) = v.as_chunks::<8>();
-    let mut acc = [0.0; 8];
-    for x in c {
-        for (a, v) in acc.iter_mut().zip(x) {
-            *a += v * 0.0;
+    with_simd(AllFinite(v))
+}
+
+/// The loop of [`all_finite`]: 32 independent partial sums of `x · 0`, so that the adds'
+/// latency does not bound it.
+struct AllFinite<'a>(&'a [f64]);
+
+impl VectorLoop for AllFinite<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn run<const FMA: bool>(self) -> bool {
+        let (c, r) = self.0.as_chunks::<32>();
+        let mut acc = [0.0; 32];
+        for x in c {
+            for (a, v) in acc.iter_mut().zip(x) {
+                *a += v * 0.0;
+            }
         }
+        acc.iter().chain(r).all(|a| (a * 0.0) == 0.0)
     }
-    acc.iter().chain(r).all(|a| (a * 0.0) == 0.0)
 }
 
 #[cfg(test)]

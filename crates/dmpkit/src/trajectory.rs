@@ -388,7 +388,10 @@ impl Trajectory {
 
     /// Whether samples are spaced by `dt` (to 10⁻⁶ relative).
     pub fn is_uniform(&self, dt: f64) -> bool {
-        pairs(&self.t).all(|(a, b)| libm::fabs(b - a - dt) <= 1e-6 * dt)
+        // a fold, not `all`: without the early exit it vectorizes
+        pairs(&self.t).fold(true, |ok, (a, b)| {
+            ok & (libm::fabs(b - a - dt) <= 1e-6 * dt)
+        })
     }
 
     /// The trajectory on the grid `t0, t0 + dt, …` (the last sample clamped to `t_last`),
