@@ -90,17 +90,27 @@ class DiscreteDMP:
         coupling_t: Optional[_ArrayLike] = None,
         coupling_c: float = 0.0,
         dt: Optional[float] = None,
+        *,
+        obstacles: Optional["Obstacles"] = None,
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
-        """One integration step; returns (y, yd) after the step and the ydd it applied."""
+        """One integration step; returns (y, yd) after the step and the ydd it applied.
+
+        obstacles: an Obstacles whose avoidance term (eqs. 3.2-3.4) is added to C_t for
+        this step; the DMP must have 2 or 3 DOFs, as many as obstacles.n_dims (else
+        ValueError)."""
     @overload
     def open_loop(
         self,
         dt: Optional[float] = None,
         duration: Optional[float] = None,
         derivatives: Literal[False] = False,
+        *,
+        obstacles: Optional["Obstacles"] = None,
     ) -> Tuple[_FloatArray, _FloatArray]:
-        """T (P,), Y (P, n_dims); derivatives=True adds YD, YDD. Duration defaults to tau
-        (discrete) or two periods (rhythmic); does not touch the running state."""
+        """T (P,), Y (P, n_dims); derivatives=True adds YD, YDD. Duration defaults to tau;
+        does not touch the running state. obstacles: run the rollout with their
+        avoidance term (eqs. 3.2-3.4), equal to step(obstacles=...) at every sample; the
+        DMP must have 2 or 3 DOFs, as many as obstacles.n_dims (else ValueError)."""
     @overload
     def open_loop(
         self,
@@ -108,6 +118,7 @@ class DiscreteDMP:
         duration: Optional[float] = None,
         *,
         derivatives: Literal[True],
+        obstacles: Optional["Obstacles"] = None,
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]: ...
     @property
     def weights(self) -> _FloatArray:
@@ -222,7 +233,9 @@ class RhythmicDMP:
         coupling_t: Optional[_ArrayLike] = None,
         coupling_c: float = 0.0,
         dt: Optional[float] = None,
-    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]: ...
+    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """One integration step, as DiscreteDMP.step (no obstacles: obstacle avoidance is
+        DiscreteDMP's only)."""
     @overload
     def open_loop(
         self,
@@ -309,6 +322,43 @@ class RhythmicDMP:
 def from_json(s: str) -> Union[DiscreteDMP, RhythmicDMP]:
     """Load a dmpkit model file of either kind."""
 
+@final
+class Obstacles:
+    """Point or spherical obstacles for DiscreteDMP.open_loop/step(obstacles=...)
+    (paper eqs. 3.2-3.4; spheres are dmpkit's extension). RhythmicDMP has no obstacle
+    avoidance.
+
+    centers: (K, 2) or (K, 3), one obstacle per row ((2,) or (3,) for one); the DMP must
+    have that many DOFs. radii: (K,) or a scalar for all; None or 0 = points (the paper's
+    formula); a sphere measures the angle to its tangent cone. gamma: gain (paper 1000,
+    >= 0); beta: angular decay (paper 20/pi, > 0). C_t = gamma R yd theta exp(-beta theta)
+    turns the velocity away from each obstacle; it depends on the angle theta between the
+    velocity and the obstacle only, not on the distance. Immutable; picklable.
+    """
+
+    def __new__(
+        cls,
+        centers: _ArrayLike,
+        radii: Optional[_ArrayLike] = None,
+        gamma: float = 1000.0,
+        beta: float = 6.366197723675814,
+    ) -> "Obstacles": ...
+    @property
+    def centers(self) -> _FloatArray:
+        """(K, n_dims) copy of the centres."""
+    @property
+    def radii(self) -> _FloatArray:
+        """(K,) radii (0 = a point)."""
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def beta(self) -> float: ...
+    @property
+    def n_dims(self) -> int:
+        """2 or 3: the DOF count of the DMPs they apply to."""
+    def __len__(self) -> int: ...
+    def __reduce__(self) -> Tuple[Any, ...]: ...
+
 # ---------------------------------------------------------------------------------------
 # Movement recognition (paper section 3.3; the core's dmpkit::recognize)
 
@@ -366,6 +416,7 @@ def leave_one_out(
 __all__ = [
     "DiscreteDMP",
     "RhythmicDMP",
+    "Obstacles",
     "from_json",
     "features",
     "correlation",

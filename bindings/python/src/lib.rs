@@ -25,6 +25,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 mod convert;
+mod obstacles;
 mod recognize;
 use convert::{array, count, filter_gain, positive, shape_str, vector, vector_into};
 
@@ -585,6 +586,7 @@ type StepOut<'py> = (
     Bound<'py, PyArray1<f64>>,
 );
 
+#[allow(clippy::too_many_arguments)]
 fn step_live<'py, C: CanonicalSystem, B: Basis>(
     py: Python<'py>,
     live: &mut Live<C, B>,
@@ -593,6 +595,7 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
     coupling_t: Option<&Bound<'py, PyAny>>,
     coupling_c: f64,
     flush_phase: bool,
+    avoid: Option<&mut dmpkit_core::coupling::ObstacleAvoidance>,
 ) -> PyResult<StepOut<'py>> {
     if !coupling_c.is_finite() {
         return Err(PyValueError::new_err(format!(
@@ -606,9 +609,19 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
             ct_buf
         }
     };
-    live.dmp
-        .step(&mut live.st, dt, &Coupling { ct, cc: coupling_c })
-        .map_err(lib_err)?;
+    let hint = match avoid {
+        None => {
+            live.dmp
+                .step(&mut live.st, dt, &Coupling { ct, cc: coupling_c })
+                .map_err(lib_err)?;
+            " (reset() to start over)"
+        }
+        Some(a) => {
+            obstacles::step_avoiding(&live.dmp, &mut live.st, dt, ct, coupling_c, a)
+                .map_err(lib_err)?;
+            " (or the obstacles' gamma / beta; reset() to start over)"
+        }
+    };
     // Work-around for the core: the decaying phase x of a discrete DMP that keeps running
     // long after its end (t ≳ 85 τ) reaches the subnormal range and stays there (Euler's
     // x·(1 − α_x dt/τ) rounds back to the smallest subnormal), which makes every later
@@ -625,7 +638,7 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
         .chain(&st.ydd)
         .all(|v| v.is_finite())
     {
-        return Err(overflow("step", st.t, " (reset() to start over)"));
+        return Err(overflow("step", st.t, hint));
     }
     Ok((
         PyArray1::from_slice(py, &st.y),
@@ -640,6 +653,7 @@ fn open_loop_live<'py, C, B>(
     dt: Option<f64>,
     duration: Option<f64>,
     derivatives: bool,
+    avoid: Option<dmpkit_core::coupling::ObstacleAvoidance>,
 ) -> PyResult<Bound<'py, PyTuple>>
 where
     C: CanonicalSystem + Sync,
@@ -653,7 +667,17 @@ where
     }
     let o = live.rollout_options(dt, duration);
     let dmp = &live.dmp;
-    let tr = py.detach(|| dmp.rollout(&o)).map_err(lib_err)?;
+    let hint = if avoid.is_some() {
+        " (or the obstacles' gamma / beta)"
+    } else {
+        ""
+    };
+    let tr = py
+        .detach(|| match avoid {
+            None => dmp.rollout(&o),
+            Some(mut a) => dmp.rollout_with(&o, &mut [&mut a], |_, _| {}),
+        })
+        .map_err(lib_err)?;
     // Dmp::rollout (unlike Model::rollout) does not refuse an overflowing rollout; the
     // arrays returned must be finite.
     let derived = [tr.yd.as_ref(), tr.ydd.as_ref()].map(|v| v.filter(|_| derivatives));
@@ -665,7 +689,7 @@ where
         .min();
     if let Some(k) = bad {
         let t = tr.t.get(k / tr.dims().max(1)).copied().unwrap_or(0.0);
-        return Err(overflow("rollout", t, ""));
+        return Err(overflow("rollout", t, hint));
     }
     let (p, d) = (tr.len(), tr.dims());
     let t = PyArray1::from_vec(py, tr.t).into_any();
@@ -1027,43 +1051,56 @@ impl PyDiscrete {
         Ok(())
     }
 
-    /// step(coupling_t=None, coupling_c=0.0, dt=None) -> (y, yd, ydd)
+    /// step(coupling_t=None, coupling_c=0.0, dt=None, *, obstacles=None) -> (y, yd, ydd)
     ///
     /// Advances the running state by one step of dt (default: the model's dt) and
     /// returns position and velocity after the step and the acceleration the step
     /// applied (at its start), as float64 arrays of shape (n_dims,). coupling_t: spatial
     /// coupling C_t added to the transformation system (eq. 3.1), one value per DOF;
-    /// coupling_c: temporal coupling C_c of the canonical system.
-    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None))]
+    /// coupling_c: temporal coupling C_c of the canonical system. obstacles: an
+    /// Obstacles object (2 or 3 DOFs, as many as its centers' columns) whose avoidance
+    /// term (eqs. 3.2-3.4) is added to C_t for this step.
+    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None, *, obstacles=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         coupling_t: Option<&Bound<'py, PyAny>>,
         coupling_c: f64,
         dt: Option<f64>,
+        mut obstacles: Option<PyRefMut<'_, obstacles::PyObstacles>>,
     ) -> PyResult<StepOut<'py>> {
         let dt = dt.unwrap_or(self.opts.dt);
         let PyDiscrete { live, ct_buf, .. } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))?;
         let ct = coupling_t.filter(|o| !o.is_none());
-        step_live(py, live, ct_buf, dt, ct, coupling_c, true)
+        let avoid = match obstacles.as_mut() {
+            Some(o) => Some(o.for_step(live.dims())?),
+            None => None,
+        };
+        step_live(py, live, ct_buf, dt, ct, coupling_c, true, avoid)
     }
 
-    /// open_loop(dt=None, duration=None, derivatives=False) -> (T, Y) or (T, Y, YD, YDD)
+    /// open_loop(dt=None, duration=None, derivatives=False, *, obstacles=None) -> (T, Y) or (T, Y, YD, YDD)
     ///
     /// Integrates the whole movement from start_y with the configured goal and tau on the
     /// grid 0, dt, …, duration (defaults: the model's dt and duration = tau). Y, YD, YDD
     /// have shape (P, n_dims). Does not touch the running state of step(). The goal is
     /// constant here, so the goal filter has nothing to smooth (it acts on step()).
-    #[pyo3(signature = (dt=None, duration=None, derivatives=false))]
+    /// obstacles: an Obstacles object (2 or 3 DOFs, as many as its centers' columns):
+    /// the rollout runs with its avoidance term (eqs. 3.2-3.4), equal to calling
+    /// step(obstacles=...) at every sample.
+    #[pyo3(signature = (dt=None, duration=None, derivatives=false, *, obstacles=None))]
     fn open_loop<'py>(
         &self,
         py: Python<'py>,
         dt: Option<f64>,
         duration: Option<f64>,
         derivatives: bool,
+        obstacles: Option<PyRef<'_, obstacles::PyObstacles>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        open_loop_live(py, self.live()?, dt, duration, derivatives)
+        let live = self.live()?;
+        let avoid = obstacles.map(|o| o.for_rollout(live.dims())).transpose()?;
+        open_loop_live(py, live, dt, duration, derivatives, avoid)
     }
 
     /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
@@ -1478,7 +1515,7 @@ impl PyRhythmic {
     /// Advances the running state by one step of dt (default: the model's dt); returns
     /// position and velocity after the step and the acceleration the step applied, as
     /// float64 arrays of shape (n_dims,). coupling_t: C_t per DOF; coupling_c: C_c of the
-    /// phase oscillator (tau φ' = 1 + C_c).
+    /// phase oscillator (tau φ' = 1 + C_c). (Obstacle avoidance is DiscreteDMP's only.)
     #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None))]
     fn step<'py>(
         &mut self,
@@ -1491,7 +1528,7 @@ impl PyRhythmic {
         let PyRhythmic { live, ct_buf, .. } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
         let ct = coupling_t.filter(|o| !o.is_none());
-        step_live(py, live, ct_buf, dt, ct, coupling_c, false)
+        step_live(py, live, ct_buf, dt, ct, coupling_c, false, None)
     }
 
     /// open_loop(dt=None, duration=None, derivatives=False) -> (T, Y) or (T, Y, YD, YDD)
@@ -1508,7 +1545,7 @@ impl PyRhythmic {
         duration: Option<f64>,
         derivatives: bool,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        open_loop_live(py, self.live()?, dt, duration, derivatives)
+        open_loop_live(py, self.live()?, dt, duration, derivatives, None)
     }
 
     /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
@@ -1789,6 +1826,7 @@ fn from_json(py: Python<'_>, s: String) -> PyResult<Py<PyAny>> {
 fn dmpkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyDiscrete>()?;
     m.add_class::<PyRhythmic>()?;
+    m.add_class::<obstacles::PyObstacles>()?;
     m.add_function(wrap_pyfunction!(from_json, m)?)?;
     recognize::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
