@@ -1597,6 +1597,45 @@ mod tests {
     use super::*;
     use crate::kernels::Window;
 
+    /// `f_target` made from the positions block by block equals the one from the arrays of
+    /// `Trajectory::differentiate`, for few and many DOFs (past the eight lanes of the DOF
+    /// sums), the shortest demonstration Euler can learn on its own grid (14 samples:
+    /// `dt ≤ 2τ/α_z`) and lengths around the learning block (2048).
+    #[test]
+    fn derived_targets_equal_differentiated_ones() {
+        for d in [1usize, 2, 7, 8, 9, 17] {
+            for p in [14usize, 15, 17, 2048, 2049, 2050, 4100] {
+                let dt = 1.0 / (p - 1) as f64;
+                let demo = Trajectory::from_fn(d, dt, 1.0, |s, y| {
+                    for (j, v) in y.iter_mut().enumerate() {
+                        *v = (1.0 + j as f64) * s * s * (3.0 - 2.0 * s)
+                            + 0.1 * (7.0 * s + j as f64).sin();
+                    }
+                })
+                .unwrap();
+                assert_eq!(demo.len(), p);
+                let o = LearnOptions {
+                    dt,
+                    ..LearnOptions::with_basis(12)
+                };
+                let derived = DiscreteDmp::learn(std::slice::from_ref(&demo), &o).unwrap();
+                let mut given = demo.clone();
+                given.differentiate(dt);
+                let given = DiscreteDmp::learn(&[given], &o).unwrap();
+                let max = given
+                    .weights_flat()
+                    .iter()
+                    .fold(0.0f64, |a, v| a.max(v.abs()));
+                for (a, b) in derived.weights_flat().iter().zip(given.weights_flat()) {
+                    assert!(
+                        (a - b).abs() <= 1e-9 * max.max(1.0),
+                        "d={d} p={p}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+    }
+
     /// `stats: false` fits the same weights (the statistics' sums are separate) and keeps
     /// no statistics; a demonstration with its own derivatives uses them.
     #[test]
