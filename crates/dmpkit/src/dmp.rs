@@ -864,13 +864,9 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                     ph[q * BLOCK + e] = cs.phase(s);
                     gates[q * BLOCK + e] = cs.gate(s);
                 };
-                if k0 + e == steps {
-                    // the last sample is evaluated, not stepped
-                    for q in 0..stages {
-                        put(q, s);
-                    }
-                    continue;
-                }
+                // (the last sample is evaluated, not stepped: only its stage 0 is used, but
+                // its other stages are computed as for any step, so that every stage's
+                // phases keep falling and stay on the batched kernel path)
                 let rate = |s: [f64; 2]| {
                     let r = cs.rate(s, 0.0);
                     [r[0] * inv_tau, r[1] * inv_tau]
