@@ -16,8 +16,8 @@
 use std::f64::consts::TAU as TWO_PI;
 
 use dmpkit_core::{
-    Basis, CanonicalSystem, Coupling, DiscreteDmp, Dmp, ForcingScale, Integrator, LearnOptions,
-    Model, Regression, RhythmicDmp, RolloutOptions, State, Trajectory,
+    learn::DiscreteLearner, Basis, CanonicalSystem, Coupling, DiscreteDmp, Dmp, ForcingScale,
+    Integrator, LearnOptions, Model, Regression, RhythmicDmp, RolloutOptions, State, Trajectory,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -487,6 +487,66 @@ fn demos(
     }
 }
 
+/// Runs `f` without the GIL when it works on `n` values or more (a long fit), with it
+/// otherwise (releasing and taking it back costs more than a short fit).
+fn detach_if_long<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
+    if n >= 100_000 {
+        py.detach(f)
+    } else {
+        f()
+    }
+}
+
+/// Copies contiguous float64 arrays `T` (P,) and `Y` (P, d) (or (P,) for d = 1) into
+/// `buf`, reusing its memory; `false` (and `buf` unusable) for anything else. The values
+/// are not checked: learning validates them.
+#[allow(non_snake_case)]
+fn copy_demo(
+    T: &Bound<'_, PyAny>,
+    Y: &Bound<'_, PyAny>,
+    d: usize,
+    buf: &mut Option<Trajectory>,
+) -> bool {
+    let (Ok(t), Ok(y)) = (
+        T.cast::<numpy::PyArray1<f64>>(),
+        Y.cast::<numpy::PyArrayDyn<f64>>(),
+    ) else {
+        return false;
+    };
+    let (Ok(t), Ok(y)) = (t.try_readonly(), y.try_readonly()) else {
+        return false;
+    };
+    // ndarray's as_slice: C order only (numpy's also takes Fortran order)
+    let (tv, yv) = (t.as_array(), y.as_array());
+    let (Some(ts), Some(ys)) = (tv.as_slice(), yv.as_slice()) else {
+        return false;
+    };
+    let p = ts.len();
+    let shape_ok = match yv.shape() {
+        [rows, cols] => *rows == p && *cols == d,
+        [rows] => d == 1 && *rows == p,
+        _ => false,
+    };
+    if !shape_ok {
+        return false;
+    }
+    let b = buf.get_or_insert_with(|| Trajectory {
+        names: (1..=d).map(|j| format!("y{j}")).collect(),
+        t: Vec::new(),
+        y: Vec::new(),
+        yd: None,
+        ydd: None,
+    });
+    if b.names.len() != d {
+        b.names = (1..=d).map(|j| format!("y{j}")).collect();
+    }
+    b.t.clear();
+    b.t.extend_from_slice(ts);
+    b.y.clear();
+    b.y.extend_from_slice(ys);
+    true
+}
+
 #[allow(non_snake_case)]
 fn demo(
     T: &Bound<'_, PyAny>,
@@ -895,6 +955,10 @@ pub struct PyDiscrete {
     opts: Options,
     live: Option<Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>>,
     ct_buf: Vec<f64>,
+    /// The kernels and buffers of the last fit's options, and the demonstration's copy
+    /// (a cache: refitting with the same options allocates almost nothing).
+    learner: Option<DiscreteLearner>,
+    demo_buf: Option<Trajectory>,
 }
 
 impl PyDiscrete {
@@ -912,6 +976,8 @@ impl PyDiscrete {
             ct_buf: Vec::with_capacity(opts.n_dims),
             opts,
             live: Some(Live::new(dmp)),
+            learner: None,
+            demo_buf: None,
         }
     }
 }
@@ -954,6 +1020,8 @@ impl PyDiscrete {
             ct_buf: Vec::with_capacity(opts.n_dims),
             opts,
             live: None,
+            learner: None,
+            demo_buf: None,
         })
     }
 
@@ -976,9 +1044,38 @@ impl PyDiscrete {
         Y: Option<&Bound<'_, PyAny>>,
         trim: bool,
     ) -> PyResult<()> {
-        let demos = demos(T, Y, self.opts.n_dims)?;
+        let d = self.opts.n_dims;
         let o = self.opts.learn(trim);
-        let dmp = py.detach(|| DiscreteDmp::learn(&demos, &o)).map_err(|e| {
+        if self.learner.as_ref().is_none_or(|l| l.options() != &o) {
+            self.learner = None;
+            self.learner = Some(DiscreteLearner::new(&o).map_err(lib_err)?);
+        }
+        let Some(learner) = self.learner.as_mut() else {
+            return Err(PyValueError::new_err("no learner"));
+        };
+        // contiguous float64 T and Y are copied into the kept buffer and checked by
+        // learning; a failing fit is converted again the general way, whose messages
+        // name the offending entry as numpy indexes it
+        let fast = match Y {
+            Some(Y) => copy_demo(T, Y, d, &mut self.demo_buf),
+            None => false,
+        };
+        let learned = match (&self.demo_buf, fast) {
+            (Some(buf), true) => {
+                match detach_if_long(py, buf.y.len(), || learner.learn(std::slice::from_ref(buf))) {
+                    Ok(dmp) => Ok(dmp),
+                    Err(e) => {
+                        demos(T, Y, d)?;
+                        Err(e)
+                    }
+                }
+            }
+            _ => {
+                let demos = demos(T, Y, d)?;
+                py.detach(|| learner.learn(&demos))
+            }
+        };
+        let dmp = learned.map_err(|e| {
             // The core's hint for a DOF that ends where it starts names eq. 2.19;
             // say how to ask for it here.
             let msg = e.to_string();

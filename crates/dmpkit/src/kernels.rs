@@ -538,6 +538,8 @@ pub struct GaussianBasis {
     /// larger of the two is at least `−S`, so anywhere in the span of the centres the
     /// largest log-activation is `≥ −S` (≈ 0.83 for the SPEC width rule).
     span_gap: f64,
+    /// `(−CUTOFF / h_i)^½`: `ln Ψ_i(x) ≥ CUTOFF` exactly where `|x − c_i| ≤` this.
+    reach: Vec<f64>,
 }
 
 /// [`GaussianBasis::weighted_rows`] takes 0 as the reference of a sample inside the span
@@ -623,6 +625,7 @@ impl GaussianBasis {
                 t * t
             })
             .fold(0.0, f64::max);
+        let reach = widths.iter().map(|&h| libm::sqrt(-CUTOFF / h)).collect();
         Ok(GaussianBasis {
             centers,
             widths,
@@ -633,6 +636,7 @@ impl GaussianBasis {
             decreasing,
             monotone,
             span_gap,
+            reach,
         })
     }
 
@@ -943,13 +947,15 @@ impl Basis for GaussianBasis {
         if !(falling && out.len() == self.centers.len() && crate::simd::all_finite(phases)) {
             return false;
         }
-        // both ends move forward from kernel to kernel when the centres fall (`sweep`)
-        let (mut first, mut end) = (0, 0);
-        for ((o, &c), &h) in out.iter_mut().zip(&self.centers).zip(&self.widths) {
-            let r = libm::sqrt(-CUTOFF / h);
-            first = sweep(phases, first, |x| x > c + r);
-            end = sweep(phases, end, |x| x >= c - r);
-            *o = (first, end.max(first));
+        // both ends move forward from kernel to kernel when the centres fall, by about as
+        // much as they moved for the previous kernel (`boundary`)
+        let (mut first, mut end) = ([0; 2], [0; 2]);
+        let guess = |[a, b]: [usize; 2]| (2 * a).saturating_sub(b);
+        for ((o, &c), &r) in out.iter_mut().zip(&self.centers).zip(&self.reach) {
+            let f = boundary(phases, guess(first), |x| x > c + r);
+            let e = boundary(phases, guess(end), |x| x >= c - r);
+            (first, end) = ([f, first[0]], [e, end[0]]);
+            *o = (f, e.max(f));
         }
         true
     }
@@ -1046,12 +1052,14 @@ impl GaussianBasis {
             // a run of the falling phases. Both ends move forward from kernel to kernel
             // (falling centres), so they are found by sweeping, with bisection whenever
             // an end would have to move back.
-            let (mut a, mut b) = (0, 0);
+            let (mut a, mut b) = ([0; 2], [0; 2]);
+            let guess = |[a, b]: [usize; 2]| (2 * a).saturating_sub(b);
             for ((r, &ci), &hi) in sc.idx.chunks_exact_mut(2).zip(c).zip(h) {
                 let rad = libm::sqrt(-(CUTOFF + lowest) / hi);
                 let (top, bottom) = (ci + rad, ci - rad);
-                a = sweep(phases, a, |x| x > top);
-                b = sweep(phases, b, |x| x >= bottom);
+                a = [boundary(phases, guess(a), |x| x > top), a[0]];
+                b = [boundary(phases, guess(b), |x| x >= bottom), b[0]];
+                let (a, b) = (a[0], b[0]);
                 if a < b {
                     (r[0], r[1]) = (a, b - 1);
                 }
@@ -1121,20 +1129,22 @@ impl GaussianBasis {
     }
 }
 
-/// `phases.partition_point(pred)` for a predicate that holds on a prefix, starting the
-/// search at the previous answer `from`: a forward sweep when the answer did not move
-/// back, bisection otherwise.
+/// `phases.partition_point(pred)` for a predicate that holds on a prefix, walking from
+/// the guess `from` (a few steps when it is good), by bisection after eight steps.
 #[inline]
-fn sweep(phases: &[f64], from: usize, pred: impl Fn(f64) -> bool) -> usize {
-    let back = from > 0 && phases.get(from - 1).is_some_and(|&x| !pred(x));
-    if back {
-        return phases.partition_point(|&x| pred(x));
+fn boundary(phases: &[f64], from: usize, pred: impl Fn(f64) -> bool) -> usize {
+    let holds = |k: usize| phases.get(k).is_some_and(|&x| pred(x));
+    let mut k = from.min(phases.len());
+    for _ in 0..8 {
+        if k > 0 && !holds(k - 1) {
+            k -= 1;
+        } else if holds(k) {
+            k += 1;
+        } else {
+            return k;
+        }
     }
-    let mut k = from;
-    while phases.get(k).is_some_and(|&x| pred(x)) {
-        k += 1;
-    }
-    k
+    phases.partition_point(|&x| pred(x))
 }
 
 /// The loop of [`GaussianBasis::weighted_rows`], tile by tile: for the kernels `i` that

@@ -200,8 +200,9 @@ impl Prepared<'_> {
     }
 
     /// The goals of [`TILE`] samples in a row, for [`Prepared::targets`].
-    fn goal_tile(&self, d: usize) -> Vec<f64> {
-        self.goal.iter().copied().cycle().take(TILE * d).collect()
+    fn goal_tile(&self, d: usize, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.goal.iter().copied().cycle().take(TILE * d));
     }
 
     /// `f_target` (eq. 2.12) of samples `k0 .. k1` (at most [`TILE`]) into `out`, `D` values
@@ -302,6 +303,10 @@ fn interior((a, b, c): (&[f64], &[f64], &[f64]), tile: &[f64], o: &mut [f64], k:
 /// Long enough that the vectorized loop, not its scalar remainder, does most of the work.
 const TILE: usize = 64;
 
+/// `f_target` rows as the LWR sums read them: `⌈D/8⌉` vectors of eight lanes per sample
+/// (DOFs `8c … 8c + 7` in vector `c`; the lanes past `D` are not used).
+type Rows = [[f64; 8]];
+
 /// `f_target` (eq. 2.12) of samples `k0 .. k1` into `out` through [`Prepared::targets`],
 /// [`TILE`] samples (the goals' tile) at a time, compiled for the vector unit.
 struct Targets<'a, 'b> {
@@ -323,6 +328,89 @@ impl crate::simd::VectorLoop for Targets<'_, '_> {
             self.demo
                 .targets(self.tr, self.d, self.tile, (a, (a + TILE).min(k1)), out);
         }
+    }
+}
+
+/// `f_target` (eq. 2.12) of samples `k0 .. k1` of a demonstration of positions alone with
+/// at most eight DOFs, as [`Rows`] of one vector: interior rows from the eight values that
+/// start each of the rows before, at and after it (the lanes past `D` reach into the next
+/// row: not used), the rows at the ends and the last interior ones (whose next row has
+/// fewer than eight values left) through [`Prepared::target`]. Equal to
+/// [`Prepared::targets`].
+struct RowTargets<'a, 'b> {
+    demo: &'a Prepared<'b>,
+    tr: &'a Transformation,
+    d: usize,
+    rows: (usize, usize),
+    out: &'a mut Rows,
+}
+
+impl crate::simd::VectorLoop for RowTargets<'_, '_> {
+    /// `Σ x · 0` of each lane of the rows written (NaN where a value is not finite)
+    type Output = [f64; 8];
+    // in bounds: `l < 8` indexes arrays of eight
+    #[allow(clippy::indexing_slicing)]
+    #[inline(always)]
+    fn run<const FMA: bool>(self) -> [f64; 8] {
+        let (k0, k1) = self.rows;
+        let (d, demo, tr) = (self.d, self.demo, self.tr);
+        let mut nan = [0.0; 8];
+        let y: &[f64] = &demo.y;
+        let p = y.len() / d.max(1);
+        let (tau, az, bz) = (demo.tau, tr.alpha_z, tr.beta_z);
+        let (inv, inv_h2) = (0.5 / demo.dt, 1.0 / (demo.dt * demo.dt));
+        let (k2, k1c, k0c) = (tau * tau * inv_h2, az * tau * inv, az * bz);
+        let mut g = [0.0; 8];
+        for (g, &v) in g.iter_mut().zip(&demo.goal) {
+            *g = v;
+        }
+        // interior rows r0 .. r1 whose next row has eight values: a window of eight values
+        // every D, the rows before and at it carried from the previous step
+        let r0 = k0.max(1);
+        let r1 = k1
+            .min(p.saturating_sub(1))
+            .min(y.len().saturating_sub(8) / d.max(1));
+        let mut done = 0..0;
+        if r0 < r1 && d > 0 {
+            let at = |k: usize| -> [f64; 8] {
+                y.get(k * d..)
+                    .and_then(|r| r.first_chunk::<8>())
+                    .copied()
+                    .unwrap_or([0.0; 8])
+            };
+            let (mut a, mut b) = (at(r0 - 1), at(r0));
+            let next = y.get((r0 + 1) * d..).unwrap_or(&[]).windows(8).step_by(d);
+            let out = self.out.get_mut(r0 - k0..r1 - k0).unwrap_or(&mut []);
+            let mut n = 0;
+            for (o, c) in out.iter_mut().zip(next) {
+                n += 1;
+                let mut v = [0.0; 8];
+                for l in 0..8 {
+                    v[l] =
+                        k2 * (c[l] - 2.0 * b[l] + a[l]) + k1c * (c[l] - a[l]) - k0c * (g[l] - b[l]);
+                    nan[l] += v[l] * 0.0;
+                }
+                *o = v;
+                a = b;
+                b = [c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]];
+            }
+            done = r0..r0 + n;
+        }
+        for (e, o) in self.out.iter_mut().enumerate().take(k1.saturating_sub(k0)) {
+            let k = k0 + e;
+            if done.contains(&k) {
+                continue;
+            }
+            let mut v = [0.0; 8];
+            for (j, v) in v.iter_mut().enumerate().take(d) {
+                *v = demo.target(tr, k, j, d);
+            }
+            for (n, &v) in nan.iter_mut().zip(&v) {
+                *n += v * 0.0;
+            }
+            *o = v;
+        }
+        nan
     }
 }
 
@@ -380,83 +468,143 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     d: usize,
     stats: bool,
 ) -> Result<(Vec<f64>, Option<FitStats>)> {
+    let mut ws = Workspace::default();
+    regress_in(
+        canonical, basis, tr, integrator, dt, demos, d, stats, &mut ws,
+    )
+}
+
+/// `v` holding `n` zeros, its memory reused.
+fn zeroed(v: &mut Vec<f64>, n: usize) -> &mut [f64] {
+    v.clear();
+    v.resize(n, 0.0);
+    v
+}
+
+/// The buffers of batch LWR, kept between fits by [`DiscreteLearner`].
+#[derive(Debug, Clone, Default)]
+struct Workspace {
+    sums: [Vec<f64>; 11],
+    xs: Vec<f64>,
+    gs: Vec<f64>,
+    tile: Vec<f64>,
+    ranges: Vec<(usize, usize)>,
+    kb: KernelMajor,
+}
+
+/// [`regress`] in the buffers of `ws`.
+#[allow(clippy::too_many_arguments)]
+fn regress_in<C: CanonicalSystem, B: Basis>(
+    canonical: &C,
+    basis: &B,
+    tr: &Transformation,
+    integrator: Integrator,
+    dt: f64,
+    demos: &[Prepared<'_>],
+    d: usize,
+    stats: bool,
+    ws: &mut Workspace,
+) -> Result<(Vec<f64>, Option<FitStats>)> {
     let n = basis.len();
     let d1 = d.max(1);
+    let Workspace {
+        sums,
+        xs,
+        gs,
+        tile,
+        ranges,
+        kb,
+    } = ws;
+    let [num, den, ff, p2x2, sp, sp2, psi, num_k, ff_k, g2, pg2] = sums;
     // ξ = gate · amp_j with amp_j constant per demonstration, so the sums over ξ² are one
     // per kernel (Σ Ψ gate², Σ Ψ² gate²) scaled by amp_j² per demonstration; the per-DOF
     // sums are kept kernel-major (n × d) while a demonstration is accumulated.
-    let mut num = vec![0.0; d * n]; // Σ Ψ ξ f     (dof-major, all demos)
-    let mut den = vec![0.0; d * n]; // Σ Ψ ξ²
-    let mut ff = vec![0.0; d * n]; // Σ Ψ f²
-    let mut p2x2 = vec![0.0; d * n]; // Σ Ψ² ξ²
-    let mut sp = vec![0.0; n]; // Σ Ψ
-    let mut sp2 = vec![0.0; n]; // Σ Ψ²
-    let mut psi = vec![0.0; n];
-    let mut num_k = vec![0.0; n * d]; // Σ Ψ gate f  (kernel-major, this demo)
-    let mut ff_k = vec![0.0; n * d]; // Σ Ψ f²
-    let mut g2 = vec![0.0; n]; // Σ Ψ gate²
-    let mut pg2 = vec![0.0; n]; // Σ Ψ² gate²
-    let (mut xs, mut gs) = (Vec::new(), Vec::new());
-    let mut ranges = vec![(0, 0); n];
-    let mut kb = KernelMajor::default();
+    let num = zeroed(num, d * n); // Σ Ψ ξ f     (dof-major, all demos)
+    let den = zeroed(den, d * n); // Σ Ψ ξ²
+    let ff = zeroed(ff, d * n); // Σ Ψ f²
+    let p2x2 = zeroed(p2x2, d * n); // Σ Ψ² ξ²
+    let sp = zeroed(sp, n); // Σ Ψ
+    let sp2 = zeroed(sp2, n); // Σ Ψ²
+    let psi = zeroed(psi, n);
+    ranges.clear();
+    ranges.resize(n, (0, 0));
     for (i, demo) in demos.iter().enumerate() {
-        for v in [&mut num_k, &mut ff_k, &mut g2, &mut pg2] {
-            v.iter_mut().for_each(|v| *v = 0.0);
-        }
+        let num_k = zeroed(num_k, n * d); // Σ Ψ gate f  (kernel-major, this demo)
+        let ff_k = zeroed(ff_k, n * d); // Σ Ψ f²
+        let g2 = zeroed(g2, n); // Σ Ψ gate²
+        let pg2 = zeroed(pg2, n); // Σ Ψ² gate²
         let p = demo.y.len() / d1;
-        let tile = demo.goal_tile(d);
+        demo.goal_tile(d, tile);
         let mut s = canonical.learning_state();
         // blocks of samples bound the extra memory and keep the buffers in the cache
         for k0 in (0..p).step_by(LEARN_BLOCK) {
             let k1 = (k0 + LEARN_BLOCK).min(p);
             xs.clear();
             gs.clear();
-            kb.f.clear();
-            kb.f.resize((k1 - k0) * d + 8, 0.0);
-            s = canonical.sweep(s, dt / demo.tau, integrator, k1 - k0, (&mut xs, &mut gs));
-            let out = kb.f.get_mut(..(k1 - k0) * d).unwrap_or(&mut []);
-            crate::simd::with_simd(Targets {
-                demo,
-                tr,
-                d,
-                tile: &tile,
-                rows: (k0, k1),
-                out,
-            });
-            if !crate::simd::all_finite(&kb.f) {
-                let k = kb.f.iter().position(|v| !v.is_finite()).unwrap_or(0);
-                return Err(demo.overflow(i, k0 + k / d1, k % d1, d));
+            s = canonical.sweep(s, dt / demo.tau, integrator, k1 - k0, (&mut *xs, &mut *gs));
+            if d <= 8 && demo.yd.is_empty() && demo.ydd.is_empty() {
+                // positions alone, at most eight DOFs: f_target straight into the rows
+                kb.f.resize(k1 - k0, [0.0; 8]);
+                let nan = crate::simd::with_simd(RowTargets {
+                    demo,
+                    tr,
+                    d,
+                    rows: (k0, k1),
+                    out: &mut kb.f,
+                });
+                // `x · 0` summed lane by lane is NaN exactly when a value is not finite
+                if nan.iter().take(d).any(|a| *a != 0.0) {
+                    let bad = kb.f.iter().enumerate().find_map(|(k, r)| {
+                        r.iter()
+                            .take(d)
+                            .position(|x| !x.is_finite())
+                            .map(|j| (k, j))
+                    });
+                    let (row, j) = bad.unwrap_or((0, 0));
+                    return Err(demo.overflow(i, k0 + row, j, d));
+                }
+            } else {
+                // every value is written below
+                kb.flat.resize((k1 - k0) * d, 0.0);
+                crate::simd::with_simd(Targets {
+                    demo,
+                    tr,
+                    d,
+                    tile,
+                    rows: (k0, k1),
+                    out: &mut kb.flat,
+                });
+                if !crate::simd::all_finite(&kb.flat) {
+                    let k = kb.flat.iter().position(|v| !v.is_finite()).unwrap_or(0);
+                    return Err(demo.overflow(i, k0 + k / d1, k % d1, d));
+                }
+                kb.rows(d);
             }
             let mut sums = Sums {
-                sp: &mut sp,
-                sp2: &mut sp2,
-                g2: &mut g2,
-                pg2: &mut pg2,
-                num: &mut num_k,
-                ff: &mut ff_k,
+                sp,
+                sp2,
+                g2,
+                pg2,
+                num: num_k,
+                ff: ff_k,
             };
-            if basis.sample_ranges(&xs, &mut ranges) {
-                kb.run(basis, d, (&xs, &gs), &ranges, stats, sums);
+            if basis.sample_ranges(xs, ranges) {
+                kb.run(basis, d, (xs, gs), ranges, stats, sums);
                 continue;
             }
-            let rows = kb.f.chunks_exact(d1);
-            for ((&x, &gate), ft) in xs.iter().zip(&gs).zip(rows) {
-                let win = basis.activations(x, &mut psi);
-                add_sample(&psi, win, gate, ft, &mut sums);
+            let rows = kb.flat.chunks_exact(d1);
+            for ((&x, &gate), ft) in xs.iter().zip(&*gs).zip(rows) {
+                let win = basis.activations(x, psi);
+                add_sample(psi, win, gate, ft, &mut sums);
             }
         }
-        fold_demo(
-            demo,
-            d,
-            n,
-            (&num_k, &ff_k, &g2, &pg2),
-            (&mut num, &mut ff, &mut den, &mut p2x2),
-        );
+        fold_demo(demo, d, n, (num_k, ff_k, g2, pg2), (num, ff, den, p2x2));
     }
+    let (sp, sp2, num, den, ff, p2x2) = (&*sp, &*sp2, &*num, &*den, &*ff, &*p2x2);
     // w = num / den where the kernel saw data; written so that it vectorizes
     let w: Vec<f64> = num
         .iter()
-        .zip(&den)
+        .zip(den)
         .map(|(&num, &den)| if den > 1e-300 { num / den } else { 0.0 })
         .collect();
     if !stats {
@@ -475,7 +623,7 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
         let outs = se.iter_mut().zip(rs.iter_mut());
         let ins = w.iter().zip(num).zip(den.iter().zip(ff.iter().zip(p2x2)));
         for (((se, rs), ((&w, &num), (&den, (&ff, &p2x2)))), (&sp, &sp2)) in
-            outs.zip(ins).zip(sp.iter().zip(&sp2))
+            outs.zip(ins).zip(sp.iter().zip(sp2))
         {
             let rss = (ff - 2.0 * w * num + w * w * den).max(0.0);
             let dof = sp - sp2 / sp;
@@ -488,7 +636,7 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     }
     let support = sp
         .iter()
-        .zip(&sp2)
+        .zip(sp2)
         .map(|(&sp, &sp2)| if sp2 > 0.0 { sp * sp / sp2 } else { 0.0 })
         .collect();
     let stats = FitStats {
@@ -580,15 +728,43 @@ fn fold_demo(
 /// Buffers of the kernel-major LWR sums: every kernel reads the run of samples where it
 /// is active ([`Basis::sample_ranges`]) in contiguous, vectorized loops, instead of every
 /// sample walking its window of kernels.
-#[derive(Default)]
+#[derive(Debug, Clone, Default)]
 struct KernelMajor {
-    /// `f_target` (eq. 2.12) of the block, `D` values per sample, then eight zeros
-    f: Vec<f64>,
+    /// `f_target` (eq. 2.12) of the block, `D` values per sample
+    flat: Vec<f64>,
+    /// the same as [`Rows`]
+    f: Vec<[f64; 8]>,
     psi: Vec<f64>,
     pg: Vec<f64>,
 }
 
 impl KernelMajor {
+    /// `self.f` from `self.flat` (`d` DOFs).
+    fn rows(&mut self, d: usize) {
+        let c8 = d.div_ceil(8).max(1);
+        let p = self.flat.len() / d.max(1);
+        self.f.resize(p * c8, [0.0; 8]);
+        if c8 == 1 {
+            // eight values from each row's start: the lanes past D are the next row's
+            for (k, o) in self.f.iter_mut().enumerate() {
+                if let Some(v) = self.flat.get(k * d..).and_then(|r| r.first_chunk::<8>()) {
+                    *o = *v;
+                } else {
+                    let tail = self.flat.get(k * d..).unwrap_or(&[]);
+                    *o = [0.0; 8];
+                    o.iter_mut().zip(tail).for_each(|(o, &v)| *o = v);
+                }
+            }
+            return;
+        }
+        for (row, o) in self.flat.chunks_exact(d).zip(self.f.chunks_exact_mut(c8)) {
+            for (chunk, o) in row.chunks(8).zip(o.iter_mut()) {
+                *o = [0.0; 8];
+                o.iter_mut().zip(chunk).for_each(|(o, &v)| *o = v);
+            }
+        }
+    }
+
     /// Adds the block (phases `xs`, gates `gs`, `f_target` rows in `self.f`) to the sums;
     /// the sums only statistics need when `stats`.
     fn run<B: Basis>(
@@ -636,7 +812,7 @@ struct LwrLoop<'a, B> {
     xs: &'a [f64],
     gs: &'a [f64],
     ranges: &'a [(usize, usize)],
-    f: &'a [f64],
+    f: &'a Rows,
     psi: &'a mut [f64],
     pg: &'a mut [f64],
     s: Sums<'a>,
@@ -679,13 +855,14 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
                 s.pg2[i] += dot([pgs, pgs]);
             }
             // Σ Ψ ξ f_j (and Σ Ψ f_j²), eight DOFs at a time
-            let rows = f.get(a * d..).unwrap_or(&[]);
+            let c8 = d.div_ceil(8);
+            let rows = f.get(a * c8..b * c8).unwrap_or(&[]);
             let (num, ff) = (
                 &mut s.num[i * d..(i + 1) * d],
                 &mut s.ff[i * d..(i + 1) * d],
             );
-            for c in 0..d.div_ceil(8) {
-                let (an, af) = dof_sums::<FMA, STATS>(ps, pgs, rows, d, c);
+            for c in 0..c8 {
+                let (an, af) = dof_sums::<FMA, STATS>(ps, pgs, rows, c8, c);
                 for (o, v) in num.iter_mut().skip(8 * c).zip(an) {
                     *o += v;
                 }
@@ -699,53 +876,123 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
     }
 }
 
-/// `(Σ_k pg_k f_kj, Σ_k ps_k f_kj²)` for the eight DOFs `j = 8c … 8c + 7` of the rows of
-/// `D` values (`rows` starts at the first sample and holds eight values past the last
-/// row, so every eight-value read is in the slice; lanes past `D` are not used): four
-/// samples at a time into independent partial sums, which breaks the add-latency chain.
+/// `(Σ_k pg_k f_kj, Σ_k ps_k f_kj²)` for the eight DOFs `j = 8c … 8c + 7` of the
+/// [`Rows`] (`c8` vectors per sample, from the first sample); the second only when
+/// `STATS`. Four samples at a time into independent partial sums, which breaks the
+/// add-latency chain.
 #[inline(always)]
 fn dof_sums<const FMA: bool, const STATS: bool>(
     ps: &[f64],
     pg: &[f64],
-    rows: &[f64],
-    d: usize,
+    rows: &Rows,
+    c8: usize,
     c: usize,
 ) -> ([f64; 8], [f64; 8]) {
-    use crate::simd::madd;
-    let (mut an, mut af) = ([[0.0; 8]; 4], [[0.0; 8]; 4]);
-    let row = |k: usize| rows.get(k * d + 8 * c..).and_then(|r| r.first_chunk::<8>());
-    let quads = ps.chunks_exact(4).zip(pg.chunks_exact(4));
-    let n4 = quads.len() * 4;
-    for (m, (p4, q4)) in quads.enumerate() {
-        let lanes = an.iter_mut().zip(af.iter_mut()).zip(p4.iter().zip(q4));
-        for (u, ((an, af), (&p, &q))) in lanes.enumerate() {
-            let Some(r) = row(4 * m + u) else { continue };
-            for ((a, f), &x) in an.iter_mut().zip(af.iter_mut()).zip(r) {
-                *a = madd::<FMA>(q, x, *a);
-                if STATS {
-                    *f = madd::<FMA>(p * x, x, *f);
-                }
-            }
+    if c8 == 1 {
+        let n = pg.len().min(rows.len());
+        let (pg, rows) = (pg.get(..n).unwrap_or(&[]), rows.get(..n).unwrap_or(&[]));
+        if !STATS {
+            return (weighted_sum::<FMA>(pg, rows), [0.0; 8]);
         }
+        return weighted_sums::<FMA>(ps.get(..n).unwrap_or(&[]), pg, rows);
     }
-    let rest = ps.iter().zip(pg).enumerate().skip(n4);
-    for (k, (&p, &q)) in rest {
-        let Some(r) = row(k) else { continue };
-        for ((a, f), &x) in an[0].iter_mut().zip(af[0].iter_mut()).zip(r) {
-            *a = madd::<FMA>(q, x, *a);
+    let (mut an, mut af) = ([0.0; 8], [0.0; 8]);
+    let rows = rows.iter().skip(c).step_by(c8.max(1));
+    for ((&p, &q), r) in ps.iter().zip(pg).zip(rows) {
+        for ((a, f), &x) in an.iter_mut().zip(af.iter_mut()).zip(r) {
+            *a = crate::simd::madd::<FMA>(q, x, *a);
             if STATS {
-                *f = madd::<FMA>(p * x, x, *f);
+                *f = crate::simd::madd::<FMA>(p * x, x, *f);
             }
         }
     }
-    let total = |v: [[f64; 8]; 4]| {
-        let mut t = [0.0; 8];
-        for (l, t) in t.iter_mut().enumerate() {
-            *t = v.iter().map(|q| q.get(l).copied().unwrap_or(0.0)).sum();
+    (an, af)
+}
+
+/// `a += w · r` lane by lane.
+#[inline(always)]
+fn fma8<const FMA: bool>(a: &mut [f64; 8], w: f64, r: &[f64; 8]) {
+    for (a, &x) in a.iter_mut().zip(r) {
+        *a = crate::simd::madd::<FMA>(w, x, *a);
+    }
+}
+
+/// `a += (p · r) · r` lane by lane.
+#[inline(always)]
+fn fma8_sq<const FMA: bool>(a: &mut [f64; 8], p: f64, r: &[f64; 8]) {
+    for (a, &x) in a.iter_mut().zip(r) {
+        *a = crate::simd::madd::<FMA>(p * x, x, *a);
+    }
+}
+
+/// The lanes of four partial sums added.
+// in bounds: `l < 8` indexes arrays of eight
+#[allow(clippy::indexing_slicing)]
+#[inline(always)]
+fn total(a: [f64; 8], b: [f64; 8], c: [f64; 8], d: [f64; 8]) -> [f64; 8] {
+    let mut t = [0.0; 8];
+    for (l, t) in t.iter_mut().enumerate() {
+        *t = (a[l] + b[l]) + (c[l] + d[l]);
+    }
+    t
+}
+
+/// `Σ_k w_k r_k` lane by lane, over four independent partial sums. (Written so, with the
+/// closure `m`, it compiles to a broadcast and a multiply-add per sample; simpler-looking
+/// forms measured up to 2 µs slower on the W2 fit.)
+// in bounds: `l < 8` indexes arrays of eight
+#[allow(clippy::indexing_slicing)]
+#[inline(always)]
+fn weighted_sum<const FMA: bool>(w: &[f64], rows: &Rows) -> [f64; 8] {
+    #[inline(always)]
+    fn add<const FMA: bool>(a: &mut [f64; 8], w: f64, r: &[f64; 8], m: &impl Fn(f64, f64) -> f64) {
+        for (a, &x) in a.iter_mut().zip(r) {
+            *a = crate::simd::madd::<FMA>(m(w, x), x, *a);
         }
-        t
-    };
-    (total(an), total(af))
+    }
+    let m = |w: f64, _: f64| w;
+    let (mut a0, mut a1, mut a2, mut a3) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+    let (w4, wr) = w.as_chunks::<4>();
+    let (r4, rr) = rows.as_chunks::<4>();
+    for (w, r) in w4.iter().zip(r4) {
+        add::<FMA>(&mut a0, w[0], &r[0], &m);
+        add::<FMA>(&mut a1, w[1], &r[1], &m);
+        add::<FMA>(&mut a2, w[2], &r[2], &m);
+        add::<FMA>(&mut a3, w[3], &r[3], &m);
+    }
+    for (&w, r) in wr.iter().zip(rr) {
+        add::<FMA>(&mut a0, w, r, &m);
+    }
+    let mut t = [0.0; 8];
+    for l in 0..8 {
+        t[l] = (a0[l] + a1[l]) + (a2[l] + a3[l]);
+    }
+    t
+}
+
+/// `(Σ_k q_k r_k, Σ_k p_k r_k²)` lane by lane, each over four independent partial sums.
+#[inline(always)]
+fn weighted_sums<const FMA: bool>(p: &[f64], q: &[f64], rows: &Rows) -> ([f64; 8], [f64; 8]) {
+    let (mut a0, mut a1, mut a2, mut a3) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+    let (mut f0, mut f1, mut f2, mut f3) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+    let (p4, pr) = p.as_chunks::<4>();
+    let (q4, qr) = q.as_chunks::<4>();
+    let (r4, rr) = rows.as_chunks::<4>();
+    for ((p, q), r) in p4.iter().zip(q4).zip(r4) {
+        fma8::<FMA>(&mut a0, q[0], &r[0]);
+        fma8::<FMA>(&mut a1, q[1], &r[1]);
+        fma8::<FMA>(&mut a2, q[2], &r[2]);
+        fma8::<FMA>(&mut a3, q[3], &r[3]);
+        fma8_sq::<FMA>(&mut f0, p[0], &r[0]);
+        fma8_sq::<FMA>(&mut f1, p[1], &r[1]);
+        fma8_sq::<FMA>(&mut f2, p[2], &r[2]);
+        fma8_sq::<FMA>(&mut f3, p[3], &r[3]);
+    }
+    for ((&p, &q), r) in pr.iter().zip(qr).zip(rr) {
+        fma8::<FMA>(&mut a0, q, r);
+        fma8_sq::<FMA>(&mut f0, p, r);
+    }
+    (total(a0, a1, a2, a3), total(f0, f1, f2, f3))
 }
 
 /// Global least squares of eq. 2.3/2.6 on the normalized kernels (see [`Regression`]).
@@ -894,8 +1141,42 @@ fn fit<C: CanonicalSystem, B: Basis>(
     demos: &[Prepared],
     d: usize,
 ) -> Result<(Vec<f64>, Option<FitStats>)> {
+    fit_in(
+        canonical,
+        basis,
+        tr,
+        o,
+        dt,
+        demos,
+        d,
+        &mut Workspace::default(),
+    )
+}
+
+/// [`fit`] in the buffers of `ws`.
+#[allow(clippy::too_many_arguments)]
+fn fit_in<C: CanonicalSystem, B: Basis>(
+    canonical: &C,
+    basis: &B,
+    tr: &Transformation,
+    o: &LearnOptions,
+    dt: f64,
+    demos: &[Prepared],
+    d: usize,
+    ws: &mut Workspace,
+) -> Result<(Vec<f64>, Option<FitStats>)> {
     match o.regression {
-        Regression::Lwr => regress(canonical, basis, tr, o.integrator, dt, demos, d, o.stats),
+        Regression::Lwr => regress_in(
+            canonical,
+            basis,
+            tr,
+            o.integrator,
+            dt,
+            demos,
+            d,
+            o.stats,
+            ws,
+        ),
         Regression::LeastSquares { ridge } => Ok((
             least_squares(canonical, basis, tr, o.integrator, dt, demos, d, ridge)?,
             None,
@@ -1122,11 +1403,61 @@ impl DiscreteDmp {
     /// # Ok::<(), dmpkit::Error>(())
     /// ```
     pub fn learn(demos: &[Trajectory], o: &LearnOptions) -> Result<Self> {
+        DiscreteLearner::new(o)?.learn(demos)
+    }
+}
+
+/// Learns discrete DMPs ([`DiscreteDmp::learn`]) with fixed options, keeping the kernels
+/// (eq. 2.4, SPEC §2) and the buffers of the regression between fits, so that a program
+/// that refits often (an interactive tool, the Python `DiscreteDMP.imitate`) does not
+/// rebuild them each time. The models equal [`DiscreteDmp::learn`]'s exactly.
+///
+/// ```
+/// use dmpkit::{learn::DiscreteLearner, DiscreteDmp, LearnOptions, Trajectory};
+/// let o = LearnOptions::with_basis(30);
+/// let mut learner = DiscreteLearner::new(&o)?;
+/// for scale in [1.0, 2.0] {
+///     let demo = Trajectory::from_fn(2, 0.001, 1.0, |t, y| {
+///         y[0] = scale * t * t * (3.0 - 2.0 * t);
+///         y[1] = -y[0];
+///     })?;
+///     let dmp = learner.learn(core::slice::from_ref(&demo))?;
+///     assert_eq!(dmp, DiscreteDmp::learn(&[demo], &o)?);
+/// }
+/// # Ok::<(), dmpkit::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct DiscreteLearner {
+    options: LearnOptions,
+    alpha_x: f64,
+    basis: GaussianBasis,
+    work: Workspace,
+}
+
+impl DiscreteLearner {
+    /// Checks the options and builds the kernels.
+    pub fn new(o: &LearnOptions) -> Result<Self> {
         let tr = o.transformation()?;
         let alpha_x = positive("alpha_x", o.alpha_x.unwrap_or(tr.alpha_z / 3.0))?;
+        Ok(DiscreteLearner {
+            options: o.clone(),
+            alpha_x,
+            basis: GaussianBasis::equally_spaced_in_time(o.n_basis, alpha_x)?,
+            work: Workspace::default(),
+        })
+    }
+
+    /// The options it learns with.
+    pub fn options(&self) -> &LearnOptions {
+        &self.options
+    }
+
+    /// [`DiscreteDmp::learn`] with these options.
+    pub fn learn(&mut self, demos: &[Trajectory]) -> Result<DiscreteDmp> {
+        let alpha_x = self.alpha_x;
         let canonical = ExponentialDecay { alpha_x };
-        let basis = GaussianBasis::equally_spaced_in_time(o.n_basis, alpha_x)?;
-        learn_point_attractor(canonical, basis, demos, o, &[("α_x", alpha_x, 2.0)])
+        let (o, basis, ws) = (&self.options, &self.basis, &mut self.work);
+        learn_point_attractor(canonical, basis, demos, o, &[("α_x", alpha_x, 2.0)], ws)
     }
 }
 
@@ -1144,17 +1475,19 @@ impl SecondOrderDmp {
         };
         let basis = GaussianBasis::equally_spaced_along(o.n_basis, |s| canonical.phase_at(s))?;
         let rates = [("α_v", alpha_v, 2.0), ("β_v", alpha_v / 4.0, 1.0)];
-        learn_point_attractor(canonical, basis, demos, o, &rates)
+        let ws = &mut Workspace::default();
+        learn_point_attractor(canonical, &basis, demos, o, &rates, ws)
     }
 }
 
 /// Discrete learning for any point-attractive canonical system (SPEC §4).
 fn learn_point_attractor<C: CanonicalSystem>(
     canonical: C,
-    basis: GaussianBasis,
+    basis: &GaussianBasis,
     demos: &[Trajectory],
     o: &LearnOptions,
     rates: &[(&str, f64, f64)],
+    ws: &mut Workspace,
 ) -> Result<Dmp<C, GaussianBasis>> {
     {
         let d = check_dims(demos)?;
@@ -1240,14 +1573,14 @@ fn learn_point_attractor<C: CanonicalSystem>(
         if o.regression != Regression::Lwr {
             check_targets(&prepared, &tr, d)?;
         }
-        let (w, stats) = fit(&canonical, &basis, &tr, o, dt, &prepared, d)?;
+        let (w, stats) = fit_in(&canonical, basis, &tr, o, dt, &prepared, d, ws)?;
         check_weights(&w)?;
         let first = first_of(&prepared)?;
         let weights = rows_of(&w, basis.len());
         let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
         let mut dmp = Dmp::from_parts(
             canonical,
-            basis,
+            basis.clone(),
             tr,
             scale,
             weights,

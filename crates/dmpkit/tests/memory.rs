@@ -112,9 +112,10 @@ fn learning_memory_is_linear_in_the_demo() {
             );
             assert!(per_sample <= 200.0, "{what}: {per_sample} bytes per sample");
         } else {
-            // the learning blocks of 2048 samples: their phases, gates, f_target and the
-            // kernels' buffers, ≈ (24 + 8 D) · 2048 B, whatever the demonstration's length
-            let bound = (24.0 + 8.0 * dims as f64) * 2048.0 + 64e3;
+            // the learning blocks of 2048 samples: their phases, gates, f_target (vectors
+            // of eight DOFs) and the kernels' buffers, ≈ (24 + 64 ⌈D/8⌉) · 2048 B, whatever
+            // the demonstration's length
+            let bound = (24.0 + 64.0 * dims.div_ceil(8) as f64) * 2048.0 + 64e3;
             assert!(
                 ratio <= 1.05 && (peaks[1].1 as f64) <= bound,
                 "{what}: peak {} B at 10⁶ samples (bound {bound} B, ratio to 10⁵: {ratio})",
