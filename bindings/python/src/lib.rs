@@ -497,54 +497,32 @@ fn detach_if_long<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Sen
     }
 }
 
-/// Copies contiguous float64 arrays `T` (P,) and `Y` (P, d) (or (P,) for d = 1) into
-/// `buf`, reusing its memory; `false` (and `buf` unusable) for anything else. The values
-/// are not checked: learning validates them.
+/// `f` of the data of contiguous (C order) float64 arrays `T` (P,) and `Y` (P, d) (or (P,)
+/// for d = 1), borrowed, not copied; `None` for anything else. The values are not checked:
+/// learning validates them.
 #[allow(non_snake_case)]
-fn copy_demo(
+fn with_arrays<R>(
     T: &Bound<'_, PyAny>,
     Y: &Bound<'_, PyAny>,
     d: usize,
-    buf: &mut Option<Trajectory>,
-) -> bool {
-    let (Ok(t), Ok(y)) = (
-        T.cast::<numpy::PyArray1<f64>>(),
-        Y.cast::<numpy::PyArrayDyn<f64>>(),
-    ) else {
-        return false;
-    };
-    let (Ok(t), Ok(y)) = (t.try_readonly(), y.try_readonly()) else {
-        return false;
-    };
+    f: impl FnOnce(&[f64], &[f64]) -> R,
+) -> Option<R> {
+    let t = T.cast::<numpy::PyArray1<f64>>().ok()?.try_readonly().ok()?;
+    let y = Y
+        .cast::<numpy::PyArrayDyn<f64>>()
+        .ok()?
+        .try_readonly()
+        .ok()?;
     // ndarray's as_slice: C order only (numpy's also takes Fortran order)
     let (tv, yv) = (t.as_array(), y.as_array());
-    let (Some(ts), Some(ys)) = (tv.as_slice(), yv.as_slice()) else {
-        return false;
-    };
+    let (ts, ys) = (tv.as_slice()?, yv.as_slice()?);
     let p = ts.len();
     let shape_ok = match yv.shape() {
         [rows, cols] => *rows == p && *cols == d,
         [rows] => d == 1 && *rows == p,
         _ => false,
     };
-    if !shape_ok {
-        return false;
-    }
-    let b = buf.get_or_insert_with(|| Trajectory {
-        names: (1..=d).map(|j| format!("y{j}")).collect(),
-        t: Vec::new(),
-        y: Vec::new(),
-        yd: None,
-        ydd: None,
-    });
-    if b.names.len() != d {
-        b.names = (1..=d).map(|j| format!("y{j}")).collect();
-    }
-    b.t.clear();
-    b.t.extend_from_slice(ts);
-    b.y.clear();
-    b.y.extend_from_slice(ys);
-    true
+    shape_ok.then(|| f(ts, ys))
 }
 
 #[allow(non_snake_case)]
@@ -958,7 +936,7 @@ pub struct PyDiscrete {
     /// The kernels and buffers of the last fit's options, and the demonstration's copy
     /// (a cache: refitting with the same options allocates almost nothing).
     learner: Option<DiscreteLearner>,
-    demo_buf: Option<Trajectory>,
+    dof_names: Vec<String>,
 }
 
 impl PyDiscrete {
@@ -977,7 +955,7 @@ impl PyDiscrete {
             opts,
             live: Some(Live::new(dmp)),
             learner: None,
-            demo_buf: None,
+            dof_names: Vec::new(),
         }
     }
 }
@@ -1021,7 +999,7 @@ impl PyDiscrete {
             opts,
             live: None,
             learner: None,
-            demo_buf: None,
+            dof_names: Vec::new(),
         })
     }
 
@@ -1053,24 +1031,25 @@ impl PyDiscrete {
         let Some(learner) = self.learner.as_mut() else {
             return Err(PyValueError::new_err("no learner"));
         };
-        // contiguous float64 T and Y are copied into the kept buffer and checked by
-        // learning; a failing fit is converted again the general way, whose messages
-        // name the offending entry as numpy indexes it
-        let fast = match Y {
-            Some(Y) => copy_demo(T, Y, d, &mut self.demo_buf),
-            None => false,
-        };
-        let learned = match (&self.demo_buf, fast) {
-            (Some(buf), true) => {
-                match detach_if_long(py, buf.y.len(), || learner.learn(std::slice::from_ref(buf))) {
-                    Ok(dmp) => Ok(dmp),
-                    Err(e) => {
-                        demos(T, Y, d)?;
-                        Err(e)
-                    }
-                }
+        if self.dof_names.len() != d {
+            self.dof_names = (1..=d).map(|j| format!("y{j}")).collect();
+        }
+        let names = &self.dof_names;
+        // contiguous float64 T and Y are learned from in place and checked by learning; a
+        // failing fit is converted again the general way, whose messages name the
+        // offending entry as numpy indexes it
+        let fast = Y.and_then(|Y| {
+            with_arrays(T, Y, d, |t, y| {
+                detach_if_long(py, y.len(), || learner.learn_arrays(t, y, names))
+            })
+        });
+        let learned = match fast {
+            Some(Ok(dmp)) => Ok(dmp),
+            Some(Err(e)) => {
+                demos(T, Y, d)?;
+                Err(e)
             }
-            _ => {
+            None => {
                 let demos = demos(T, Y, d)?;
                 py.detach(|| learner.learn(&demos))
             }

@@ -206,13 +206,48 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             }
             flat.extend_from_slice(row);
         }
+        let names = (0..d).map(|i| alloc::format!("y{}", i + 1)).collect();
+        Self::from_flat(
+            canonical,
+            basis,
+            transformation,
+            scale,
+            flat,
+            (y0, goal, tau),
+            names,
+        )
+    }
+
+    /// [`Dmp::from_parts`] with the weights `D × N` row-major and the DOF names given.
+    pub(crate) fn from_flat(
+        canonical: C,
+        basis: B,
+        transformation: Transformation,
+        scale: ForcingScale,
+        flat: Vec<f64>,
+        (y0, goal, tau): (Vec<f64>, Vec<f64>, f64),
+        names: Vec<String>,
+    ) -> Result<Self> {
+        let d = goal.len();
+        if d == 0 {
+            return Err(Error::Model("a DMP needs at least one DOF".into()));
+        }
+        if y0.len() != d {
+            return Err(Error::dim("start y0 (one per DOF)", d, y0.len()));
+        }
+        if flat.len() != d * basis.len() || names.len() != d {
+            return Err(Error::dim(
+                "weights (DOFs × kernels)",
+                d * basis.len(),
+                flat.len(),
+            ));
+        }
         crate::error::finite_all("weight", &flat)?;
         crate::error::finite_all("y0", &y0)?;
         crate::error::finite_all("goal", &goal)?;
         positive("alpha_z", transformation.alpha_z)?;
         positive("beta_z", transformation.beta_z)?;
         positive("tau", tau)?;
-        let names = (0..d).map(|i| alloc::format!("y{}", i + 1)).collect();
         Ok(Dmp {
             canonical,
             basis,

@@ -346,15 +346,13 @@ struct RowTargets<'a, 'b> {
 }
 
 impl crate::simd::VectorLoop for RowTargets<'_, '_> {
-    /// `Σ x · 0` of each lane of the rows written (NaN where a value is not finite)
-    type Output = [f64; 8];
+    type Output = ();
     // in bounds: `l < 8` indexes arrays of eight
     #[allow(clippy::indexing_slicing)]
     #[inline(always)]
-    fn run<const FMA: bool>(self) -> [f64; 8] {
+    fn run<const FMA: bool>(self) {
         let (k0, k1) = self.rows;
         let (d, demo, tr) = (self.d, self.demo, self.tr);
-        let mut nan = [0.0; 8];
         let y: &[f64] = &demo.y;
         let p = y.len() / d.max(1);
         let (tau, az, bz) = (demo.tau, tr.alpha_z, tr.beta_z);
@@ -388,7 +386,6 @@ impl crate::simd::VectorLoop for RowTargets<'_, '_> {
                 for l in 0..8 {
                     v[l] =
                         k2 * (c[l] - 2.0 * b[l] + a[l]) + k1c * (c[l] - a[l]) - k0c * (g[l] - b[l]);
-                    nan[l] += v[l] * 0.0;
                 }
                 *o = v;
                 a = b;
@@ -405,12 +402,8 @@ impl crate::simd::VectorLoop for RowTargets<'_, '_> {
             for (j, v) in v.iter_mut().enumerate().take(d) {
                 *v = demo.target(tr, k, j, d);
             }
-            for (n, &v) in nan.iter_mut().zip(&v) {
-                *n += v * 0.0;
-            }
             *o = v;
         }
-        nan
     }
 }
 
@@ -430,6 +423,91 @@ fn differentiated(demo: &Trajectory, dt: f64) -> Result<Trajectory> {
     let mut u = uniform(demo, dt)?.into_owned();
     u.differentiate(dt);
     Ok(u)
+}
+
+/// A demonstration as discrete learning receives it: a trajectory, or borrowed arrays.
+#[derive(Debug, Clone, Copy)]
+enum Demo<'a> {
+    Trajectory(&'a Trajectory),
+    /// DOF names, times (P) and positions (P × D, row-major).
+    Arrays(&'a [String], &'a [f64], &'a [f64]),
+}
+
+impl<'a> Demo<'a> {
+    fn names(&self) -> &'a [String] {
+        match *self {
+            Demo::Trajectory(t) => &t.names,
+            Demo::Arrays(names, _, _) => names,
+        }
+    }
+}
+
+/// Positions, velocities and accelerations (both empty: derived from the positions where
+/// needed) of `demo` on the grid of step `dt`, and its `τ`: borrowed when the demonstration
+/// already is on the grid (and not trimmed, and without given derivatives).
+fn on_grid<'a>(demo: &Demo<'a>, dt: f64, trim: bool) -> Result<([Cow<'a, [f64]>; 3], f64)> {
+    let mut u: Cow<'a, Trajectory> = match *demo {
+        Demo::Arrays(names, t, y) => {
+            crate::trajectory::validate_parts(names, t, y, (None, None))?;
+            let tau = t.last().zip(t.first()).map_or(0.0, |(b, a)| b - a);
+            if !trim && crate::trajectory::uniform_times(t, dt) {
+                let none = Cow::Borrowed(&[][..]);
+                return Ok(([Cow::Borrowed(y), none.clone(), none], tau));
+            }
+            let owned = Trajectory {
+                names: names.to_vec(),
+                t: t.to_vec(),
+                y: y.to_vec(),
+                yd: None,
+                ydd: None,
+            };
+            Cow::Owned(match owned.is_uniform(dt) {
+                true => owned,
+                false => owned.resample(dt)?,
+            })
+        }
+        // on the grid without derivatives: borrowed, differentiated where needed
+        Demo::Trajectory(t) => uniform(t, dt)?,
+    };
+    if trim || u.yd.is_some() || u.ydd.is_some() {
+        u.to_mut().differentiate(dt);
+    }
+    let mut tau = u.duration();
+    if trim {
+        let (cut, t) = u.trim(0.02)?;
+        u = Cow::Owned(cut);
+        tau = t;
+    }
+    let cows = match u {
+        Cow::Borrowed(t) => [
+            Cow::Borrowed(&t.y[..]),
+            Cow::Borrowed(&[][..]),
+            Cow::Borrowed(&[][..]),
+        ],
+        Cow::Owned(t) => [
+            t.y.into(),
+            t.yd.unwrap_or_default().into(),
+            t.ydd.unwrap_or_default().into(),
+        ],
+    };
+    Ok((cows, tau))
+}
+
+/// [`check_dims`] of the demonstrations as learning receives them.
+fn check_demo_dims(demos: &[Demo<'_>]) -> Result<usize> {
+    let first = demos
+        .first()
+        .ok_or_else(|| Error::Data("no demonstration given".into()))?;
+    let d = first.names().len();
+    for (i, demo) in demos.iter().enumerate() {
+        if demo.names().len() != d {
+            return Err(Error::demo(
+                i,
+                alloc::format!("has {} DOFs, the first has {d}", demo.names().len()),
+            ));
+        }
+    }
+    Ok(d)
 }
 
 fn check_dims(demos: &[Trajectory]) -> Result<usize> {
@@ -519,20 +597,28 @@ fn regress_in<C: CanonicalSystem, B: Basis>(
     // ξ = gate · amp_j with amp_j constant per demonstration, so the sums over ξ² are one
     // per kernel (Σ Ψ gate², Σ Ψ² gate²) scaled by amp_j² per demonstration; the per-DOF
     // sums are kept kernel-major (n × d) while a demonstration is accumulated.
+    // (the sums only statistics need are sized, not cleared, when they are not wanted)
+    let stat = |v: &mut Vec<f64>, n: usize| {
+        if stats {
+            v.clear();
+        }
+        v.resize(n, 0.0);
+    };
     let num = zeroed(num, d * n); // Σ Ψ ξ f     (dof-major, all demos)
     let den = zeroed(den, d * n); // Σ Ψ ξ²
-    let ff = zeroed(ff, d * n); // Σ Ψ f²
-    let p2x2 = zeroed(p2x2, d * n); // Σ Ψ² ξ²
-    let sp = zeroed(sp, n); // Σ Ψ
-    let sp2 = zeroed(sp2, n); // Σ Ψ²
+    stat(ff, d * n); // Σ Ψ f²
+    stat(p2x2, d * n); // Σ Ψ² ξ²
+    stat(sp, n); // Σ Ψ
+    stat(sp2, n); // Σ Ψ²
     let psi = zeroed(psi, n);
     ranges.clear();
     ranges.resize(n, (0, 0));
     for (i, demo) in demos.iter().enumerate() {
         let num_k = zeroed(num_k, n * d); // Σ Ψ gate f  (kernel-major, this demo)
-        let ff_k = zeroed(ff_k, n * d); // Σ Ψ f²
+        stat(ff_k, n * d); // Σ Ψ f²
         let g2 = zeroed(g2, n); // Σ Ψ gate²
-        let pg2 = zeroed(pg2, n); // Σ Ψ² gate²
+        stat(pg2, n); // Σ Ψ² gate²
+        let (ff_k, pg2) = (&mut ff_k[..], &mut pg2[..]);
         let p = demo.y.len() / d1;
         demo.goal_tile(d, tile);
         let mut s = canonical.learning_state();
@@ -545,24 +631,16 @@ fn regress_in<C: CanonicalSystem, B: Basis>(
             if d <= 8 && demo.yd.is_empty() && demo.ydd.is_empty() {
                 // positions alone, at most eight DOFs: f_target straight into the rows
                 kb.f.resize(k1 - k0, [0.0; 8]);
-                let nan = crate::simd::with_simd(RowTargets {
+                // checked through the sums below: every sample a kernel reaches enters its
+                // sums multiplied by a (possibly zero) weight, so a value that is not
+                // finite makes them NaN or ∞
+                crate::simd::with_simd(RowTargets {
                     demo,
                     tr,
                     d,
                     rows: (k0, k1),
                     out: &mut kb.f,
                 });
-                // `x · 0` summed lane by lane is NaN exactly when a value is not finite
-                if nan.iter().take(d).any(|a| *a != 0.0) {
-                    let bad = kb.f.iter().enumerate().find_map(|(k, r)| {
-                        r.iter()
-                            .take(d)
-                            .position(|x| !x.is_finite())
-                            .map(|j| (k, j))
-                    });
-                    let (row, j) = bad.unwrap_or((0, 0));
-                    return Err(demo.overflow(i, k0 + row, j, d));
-                }
             } else {
                 // every value is written below
                 kb.flat.resize((k1 - k0) * d, 0.0);
@@ -580,6 +658,14 @@ fn regress_in<C: CanonicalSystem, B: Basis>(
                 }
                 kb.rows(d);
             }
+            if d < 8 {
+                // a free lane: the gates, so that the DOF sums also give Σ Ψ gate²
+                for (r, &g) in kb.f.iter_mut().zip(&*gs) {
+                    if let Some(v) = r.get_mut(d) {
+                        *v = g;
+                    }
+                }
+            }
             let mut sums = Sums {
                 sp,
                 sp2,
@@ -590,17 +676,36 @@ fn regress_in<C: CanonicalSystem, B: Basis>(
             };
             if basis.sample_ranges(xs, ranges) {
                 kb.run(basis, d, (xs, gs), ranges, stats, sums);
-                continue;
+            } else {
+                let rows = kb.f.chunks_exact(d.div_ceil(8).max(1));
+                for ((&x, &gate), ft) in xs.iter().zip(&*gs).zip(rows) {
+                    let win = basis.activations(x, psi);
+                    let ft = ft.as_flattened().get(..d).unwrap_or(&[]);
+                    add_sample(psi, win, gate, ft, &mut sums);
+                }
             }
-            let rows = kb.flat.chunks_exact(d1);
-            for ((&x, &gate), ft) in xs.iter().zip(&*gs).zip(rows) {
-                let win = basis.activations(x, psi);
-                add_sample(psi, win, gate, ft, &mut sums);
+            if !crate::simd::all_finite(num_k) || (stats && !crate::simd::all_finite(ff_k)) {
+                // name the first target of the block that is not finite, if one is
+                let bad =
+                    kb.f.chunks_exact(d.div_ceil(8).max(1))
+                        .enumerate()
+                        .find_map(|(k, r)| {
+                            let r = r.as_flattened().get(..d).unwrap_or(&[]);
+                            r.iter().position(|x| !x.is_finite()).map(|j| (k, j))
+                        });
+                if let Some((row, j)) = bad {
+                    return Err(demo.overflow(i, k0 + row, j, d));
+                }
             }
         }
-        fold_demo(demo, d, n, (num_k, ff_k, g2, pg2), (num, ff, den, p2x2));
+        fold_demo(
+            demo,
+            (d, n, stats),
+            (num_k, ff_k, g2, pg2),
+            (num, ff, den, p2x2),
+        );
     }
-    let (sp, sp2, num, den, ff, p2x2) = (&*sp, &*sp2, &*num, &*den, &*ff, &*p2x2);
+    let (sp, sp2, num, den, ff, p2x2) = (&sp[..], &sp2[..], &*num, &*den, &ff[..], &p2x2[..]);
     // w = num / den where the kernel saw data; written so that it vectorizes
     let w: Vec<f64> = num
         .iter()
@@ -695,31 +800,28 @@ struct Sums<'a> {
 /// totals `(num, ff, den, p2x2)`.
 fn fold_demo(
     demo: &Prepared<'_>,
-    d: usize,
-    n: usize,
+    (d, n, stats): (usize, usize, bool),
     (num_k, ff_k, g2, pg2): (&[f64], &[f64], &[f64], &[f64]),
     (num, ff, den, p2x2): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
 ) {
     let (d, n) = (d.max(1), n.max(1));
-    let rows = num.chunks_exact_mut(n).zip(ff.chunks_exact_mut(n));
-    let rows = rows.zip(den.chunks_exact_mut(n).zip(p2x2.chunks_exact_mut(n)));
-    for (j, (((num, ff), (den, p2x2)), &a)) in rows.zip(&demo.amp).enumerate() {
+    let rows = num.chunks_exact_mut(n).zip(den.chunks_exact_mut(n));
+    for (j, ((num, den), &a)) in rows.zip(&demo.amp).enumerate() {
         // column j of the kernel-major N × D sums
-        let col = num_k
-            .iter()
-            .skip(j)
-            .step_by(d)
-            .zip(ff_k.iter().skip(j).step_by(d));
-        let outs = num
-            .iter_mut()
-            .zip(ff.iter_mut())
-            .zip(den.iter_mut().zip(p2x2.iter_mut()));
-        for ((((num, ff), (den, p2x2)), (nk, fk)), (g2, pg2)) in
-            outs.zip(col).zip(g2.iter().zip(pg2))
-        {
+        let col = num_k.iter().skip(j).step_by(d);
+        for (((num, den), nk), g2) in num.iter_mut().zip(den.iter_mut()).zip(col).zip(g2) {
             *num += a * nk;
-            *ff += fk;
             *den += a * a * g2;
+        }
+    }
+    if !stats {
+        return;
+    }
+    let rows = ff.chunks_exact_mut(n).zip(p2x2.chunks_exact_mut(n));
+    for (j, ((ff, p2x2), &a)) in rows.zip(&demo.amp).enumerate() {
+        let col = ff_k.iter().skip(j).step_by(d);
+        for (((ff, p2x2), fk), pg2) in ff.iter_mut().zip(p2x2.iter_mut()).zip(col).zip(pg2) {
+            *ff += fk;
             *p2x2 += a * a * pg2;
         }
     }
@@ -848,7 +950,9 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
                 *pg = ps * g;
             }
             let (ps, pgs) = (&*ps, &*pgs);
-            s.g2[i] += dot([pgs, &gs[a..b]]);
+            if d >= 8 {
+                s.g2[i] += dot([pgs, &gs[a..b]]);
+            }
             if STATS {
                 s.sp[i] += sum_of([ps]);
                 s.sp2[i] += dot([ps, ps]);
@@ -863,6 +967,10 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
             );
             for c in 0..c8 {
                 let (an, af) = dof_sums::<FMA, STATS>(ps, pgs, rows, c8, c);
+                if d < 8 {
+                    // lane D holds the gates
+                    s.g2[i] += an[d];
+                }
                 for (o, v) in num.iter_mut().skip(8 * c).zip(an) {
                     *o += v;
                 }
@@ -1454,6 +1562,28 @@ impl DiscreteLearner {
 
     /// [`DiscreteDmp::learn`] with these options.
     pub fn learn(&mut self, demos: &[Trajectory]) -> Result<DiscreteDmp> {
+        let demos: Vec<Demo<'_>> = demos.iter().map(Demo::Trajectory).collect();
+        self.learn_demos(&demos)
+    }
+
+    /// [`DiscreteLearner::learn`] from one demonstration given as borrowed arrays: times
+    /// `t` (P) and positions `y` (P × D, row-major), `D = names.len()`. Positions already on
+    /// the model's grid are not copied.
+    ///
+    /// ```
+    /// use dmpkit::{learn::DiscreteLearner, LearnOptions};
+    /// let t: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.001).collect();
+    /// let y: Vec<f64> = t.iter().map(|&t| t * t * (3.0 - 2.0 * t)).collect();
+    /// let mut learner = DiscreteLearner::new(&LearnOptions::default())?;
+    /// let dmp = learner.learn_arrays(&t, &y, &["x".to_string()])?;
+    /// assert_eq!(dmp.goal(), &[1.0]);
+    /// # Ok::<(), dmpkit::Error>(())
+    /// ```
+    pub fn learn_arrays(&mut self, t: &[f64], y: &[f64], names: &[String]) -> Result<DiscreteDmp> {
+        self.learn_demos(&[Demo::Arrays(names, t, y)])
+    }
+
+    fn learn_demos(&mut self, demos: &[Demo<'_>]) -> Result<DiscreteDmp> {
         let alpha_x = self.alpha_x;
         let canonical = ExponentialDecay { alpha_x };
         let (o, basis, ws) = (&self.options, &self.basis, &mut self.work);
@@ -1476,7 +1606,8 @@ impl SecondOrderDmp {
         let basis = GaussianBasis::equally_spaced_along(o.n_basis, |s| canonical.phase_at(s))?;
         let rates = [("α_v", alpha_v, 2.0), ("β_v", alpha_v / 4.0, 1.0)];
         let ws = &mut Workspace::default();
-        learn_point_attractor(canonical, &basis, demos, o, &rates, ws)
+        let demos: Vec<Demo<'_>> = demos.iter().map(Demo::Trajectory).collect();
+        learn_point_attractor(canonical, &basis, &demos, o, &rates, ws)
     }
 }
 
@@ -1484,33 +1615,24 @@ impl SecondOrderDmp {
 fn learn_point_attractor<C: CanonicalSystem>(
     canonical: C,
     basis: &GaussianBasis,
-    demos: &[Trajectory],
+    demos: &[Demo<'_>],
     o: &LearnOptions,
     rates: &[(&str, f64, f64)],
     ws: &mut Workspace,
 ) -> Result<Dmp<C, GaussianBasis>> {
     {
-        let d = check_dims(demos)?;
+        let d = check_demo_dims(demos)?;
         check_size(d, basis.len(), &o.regression)?;
         let tr = o.transformation()?;
         let dt = positive("dt", o.dt)?;
         let mut prepared = Vec::with_capacity(demos.len());
         for (i, demo) in demos.iter().enumerate() {
-            // on the grid without derivatives: borrowed, differentiated where needed
-            let mut u = tagged(i, uniform(demo, dt))?;
-            if o.trim || u.yd.is_some() || u.ydd.is_some() {
-                u.to_mut().differentiate(dt);
-            }
-            let mut tau = u.duration();
-            if o.trim {
-                let (cut, t) = tagged(i, u.trim(0.02))?;
-                u = Cow::Owned(cut);
-                tau = t;
-            }
-            let p = u.len();
-            let start = u.position(0).to_vec();
-            let goal = u.position(p - 1).to_vec();
-            let bounds = column_bounds(&u.y, d);
+            let names = demo.names();
+            let ([y, yd, ydd], tau) = tagged(i, on_grid(demo, dt, o.trim))?;
+            let p = y.len() / d.max(1);
+            let row = |k: usize| y.get(k * d..(k + 1) * d).unwrap_or(&[]).to_vec();
+            let (start, goal) = (row(0), row(p.saturating_sub(1)));
+            let bounds = column_bounds(&y, d);
             // per DOF: g − y0, the range, and whether it moves at all
             let offsets: Vec<f64> = goal.iter().zip(&start).map(|(g, s)| g - s).collect();
             let ranges: Vec<f64> = bounds.iter().map(|&(lo, hi)| hi - lo).collect();
@@ -1531,7 +1653,7 @@ fn learn_point_attractor<C: CanonicalSystem>(
                                 "DOF '{}' ends where it starts (g − y0 = {off:e}): eq. 2.3 scales the \
                                  forcing term by g − y0 and cannot represent it; use the amplitude \
                                  scaling of eq. 2.19",
-                                u.names.get(j).map_or("?", |s| s.as_str())
+                                names.get(j).map_or("?", |s| s.as_str())
                             ),
                         ));
                     }
@@ -1549,14 +1671,6 @@ fn learn_point_attractor<C: CanonicalSystem>(
                     ForcingScale::Amplitude => range,
                 })
                 .collect();
-            let [y, yd, ydd]: [Cow<'_, [f64]>; 3] = match u {
-                Cow::Borrowed(t) => [Cow::Borrowed(&t.y), Cow::Borrowed(&[]), Cow::Borrowed(&[])],
-                Cow::Owned(t) => [
-                    t.y.into(),
-                    t.yd.unwrap_or_default().into(),
-                    t.ydd.unwrap_or_default().into(),
-                ],
-            };
             prepared.push(Prepared {
                 y,
                 yd,
@@ -1576,17 +1690,15 @@ fn learn_point_attractor<C: CanonicalSystem>(
         let (w, stats) = fit_in(&canonical, basis, &tr, o, dt, &prepared, d, ws)?;
         check_weights(&w)?;
         let first = first_of(&prepared)?;
-        let weights = rows_of(&w, basis.len());
         let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
-        let mut dmp = Dmp::from_parts(
+        let mut dmp = Dmp::from_flat(
             canonical,
             basis.clone(),
             tr,
             scale,
-            weights,
-            first.start.clone(),
-            first.goal.clone(),
-            first.tau,
+            w,
+            (first.start.clone(), first.goal.clone(), first.tau),
+            first_of(demos)?.names().to_vec(),
         )?;
         match scale {
             ForcingScale::Amplitude => dmp.amplitude = first.amp.clone(),
@@ -1597,7 +1709,6 @@ fn learn_point_attractor<C: CanonicalSystem>(
             }
             ForcingScale::GoalOffset => {}
         }
-        dmp.names = first_of(demos)?.names.clone();
         dmp.integrator = o.integrator;
         dmp.dt = dt;
         dmp.stats = stats;

@@ -53,6 +53,14 @@ fn pairs(v: &[f64]) -> impl Iterator<Item = (f64, f64)> + '_ {
     v.iter().copied().zip(v.iter().copied().skip(1))
 }
 
+/// [`Trajectory::is_uniform`] of the times `t`.
+pub(crate) fn uniform_times(t: &[f64], dt: f64) -> bool {
+    // a fold, not `all`: without the early exit it vectorizes
+    pairs(t).fold(true, |ok, (a, b)| {
+        ok & (libm::fabs(b - a - dt) <= 1e-6 * dt)
+    })
+}
+
 /// `v[k]` for a message, NaN if out of range.
 fn at(v: &[f64], k: usize) -> f64 {
     v.get(k).copied().unwrap_or(f64::NAN)
@@ -172,8 +180,27 @@ impl Trajectory {
 
     /// Checks sizes, finiteness, strictly increasing time and at least [`MIN_SAMPLES`].
     pub fn validate(&self) -> Result<()> {
-        let d = self.dims();
-        let p = self.t.len();
+        validate_parts(
+            &self.names,
+            &self.t,
+            &self.y,
+            (self.yd.as_deref(), self.ydd.as_deref()),
+        )
+    }
+}
+
+/// [`Trajectory::validate`] of a trajectory given by its parts (DOF names, times,
+/// positions and the optional derivatives, row-major).
+pub(crate) fn validate_parts(
+    names: &[String],
+    t: &[f64],
+    y: &[f64],
+    (yd, ydd): (Option<&[f64]>, Option<&[f64]>),
+) -> Result<()> {
+    {
+        let name = |j: usize| names.get(j).map_or("?", String::as_str);
+        let d = names.len();
+        let p = t.len();
         if d == 0 {
             return Err(Error::Data("no DOF columns".into()));
         }
@@ -195,35 +222,37 @@ impl Trajectory {
             if let Some((k, x)) = bad {
                 return Err(Error::Data(format!(
                     "{what} of DOF '{}' at sample {} is {x}",
-                    self.name(k % d),
+                    name(k % d),
                     k / d + 1,
                 )));
             }
             Ok(())
         };
         // a fold over all samples (it vectorizes), the search only to name a bad sample
-        let increasing = pairs(&self.t).fold(true, |ok, (a, b)| ok & (b > a));
-        if !(increasing && crate::simd::all_finite(&self.t)) {
-            if let Some((k, x)) = self.t.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        let increasing = pairs(t).fold(true, |ok, (a, b)| ok & (b > a));
+        if !(increasing && crate::simd::all_finite(t)) {
+            if let Some((k, x)) = t.iter().enumerate().find(|(_, x)| !x.is_finite()) {
                 return Err(Error::Data(format!("time at sample {} is {x}", k + 1)));
             }
-            if let Some((k, (a, b))) = pairs(&self.t).enumerate().find(|(_, (a, b))| b <= a) {
+            if let Some((k, (a, b))) = pairs(t).enumerate().find(|(_, (a, b))| b <= a) {
                 return Err(Error::Data(format!(
                     "time is not strictly increasing at sample {} ({b} after {a})",
                     k + 2,
                 )));
             }
         }
-        check("position", &self.y)?;
-        if let Some(v) = &self.yd {
+        check("position", y)?;
+        if let Some(v) = yd {
             check("velocity", v)?;
         }
-        if let Some(v) = &self.ydd {
+        if let Some(v) = ydd {
             check("acceleration", v)?;
         }
         Ok(())
     }
+}
 
+impl Trajectory {
     /// Cleans a recorded demonstration whose time stamps [`Trajectory::validate`] would
     /// reject or whose sampling would make resampling invent motion. It
     ///
@@ -388,10 +417,7 @@ impl Trajectory {
 
     /// Whether samples are spaced by `dt` (to 10⁻⁶ relative).
     pub fn is_uniform(&self, dt: f64) -> bool {
-        // a fold, not `all`: without the early exit it vectorizes
-        pairs(&self.t).fold(true, |ok, (a, b)| {
-            ok & (libm::fabs(b - a - dt) <= 1e-6 * dt)
-        })
+        uniform_times(&self.t, dt)
     }
 
     /// The trajectory on the grid `t0, t0 + dt, …` (the last sample clamped to `t_last`),
