@@ -265,6 +265,23 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         }
     }
 
+    /// `Live::new(dmp)` in this one's memory (the goal filter kept, as `imitate` wants).
+    fn replace(&mut self, dmp: Dmp<C, B>) {
+        let alpha_g = self.st.alpha_g;
+        dmp.restart(&mut self.st);
+        for (v, from) in [
+            (&mut self.start, dmp.y0()),
+            (&mut self.goal, dmp.goal()),
+            (&mut self.amplitude, &self.st.amplitude[..]),
+        ] {
+            v.clear();
+            v.extend_from_slice(from);
+        }
+        self.tau = dmp.tau();
+        self.dmp = dmp;
+        self.set_goal_filter(alpha_g);
+    }
+
     fn dims(&self) -> usize {
         self.dmp.dims()
     }
@@ -1064,11 +1081,10 @@ impl PyDiscrete {
                 PyValueError::new_err(msg)
             }
         })?;
-        let mut live = Live::new(dmp);
-        if let Some(old) = &self.live {
-            live.set_goal_filter(old.st.alpha_g);
+        match &mut self.live {
+            Some(live) => live.replace(dmp),
+            None => self.live = Some(Live::new(dmp)),
         }
-        self.live = Some(live);
         Ok(())
     }
 

@@ -379,6 +379,52 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         }
     }
 
+    /// Puts `st` back to [`Dmp::start`] (filters off) in its own memory when it has this
+    /// model's sizes (`D` DOFs, `N` kernels); otherwise replaces it.
+    pub fn restart(&self, st: &mut State) {
+        let (d, n) = (self.dims(), self.basis.len());
+        let fits = [
+            &st.y,
+            &st.z,
+            &st.yd,
+            &st.ydd,
+            &st.goal,
+            &st.start,
+            &st.amplitude,
+        ]
+        .iter()
+        .chain([&st.goal_target, &st.amplitude_target, &st.ct_buf].iter())
+        .all(|v| v.len() == d)
+            && st.psi.len() == n
+            && st.scratch.len() == 10 * d;
+        if !fits {
+            *st = self.start();
+            return;
+        }
+        (st.t, st.tau, st.phase) = (0.0, self.tau, self.canonical.initial_state());
+        for (v, from) in [
+            (&mut st.y, &self.y0),
+            (&mut st.start, &self.y0),
+            (&mut st.goal, &self.goal),
+            (&mut st.goal_target, &self.goal),
+            (&mut st.amplitude, &self.amplitude),
+            (&mut st.amplitude_target, &self.amplitude),
+        ] {
+            v.copy_from_slice(from);
+        }
+        for v in [
+            &mut st.z,
+            &mut st.yd,
+            &mut st.ydd,
+            &mut st.psi,
+            &mut st.scratch,
+            &mut st.ct_buf,
+        ] {
+            v.fill(0.0);
+        }
+        (st.alpha_g, st.alpha_r) = (None, None);
+    }
+
     /// The forcing term `f` of every DOF at canonical state `s` (eq. 2.3 / 2.6), written
     /// into `out`; needs a kernel buffer `psi` of length `N`.
     pub fn forcing(&self, s: [f64; 2], st: &State, psi: &mut [f64], out: &mut [f64]) {

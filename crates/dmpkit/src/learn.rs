@@ -604,8 +604,15 @@ fn regress_in<C: CanonicalSystem, B: Basis>(
         }
         v.resize(n, 0.0);
     };
-    let num = zeroed(num, d * n); // Σ Ψ ξ f     (dof-major, all demos)
-    let den = zeroed(den, d * n); // Σ Ψ ξ²
+    // (the totals are not used for one demonstration without statistics either)
+    let total = |v: &mut Vec<f64>| {
+        if stats || demos.len() > 1 {
+            v.clear();
+        }
+        v.resize(d * n, 0.0);
+    };
+    total(num); // Σ Ψ ξ f     (dof-major, all demos)
+    total(den); // Σ Ψ ξ²
     stat(ff, d * n); // Σ Ψ f²
     stat(p2x2, d * n); // Σ Ψ² ξ²
     stat(sp, n); // Σ Ψ
@@ -658,14 +665,6 @@ fn regress_in<C: CanonicalSystem, B: Basis>(
                 }
                 kb.rows(d);
             }
-            if d < 8 {
-                // a free lane: the gates, so that the DOF sums also give Σ Ψ gate²
-                for (r, &g) in kb.f.iter_mut().zip(&*gs) {
-                    if let Some(v) = r.get_mut(d) {
-                        *v = g;
-                    }
-                }
-            }
             let mut sums = Sums {
                 sp,
                 sp2,
@@ -698,6 +697,21 @@ fn regress_in<C: CanonicalSystem, B: Basis>(
                 }
             }
         }
+        if demos.len() == 1 && !stats {
+            // the weights straight from the one demonstration's sums (as `fold_demo` and
+            // the division below would give them)
+            let mut w = vec![0.0; d * n];
+            for (j, (w, &a)) in w.chunks_exact_mut(n.max(1)).zip(&demo.amp).enumerate() {
+                let col = num_k.iter().skip(j).step_by(d1);
+                for ((w, &nk), &g2) in w.iter_mut().zip(col).zip(&*g2) {
+                    let den = a * a * g2;
+                    if den > 1e-300 {
+                        *w = (a * nk) / den;
+                    }
+                }
+            }
+            return Ok((w, None));
+        }
         fold_demo(
             demo,
             (d, n, stats),
@@ -705,7 +719,7 @@ fn regress_in<C: CanonicalSystem, B: Basis>(
             (num, ff, den, p2x2),
         );
     }
-    let (sp, sp2, num, den, ff, p2x2) = (&sp[..], &sp2[..], &*num, &*den, &ff[..], &p2x2[..]);
+    let (sp, sp2, num, den, ff, p2x2) = (&sp[..], &sp2[..], &num[..], &den[..], &ff[..], &p2x2[..]);
     // w = num / den where the kernel saw data; written so that it vectorizes
     let w: Vec<f64> = num
         .iter()
@@ -950,9 +964,7 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
                 *pg = ps * g;
             }
             let (ps, pgs) = (&*ps, &*pgs);
-            if d >= 8 {
-                s.g2[i] += dot([pgs, &gs[a..b]]);
-            }
+            s.g2[i] += dot([pgs, &gs[a..b]]);
             if STATS {
                 s.sp[i] += sum_of([ps]);
                 s.sp2[i] += dot([ps, ps]);
@@ -967,10 +979,6 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
             );
             for c in 0..c8 {
                 let (an, af) = dof_sums::<FMA, STATS>(ps, pgs, rows, c8, c);
-                if d < 8 {
-                    // lane D holds the gates
-                    s.g2[i] += an[d];
-                }
                 for (o, v) in num.iter_mut().skip(8 * c).zip(an) {
                     *o += v;
                 }
