@@ -104,6 +104,24 @@ mod fit {
         bench_fit(bencher, W3);
     }
 
+    /// W2 refitted by a kept `DiscreteLearner` from borrowed arrays without the per-kernel
+    /// statistics: what Python's `imitate` runs.
+    #[divan::bench(sample_count = 200)]
+    fn w2_learner_no_stats(bencher: Bencher) {
+        let (d, duration, n) = W2;
+        let demo = discrete_demo(d, duration);
+        let o = LearnOptions {
+            stats: false,
+            ..options(n)
+        };
+        let mut learner = dmpkit::learn::DiscreteLearner::new(&o).expect("options");
+        bencher.bench_local(|| {
+            learner
+                .learn_arrays(black_box(&demo.t), black_box(&demo.y), &demo.names)
+                .expect("fit")
+        });
+    }
+
     #[divan::bench(sample_count = 100)]
     fn w4_rhythmic_1dof_2s_20k(bencher: Bencher) {
         let demos = [rhythmic_demo()];

@@ -533,25 +533,6 @@ fn tagged<T>(i: usize, r: Result<T>) -> Result<T> {
     })
 }
 
-/// Accumulates the LWR sums of eq. 2.14 over demonstrations and returns the weights and,
-/// when `stats`, the per-kernel statistics. Fails on a non-finite `f_target`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
-    canonical: &C,
-    basis: &B,
-    tr: &Transformation,
-    integrator: Integrator,
-    dt: f64,
-    demos: &[Prepared<'_>],
-    d: usize,
-    stats: bool,
-) -> Result<(Vec<f64>, Option<FitStats>)> {
-    let mut ws = Workspace::default();
-    regress_in(
-        canonical, basis, tr, integrator, dt, demos, d, stats, &mut ws,
-    )
-}
-
 /// `v` holding `n` zeros, its memory reused.
 fn zeroed(v: &mut Vec<f64>, n: usize) -> &mut [f64] {
     v.clear();
@@ -561,7 +542,7 @@ fn zeroed(v: &mut Vec<f64>, n: usize) -> &mut [f64] {
 
 /// The buffers of batch LWR, kept between fits by [`DiscreteLearner`].
 #[derive(Debug, Clone, Default)]
-struct Workspace {
+pub(crate) struct Workspace {
     sums: [Vec<f64>; 11],
     xs: Vec<f64>,
     gs: Vec<f64>,
@@ -570,9 +551,11 @@ struct Workspace {
     kb: KernelMajor,
 }
 
-/// [`regress`] in the buffers of `ws`.
+/// Accumulates the LWR sums of eq. 2.14 over demonstrations in the buffers of `ws` and
+/// returns the weights and, when `stats`, the per-kernel statistics. Fails on a non-finite
+/// `f_target`.
 #[allow(clippy::too_many_arguments)]
-fn regress_in<C: CanonicalSystem, B: Basis>(
+pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
     canonical: &C,
     basis: &B,
     tr: &Transformation,
@@ -1248,30 +1231,9 @@ fn cholesky_solve(a: &mut [f64], b: &[f64], n: usize, x: &mut [f64]) -> Result<(
     Ok(())
 }
 
-fn fit<C: CanonicalSystem, B: Basis>(
-    canonical: &C,
-    basis: &B,
-    tr: &Transformation,
-    o: &LearnOptions,
-    dt: f64,
-    demos: &[Prepared],
-    d: usize,
-) -> Result<(Vec<f64>, Option<FitStats>)> {
-    fit_in(
-        canonical,
-        basis,
-        tr,
-        o,
-        dt,
-        demos,
-        d,
-        &mut Workspace::default(),
-    )
-}
-
-/// [`fit`] in the buffers of `ws`.
+/// The weights by the options' regression, in the buffers of `ws` (LWR).
 #[allow(clippy::too_many_arguments)]
-fn fit_in<C: CanonicalSystem, B: Basis>(
+fn fit<C: CanonicalSystem, B: Basis>(
     canonical: &C,
     basis: &B,
     tr: &Transformation,
@@ -1282,7 +1244,7 @@ fn fit_in<C: CanonicalSystem, B: Basis>(
     ws: &mut Workspace,
 ) -> Result<(Vec<f64>, Option<FitStats>)> {
     match o.regression {
-        Regression::Lwr => regress_in(
+        Regression::Lwr => regress(
             canonical,
             basis,
             tr,
@@ -1695,7 +1657,7 @@ fn learn_point_attractor<C: CanonicalSystem>(
         if o.regression != Regression::Lwr {
             check_targets(&prepared, &tr, d)?;
         }
-        let (w, stats) = fit_in(&canonical, basis, &tr, o, dt, &prepared, d, ws)?;
+        let (w, stats) = fit(&canonical, basis, &tr, o, dt, &prepared, d, ws)?;
         check_weights(&w)?;
         let first = first_of(&prepared)?;
         let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
@@ -1775,10 +1737,12 @@ type Fitter<C, B> = fn(
     f64,
     &[Prepared],
     usize,
+    &mut Workspace,
 ) -> Result<(Vec<f64>, Option<FitStats>)>;
 
 /// Eqs. 2.21–2.22: per kernel the 2-D weighted regression
 /// `min Σ Ψ_i (f − r w_iᵀ ξ)²`, i.e. `w_i = (Σ Ψ_i r² ξξᵀ)⁻¹ Σ Ψ_i r f ξ`.
+#[allow(clippy::too_many_arguments)]
 fn fit_fourier(
     canonical: &PhaseOscillator,
     basis: &FourierBasis,
@@ -1787,6 +1751,7 @@ fn fit_fourier(
     dt: f64,
     demos: &[Prepared],
     d: usize,
+    _: &mut Workspace,
 ) -> Result<(Vec<f64>, Option<FitStats>)> {
     if let Regression::LeastSquares { ridge } = o.regression {
         let w = least_squares(canonical, basis, tr, o.integrator, dt, demos, d, ridge)?;
@@ -1882,7 +1847,8 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
         }
         check_step(dt, &tr, &prepared, &[])?;
         check_finite(&prepared, d)?;
-        let (w, stats) = fitter(&canonical, &basis, &tr, o, dt, &prepared, d)?;
+        let ws = &mut Workspace::default();
+        let (w, stats) = fitter(&canonical, &basis, &tr, o, dt, &prepared, d, ws)?;
         check_weights(&w)?;
         let first = first_of(&prepared)?;
         let weights = rows_of(&w, basis.len());
@@ -2214,6 +2180,7 @@ mod tests {
                 &prepared,
                 d,
                 true,
+                &mut Workspace::default(),
             )
             .unwrap();
             let st = st.unwrap();

@@ -553,6 +553,7 @@ fn fit_with_amplitude(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp
                 &prepared,
                 d,
                 false,
+                &mut crate::learn::Workspace::default(),
             )?
             .0
         }
