@@ -504,19 +504,14 @@ fn demos(
     }
 }
 
-/// Runs `f` without the GIL when it works on `n` values or more (a long fit), with it
-/// otherwise (releasing and taking it back costs more than a short fit).
-fn detach_if_long<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
-    if n >= 100_000 {
-        py.detach(f)
-    } else {
-        f()
-    }
-}
+/// Demonstrations of fewer values than this are learned from the numpy data in place,
+/// holding the GIL (so no Python thread can write into the arrays meanwhile); longer ones
+/// are copied and learned without the GIL, which other threads then get.
+const IN_PLACE_VALUES: usize = 100_000;
 
 /// `f` of the data of contiguous (C order) float64 arrays `T` (P,) and `Y` (P, d) (or (P,)
-/// for d = 1), borrowed, not copied; `None` for anything else. The values are not checked:
-/// learning validates them.
+/// for d = 1) of fewer than [`IN_PLACE_VALUES`] values, borrowed, not copied; `None` for
+/// anything else. The values are not checked: learning validates them.
 #[allow(non_snake_case)]
 fn with_arrays<R>(
     T: &Bound<'_, PyAny>,
@@ -533,6 +528,9 @@ fn with_arrays<R>(
     // ndarray's as_slice: C order only (numpy's also takes Fortran order)
     let (tv, yv) = (t.as_array(), y.as_array());
     let (ts, ys) = (tv.as_slice()?, yv.as_slice()?);
+    if ys.len() >= IN_PLACE_VALUES {
+        return None;
+    }
     let p = ts.len();
     let shape_ok = match yv.shape() {
         [rows, cols] => *rows == p && *cols == d,
@@ -1052,14 +1050,10 @@ impl PyDiscrete {
             self.dof_names = (1..=d).map(|j| format!("y{j}")).collect();
         }
         let names = &self.dof_names;
-        // contiguous float64 T and Y are learned from in place and checked by learning; a
-        // failing fit is converted again the general way, whose messages name the
-        // offending entry as numpy indexes it
-        let fast = Y.and_then(|Y| {
-            with_arrays(T, Y, d, |t, y| {
-                detach_if_long(py, y.len(), || learner.learn_arrays(t, y, names))
-            })
-        });
+        // contiguous float64 T and Y (below IN_PLACE_VALUES) are learned from in place,
+        // with the GIL held, and checked by learning; a failing fit is converted again the
+        // general way, whose messages name the offending entry as numpy indexes it
+        let fast = Y.and_then(|Y| with_arrays(T, Y, d, |t, y| learner.learn_arrays(t, y, names)));
         let learned = match fast {
             Some(Ok(dmp)) => Ok(dmp),
             Some(Err(e)) => {

@@ -98,3 +98,17 @@ def test_a_failed_refit_keeps_the_model_and_names_the_entry():
         dmp.imitate(T[:, None], Y)
     dmp.imitate(T, 2.0 * Y)
     same_model(dmp, fresh(2, T, 2.0 * Y, n_basis=20))
+
+
+def test_long_demonstrations_are_copied_and_learned_alike():
+    # 15 s × 7 DOFs = 105 007 values: copied and learned without the GIL (not in place)
+    T, Y = discrete_demo(7, duration=15.0)
+    assert Y.size >= 100_000
+    dmp = dmpkit.DiscreteDMP(7, n_basis=40)
+    dmp.imitate(T, 0.5 * Y)
+    dmp.imitate(T, Y)
+    same_model(dmp, fresh(7, T, Y, n_basis=40))
+    # the short prefix goes the in-place way and gives what a copy of it gives
+    Ts, Ys = T[:3001], Y[:3001]
+    dmp.imitate(Ts, Ys)
+    same_model(dmp, fresh(7, Ts.copy(), Ys.tolist(), n_basis=40))
