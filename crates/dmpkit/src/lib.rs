@@ -85,7 +85,7 @@ pub use dmp::{
 pub use error::{Error, Result};
 pub use integrate::Integrator;
 pub use kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis};
-pub use learn::{FitStats, LearnOptions, Regression, Rls};
+pub use learn::{DiscreteLearner, FitStats, LearnOptions, Regression, Rls};
 pub use model::{Kind, Model, ModelFile};
 pub use simd::all_finite;
 pub use trajectory::Trajectory;
