@@ -1417,8 +1417,9 @@ fn column_bounds(y: &[f64], d: usize) -> Vec<(f64, f64)> {
     crate::simd::with_simd(Bounds { y, d })
 }
 
-/// The loop of [`column_bounds`]: running bounds of [`TILE`] rows at a time (so every chunk
-/// starts at DOF 0 and the loop is flat), folded into `D` columns at the end.
+/// The loop of [`column_bounds`]: for up to eight DOFs one row of eight lanes at a time;
+/// otherwise running bounds of [`TILE`] rows at a time (so every chunk starts at DOF 0 and
+/// the loop is flat), folded into `D` columns at the end.
 struct Bounds<'a> {
     y: &'a [f64],
     d: usize,
@@ -1426,9 +1427,34 @@ struct Bounds<'a> {
 
 impl crate::simd::VectorLoop for Bounds<'_> {
     type Output = Vec<(f64, f64)>;
+    // in bounds: a window of `windows(8)` has eight values, `l < 8` indexes arrays of eight
+    #[allow(clippy::indexing_slicing)]
     #[inline(always)]
     fn run<const FMA: bool>(self) -> Self::Output {
         let (y, d) = (self.y, self.d.max(1));
+        if d <= 8 {
+            // the eight values from each row's start, bounds in registers (the lanes past D
+            // are the next row's: not used); the rows whose eight values would pass the end
+            // one value at a time
+            let (mut lo, mut hi) = ([f64::INFINITY; 8], [f64::NEG_INFINITY; 8]);
+            let rows = y.windows(8).step_by(d);
+            let n = rows.len();
+            for r in rows {
+                let r = [r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]];
+                for l in 0..8 {
+                    lo[l] = if r[l] < lo[l] { r[l] } else { lo[l] };
+                    hi[l] = if r[l] > hi[l] { r[l] } else { hi[l] };
+                }
+            }
+            let mut out: Vec<(f64, f64)> =
+                lo.iter().zip(&hi).map(|(&l, &h)| (l, h)).take(d).collect();
+            for row in y.get(n * d..).unwrap_or(&[]).chunks_exact(d) {
+                for (o, &v) in out.iter_mut().zip(row) {
+                    *o = (o.0.min(v), o.1.max(v));
+                }
+            }
+            return out;
+        }
         let mut lo = vec![f64::INFINITY; TILE * d];
         let mut hi = vec![f64::NEG_INFINITY; TILE * d];
         for chunk in y.chunks(TILE * d) {
@@ -2125,6 +2151,32 @@ mod tests {
     }
 
     /// The kernel-major LWR sums (blocks, vector loops) equal the sample-major walk.
+    /// The column bounds equal the plain ones for every DOF count and length, whichever row
+    /// holds the extremes (the last rows are read one value at a time).
+    #[test]
+    fn column_bounds_are_the_columns_min_and_max() {
+        for d in 1..=10usize {
+            for p in [1usize, 2, 3, 7, 8, 9, 64, 65, 100] {
+                for extreme_row in [0, p / 2, p - 1] {
+                    let mut y: Vec<f64> = (0..p * d)
+                        .map(|i| ((i * 7919) % 101) as f64 - 50.0)
+                        .collect();
+                    for j in 0..d {
+                        y[extreme_row * d + j] = if j % 2 == 0 { 1e3 } else { -1e3 };
+                    }
+                    let want: Vec<(f64, f64)> = (0..d)
+                        .map(|j| {
+                            let col = y.iter().skip(j).step_by(d);
+                            let lo = col.clone().fold(f64::INFINITY, |m, &v| m.min(v));
+                            (lo, col.fold(f64::NEG_INFINITY, |m, &v| m.max(v)))
+                        })
+                        .collect();
+                    assert_eq!(column_bounds(&y, d), want, "d={d} p={p} row={extreme_row}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn kernel_major_sums_equal_sample_major_sums() {
         let (d, dt) = (9, 0.001);
