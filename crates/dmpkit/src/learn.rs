@@ -556,7 +556,7 @@ pub(crate) struct Workspace {
 /// returns the weights and, when `stats`, the per-kernel statistics. Fails on a non-finite
 /// `f_target`.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
+fn regress<C: CanonicalSystem, B: Basis>(
     canonical: &C,
     basis: &B,
     tr: &Transformation,
@@ -1234,7 +1234,7 @@ fn cholesky_solve(a: &mut [f64], b: &[f64], n: usize, x: &mut [f64]) -> Result<(
 
 /// The weights by the options' regression, in the buffers of `ws` (LWR).
 #[allow(clippy::too_many_arguments)]
-fn fit<C: CanonicalSystem, B: Basis>(
+pub(crate) fn fit<C: CanonicalSystem, B: Basis>(
     canonical: &C,
     basis: &B,
     tr: &Transformation,

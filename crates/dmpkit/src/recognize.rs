@@ -492,7 +492,7 @@ fn fit_with_amplitude(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp
     use crate::canonical::ExponentialDecay;
     use crate::dmp::{Dmp, ForcingScale};
     use crate::kernels::GaussianBasis;
-    use crate::learn::{least_squares, regress, Prepared, Regression};
+    use crate::learn::Prepared;
     use crate::transformation::Transformation;
 
     let d = demo.dims();
@@ -542,32 +542,13 @@ fn fit_with_amplitude(demo: &Trajectory, o: &LearnOptions) -> Result<DiscreteDmp
         start: start.clone(),
         amp: amp.clone(),
     }];
-    let w = match o.regression {
-        Regression::Lwr => {
-            regress(
-                &canonical,
-                &basis,
-                &tr,
-                o.integrator,
-                dt,
-                &prepared,
-                d,
-                false,
-                &mut crate::learn::Workspace::default(),
-            )?
-            .0
-        }
-        Regression::LeastSquares { ridge } => least_squares(
-            &canonical,
-            &basis,
-            &tr,
-            o.integrator,
-            dt,
-            &prepared,
-            d,
-            ridge,
-        )?,
+    // the weights alone: the recognition features do not use the per-kernel statistics
+    let fit_options = LearnOptions {
+        stats: false,
+        ..o.clone()
     };
+    let ws = &mut crate::learn::Workspace::default();
+    let (w, _) = crate::learn::fit(&canonical, &basis, &tr, &fit_options, dt, &prepared, d, ws)?;
     let n = basis.len();
     let weights = (0..d)
         .map(|j| {
