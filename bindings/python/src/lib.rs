@@ -267,7 +267,14 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
 
     /// `Live::new(dmp)` in this one's memory (the goal filter kept, as `imitate` wants).
     fn replace(&mut self, dmp: Dmp<C, B>) {
+        self.dmp = dmp;
+        self.refresh();
+    }
+
+    /// [`Live::replace`] after the model was refitted in place.
+    fn refresh(&mut self) {
         let alpha_g = self.st.alpha_g;
+        let dmp = &self.dmp;
         dmp.restart(&mut self.st);
         for (v, from) in [
             (&mut self.start, dmp.y0()),
@@ -278,7 +285,6 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
             v.extend_from_slice(from);
         }
         self.tau = dmp.tau();
-        self.dmp = dmp;
         self.set_goal_filter(alpha_g);
     }
 
@@ -1053,9 +1059,24 @@ impl PyDiscrete {
         // contiguous float64 T and Y (below IN_PLACE_VALUES) are learned from in place,
         // with the GIL held, and checked by learning; a failing fit is converted again the
         // general way, whose messages name the offending entry as numpy indexes it
-        let fast = Y.and_then(|Y| with_arrays(T, Y, d, |t, y| learner.learn_arrays(t, y, names)));
+        // (into the running model's memory when there is one)
+        let live = &mut self.live;
+        let fast = Y.and_then(|Y| {
+            with_arrays(T, Y, d, |t, y| match live.as_mut() {
+                Some(l) => learner
+                    .learn_arrays_into(t, y, names, &mut l.dmp)
+                    .map(|()| None),
+                None => learner.learn_arrays(t, y, names).map(Some),
+            })
+        });
         let learned = match fast {
-            Some(Ok(dmp)) => Ok(dmp),
+            Some(Ok(None)) => {
+                if let Some(l) = self.live.as_mut() {
+                    l.refresh();
+                }
+                return Ok(());
+            }
+            Some(Ok(Some(dmp))) => Ok(dmp),
             Some(Err(e)) => {
                 demos(T, Y, d)?;
                 Err(e)

@@ -218,16 +218,14 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         )
     }
 
-    /// [`Dmp::from_parts`] with the weights `D × N` row-major and the DOF names given.
-    pub(crate) fn from_flat(
-        canonical: C,
-        basis: B,
-        transformation: Transformation,
-        scale: ForcingScale,
-        flat: Vec<f64>,
-        (y0, goal, tau): (Vec<f64>, Vec<f64>, f64),
-        names: Vec<String>,
-    ) -> Result<Self> {
+    /// The checks of [`Dmp::from_flat`] on its parts.
+    pub(crate) fn check_parts(
+        basis: &B,
+        transformation: &Transformation,
+        flat: &[f64],
+        (y0, goal, tau): (&[f64], &[f64], f64),
+        names: &[String],
+    ) -> Result<()> {
         let d = goal.len();
         if d == 0 {
             return Err(Error::Model("a DMP needs at least one DOF".into()));
@@ -242,12 +240,27 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 flat.len(),
             ));
         }
-        crate::error::finite_all("weight", &flat)?;
-        crate::error::finite_all("y0", &y0)?;
-        crate::error::finite_all("goal", &goal)?;
+        crate::error::finite_all("weight", flat)?;
+        crate::error::finite_all("y0", y0)?;
+        crate::error::finite_all("goal", goal)?;
         positive("alpha_z", transformation.alpha_z)?;
         positive("beta_z", transformation.beta_z)?;
         positive("tau", tau)?;
+        Ok(())
+    }
+
+    /// [`Dmp::from_parts`] with the weights `D × N` row-major and the DOF names given.
+    pub(crate) fn from_flat(
+        canonical: C,
+        basis: B,
+        transformation: Transformation,
+        scale: ForcingScale,
+        flat: Vec<f64>,
+        (y0, goal, tau): (Vec<f64>, Vec<f64>, f64),
+        names: Vec<String>,
+    ) -> Result<Self> {
+        Self::check_parts(&basis, &transformation, &flat, (&y0, &goal, tau), &names)?;
+        let d = goal.len();
         Ok(Dmp {
             canonical,
             basis,

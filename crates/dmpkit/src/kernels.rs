@@ -88,12 +88,24 @@ pub fn exp_poly(x: f64) -> f64 {
 /// [`crate::simd::madd`]).
 #[inline(always)]
 pub(crate) fn exp_clamped<const FMA: bool>(a: f64) -> f64 {
+    exp_in_range::<FMA>(a.clamp(-700.0, 700.0))
+}
+
+/// [`exp_clamped`] for `a ≤ 0` (log-activations): only the lower clamp.
+#[inline(always)]
+pub(crate) fn exp_nonpositive_clamped<const FMA: bool>(a: f64) -> f64 {
+    // (a comparison, not f64::max: one instruction)
+    exp_in_range::<FMA>(if a > -700.0 { a } else { -700.0 })
+}
+
+/// The `e^a` of [`exp_clamped`] for `a ∈ [−700, 700]`.
+#[inline(always)]
+fn exp_in_range<const FMA: bool>(a: f64) -> f64 {
     use crate::simd::madd;
     const LOG2E: f64 = core::f64::consts::LOG2_E;
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
-    let a = a.clamp(-700.0, 700.0);
     let t = madd::<FMA>(a, LOG2E, SHIFT);
     let kf = t - SHIFT;
     let r = madd::<FMA>(-kf, LN2_LO, madd::<FMA>(-kf, LN2_HI, a));
@@ -153,6 +165,12 @@ pub trait Basis {
     fn widths(&self) -> &[f64];
     /// `ln Ψ_i(phase)`; `i < len()`.
     fn log_activation(&self, i: usize, phase: f64) -> f64;
+    /// `(c_i, h_i)` when kernel `i` is the Gaussian `Ψ_i = exp(−h_i (phase − c_i)²)` of
+    /// eq. 2.4, with `ln Ψ_i` computed as `−h_i · d · d`, `d = phase − c_i` (so that batched
+    /// loops may compute it inline, to the same bits); `None` otherwise.
+    fn gaussian(&self, _i: usize) -> Option<(f64, f64)> {
+        None
+    }
     /// `ln Ψ_i` of every phase into `out` (as many as both hold); `i < len()`.
     fn log_activations(&self, i: usize, phases: &[f64], out: &mut [f64]) {
         for (o, &p) in out.iter_mut().zip(phases) {
@@ -739,6 +757,10 @@ impl Basis for GaussianBasis {
     fn log_activation(&self, i: usize, x: f64) -> f64 {
         let d = x - self.centers[i];
         -self.widths[i] * d * d
+    }
+    #[inline]
+    fn gaussian(&self, i: usize) -> Option<(f64, f64)> {
+        Some((*self.centers.get(i)?, *self.widths.get(i)?))
     }
     #[inline]
     fn log_activations(&self, i: usize, phases: &[f64], out: &mut [f64]) {
@@ -1501,6 +1523,20 @@ mod tests {
         assert!(worst[1] <= 2.0 * f64::EPSILON, "with FMA {:e}", worst[1]);
         assert_eq!(exp_clamped::<false>(0.0), 1.0);
         assert_eq!(exp_clamped::<false>(-1e300), (-700.0f64).exp());
+        // the variant for log-activations: the same values for a ≤ 0, clamped below
+        for k in 0..=7_000 {
+            let a = -0.1 * k as f64;
+            assert_eq!(exp_nonpositive_clamped::<true>(a), exp_clamped::<true>(a));
+            assert_eq!(exp_nonpositive_clamped::<false>(a), exp_clamped::<false>(a));
+        }
+        assert_eq!(
+            exp_nonpositive_clamped::<true>(-1e300),
+            exp_clamped::<true>(-700.0)
+        );
+        assert_eq!(
+            exp_nonpositive_clamped::<true>(f64::NAN),
+            exp_clamped::<true>(-700.0)
+        );
         assert_eq!(exp_clamped::<true>(f64::NEG_INFINITY), (-700.0f64).exp());
     }
 

@@ -377,6 +377,10 @@ impl crate::simd::VectorLoop for RowTargets<'_, '_> {
                     .copied()
                     .unwrap_or([0.0; 8])
             };
+            // eq. 2.12 with the differences of Trajectory::differentiate, as multiply-adds:
+            // k2 ((y_{k+1} + y_{k−1}) − 2 y_k) + k1c (y_{k+1} − y_{k−1}) + k0c y_k − k0c g
+            use crate::simd::madd;
+            let gk = g.map(|g| -k0c * g);
             let (mut a, mut b) = (at(r0 - 1), at(r0));
             let next = y.get((r0 + 1) * d..).unwrap_or(&[]).windows(8).step_by(d);
             let out = self.out.get_mut(r0 - k0..r1 - k0).unwrap_or(&mut []);
@@ -385,8 +389,8 @@ impl crate::simd::VectorLoop for RowTargets<'_, '_> {
                 n += 1;
                 let mut v = [0.0; 8];
                 for l in 0..8 {
-                    v[l] =
-                        k2 * (c[l] - 2.0 * b[l] + a[l]) + k1c * (c[l] - a[l]) - k0c * (g[l] - b[l]);
+                    let acc = madd::<FMA>(k2, madd::<FMA>(-2.0, b[l], c[l] + a[l]), gk[l]);
+                    v[l] = madd::<FMA>(k0c, b[l], madd::<FMA>(k1c, c[l] - a[l], acc));
                 }
                 *o = v;
                 a = b;
@@ -394,11 +398,11 @@ impl crate::simd::VectorLoop for RowTargets<'_, '_> {
             }
             done = r0..r0 + n;
         }
-        for (e, o) in self.out.iter_mut().enumerate().take(k1.saturating_sub(k0)) {
-            let k = k0 + e;
-            if done.contains(&k) {
-                continue;
-            }
+        // the rows not done above: those at the ends
+        for k in (k0..done.start.max(k0)).chain(done.end.max(k0)..k1) {
+            let Some(o) = self.out.get_mut(k - k0) else {
+                break;
+            };
             let mut v = [0.0; 8];
             for (j, v) in v.iter_mut().enumerate().take(d) {
                 *v = demo.target(tr, k, j, d);
@@ -550,6 +554,8 @@ pub(crate) struct Workspace {
     tile: Vec<f64>,
     ranges: Vec<(usize, usize)>,
     kb: KernelMajor,
+    /// the weights' memory for the next fit (the last model's, after a refit in place)
+    weights: Vec<f64>,
 }
 
 /// Accumulates the LWR sums of eq. 2.14 over demonstrations in the buffers of `ws` and
@@ -576,6 +582,7 @@ fn regress<C: CanonicalSystem, B: Basis>(
         tile,
         ranges,
         kb,
+        weights,
     } = ws;
     let [num, den, ff, p2x2, sp, sp2, psi, num_k, ff_k, g2, pg2] = sums;
     // ξ = gate · amp_j with amp_j constant per demonstration, so the sums over ξ² are one
@@ -621,7 +628,7 @@ fn regress<C: CanonicalSystem, B: Basis>(
             s = canonical.sweep(s, dt / demo.tau, integrator, k1 - k0, (&mut *xs, &mut *gs));
             if d <= 8 && demo.yd.is_empty() && demo.ydd.is_empty() {
                 // positions alone, at most eight DOFs: f_target straight into the rows
-                kb.f.resize(k1 - k0, [0.0; 8]);
+                kb.f.resize(k1 - k0);
                 // checked through the sums below: every sample a kernel reaches enters its
                 // sums multiplied by a (possibly zero) weight, so a value that is not
                 // finite makes them NaN or ∞
@@ -684,7 +691,9 @@ fn regress<C: CanonicalSystem, B: Basis>(
         if demos.len() == 1 && !stats {
             // the weights straight from the one demonstration's sums (as `fold_demo` and
             // the division below would give them)
-            let mut w = vec![0.0; d * n];
+            let mut w = core::mem::take(weights);
+            w.clear();
+            w.resize(d * n, 0.0);
             for (j, (w, &a)) in w.chunks_exact_mut(n.max(1)).zip(&demo.amp).enumerate() {
                 let col = num_k.iter().skip(j).step_by(d1);
                 for ((w, &nk), &g2) in w.iter_mut().zip(col).zip(&*g2) {
@@ -825,6 +834,40 @@ fn fold_demo(
     }
 }
 
+/// A row of eight lanes on a cache line of its own.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct Line([f64; 8]);
+
+/// [`Rows`] whose rows start on cache lines (a vector load of a row touches one line).
+#[derive(Debug, Clone, Default)]
+struct RowBuf(Vec<Line>);
+
+impl RowBuf {
+    /// `n` rows (new ones zero).
+    fn resize(&mut self, n: usize) {
+        self.0.resize(n, Line::default());
+    }
+}
+
+impl core::ops::Deref for RowBuf {
+    type Target = Rows;
+    fn deref(&self) -> &Rows {
+        // SAFETY: `Line` is `repr(C)` around one `[f64; 8]` (64 bytes, so no padding):
+        // same size and a stricter alignment, so the slice reinterprets in place
+        unsafe { core::slice::from_raw_parts(self.0.as_ptr().cast::<[f64; 8]>(), self.0.len()) }
+    }
+}
+
+impl core::ops::DerefMut for RowBuf {
+    fn deref_mut(&mut self) -> &mut Rows {
+        // SAFETY: as in `deref`, and the borrow is unique
+        unsafe {
+            core::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast::<[f64; 8]>(), self.0.len())
+        }
+    }
+}
+
 /// Buffers of the kernel-major LWR sums: every kernel reads the run of samples where it
 /// is active ([`Basis::sample_ranges`]) in contiguous, vectorized loops, instead of every
 /// sample walking its window of kernels.
@@ -833,7 +876,7 @@ struct KernelMajor {
     /// `f_target` (eq. 2.12) of the block, `D` values per sample
     flat: Vec<f64>,
     /// the same as [`Rows`]
-    f: Vec<[f64; 8]>,
+    f: RowBuf,
     psi: Vec<f64>,
     pg: Vec<f64>,
 }
@@ -843,7 +886,7 @@ impl KernelMajor {
     fn rows(&mut self, d: usize) {
         let c8 = d.div_ceil(8).max(1);
         let p = self.flat.len() / d.max(1);
-        self.f.resize(p * c8, [0.0; 8]);
+        self.f.resize(p * c8);
         if c8 == 1 {
             // eight values from each row's start: the lanes past D are the next row's
             for (k, o) in self.f.iter_mut().enumerate() {
@@ -939,21 +982,37 @@ impl<'a, B: Basis, const STATS: bool> crate::simd::VectorLoop for WithStats<LwrL
                 continue;
             }
             let (ps, pgs) = (&mut l.psi[..b - a], &mut l.pg[..b - a]);
-            // three simple loops: the exp one vectorizes
-            l.basis.log_activations(i, &xs[a..b], ps);
-            for ps in ps.iter_mut() {
-                *ps = crate::kernels::exp_clamped::<FMA>(*ps);
-            }
-            for ((pg, ps), g) in pgs.iter_mut().zip(ps.iter()).zip(&gs[a..b]) {
-                *pg = ps * g;
-            }
-            let (ps, pgs) = (&*ps, &*pgs);
-            s.g2[i] += dot([pgs, &gs[a..b]]);
+            let (xk, gk) = (&xs[a..b], &gs[a..b]);
             if STATS {
+                // simple loops: the exp one vectorizes
+                l.basis.log_activations(i, xk, ps);
+                for ps in ps.iter_mut() {
+                    *ps = crate::kernels::exp_clamped::<FMA>(*ps);
+                }
+                for ((pg, ps), g) in pgs.iter_mut().zip(ps.iter()).zip(gk) {
+                    *pg = ps * g;
+                }
+                let (ps, pgs) = (&*ps, &*pgs);
+                s.g2[i] += dot([pgs, gk]);
                 s.sp[i] += sum_of([ps]);
                 s.sp2[i] += dot([ps, ps]);
                 s.pg2[i] += dot([pgs, pgs]);
+            } else {
+                // Ψ ξ in one plain map (it vectorizes), then Σ Ψ ξ²
+                if let Some((c, h)) = l.basis.gaussian(i) {
+                    for ((o, &x), &g) in pgs.iter_mut().zip(xk).zip(gk) {
+                        let d = x - c;
+                        *o = crate::kernels::exp_nonpositive_clamped::<FMA>(-h * d * d) * g;
+                    }
+                } else {
+                    l.basis.log_activations(i, xk, ps);
+                    for ((o, &p), &g) in pgs.iter_mut().zip(&*ps).zip(gk) {
+                        *o = crate::kernels::exp_clamped::<FMA>(p) * g;
+                    }
+                }
+                s.g2[i] += dot([pgs, gk]);
             }
+            let (ps, pgs) = (&*ps, &*pgs);
             // Σ Ψ ξ f_j (and Σ Ψ f_j²), eight DOFs at a time
             let c8 = d.div_ceil(8);
             let rows = f.get(a * c8..b * c8).unwrap_or(&[]);
@@ -1436,16 +1495,42 @@ impl crate::simd::VectorLoop for Bounds<'_> {
             // the eight values from each row's start, bounds in registers (the lanes past D
             // are the next row's: not used); the rows whose eight values would pass the end
             // one value at a time
-            let (mut lo, mut hi) = ([f64::INFINITY; 8], [f64::NEG_INFINITY; 8]);
-            let rows = y.windows(8).step_by(d);
-            let n = rows.len();
-            for r in rows {
-                let r = [r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]];
+            // (four rows into four pairs of bounds at a time: the compares' latency chain
+            // is then a quarter as long)
+            let mut lo = [[f64::INFINITY; 8]; 4];
+            let mut hi = [[f64::NEG_INFINITY; 8]; 4];
+            let n = y.len().saturating_sub(8) / d + usize::from(y.len() >= 8);
+            let row = |k: usize| y.get(k * d..).and_then(|s| s.first_chunk::<8>());
+            #[inline(always)]
+            fn bound(lo: &mut [f64; 8], hi: &mut [f64; 8], r: &[f64; 8]) {
                 for l in 0..8 {
                     lo[l] = if r[l] < lo[l] { r[l] } else { lo[l] };
                     hi[l] = if r[l] > hi[l] { r[l] } else { hi[l] };
                 }
             }
+            // groups of four rows: a window from the first row's start to the fourth
+            // row's eighth value
+            let groups = y.windows(3 * d + 8).step_by(4 * d);
+            let n4 = groups.len() * 4;
+            for w in groups {
+                let r = |q: usize| w.get(q * d..).and_then(|s| s.first_chunk::<8>());
+                if let (Some(r0), Some(r1), Some(r2), Some(r3)) = (r(0), r(1), r(2), r(3)) {
+                    let ([lo0, lo1, lo2, lo3], [hi0, hi1, hi2, hi3]) = (&mut lo, &mut hi);
+                    bound(lo0, hi0, r0);
+                    bound(lo1, hi1, r1);
+                    bound(lo2, hi2, r2);
+                    bound(lo3, hi3, r3);
+                }
+            }
+            for k in n4..n {
+                if let Some(r) = row(k) {
+                    bound(&mut lo[0], &mut hi[0], r);
+                }
+            }
+            let lo: [f64; 8] =
+                core::array::from_fn(|l| lo.iter().map(|v| v[l]).fold(f64::INFINITY, f64::min));
+            let hi: [f64; 8] =
+                core::array::from_fn(|l| hi.iter().map(|v| v[l]).fold(f64::NEG_INFINITY, f64::max));
             let mut out: Vec<(f64, f64)> =
                 lo.iter().zip(&hi).map(|(&l, &h)| (l, h)).take(d).collect();
             for row in y.get(n * d..).unwrap_or(&[]).chunks_exact(d) {
@@ -1580,7 +1665,38 @@ impl DiscreteLearner {
         self.learn_demos(&[Demo::Arrays(names, t, y)])
     }
 
+    /// [`DiscreteLearner::learn_arrays`] into `model`'s memory: after the first refit of
+    /// the same size nothing is allocated for the weights, the basis or the names (a
+    /// controller can re-learn in its loop). On error `model` is unchanged.
+    ///
+    /// ```
+    /// use dmpkit::{learn::DiscreteLearner, LearnOptions};
+    /// let t: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.001).collect();
+    /// let y: Vec<f64> = t.iter().map(|&t| t * t * (3.0 - 2.0 * t)).collect();
+    /// let names = ["x".to_string()];
+    /// let mut learner = DiscreteLearner::new(&LearnOptions::default())?;
+    /// let mut dmp = learner.learn_arrays(&t, &y, &names)?;
+    /// let y2: Vec<f64> = y.iter().map(|v| 2.0 * v).collect();
+    /// learner.learn_arrays_into(&t, &y2, &names, &mut dmp)?;
+    /// assert_eq!(dmp.goal(), &[2.0]);
+    /// # Ok::<(), dmpkit::Error>(())
+    /// ```
+    pub fn learn_arrays_into(
+        &mut self,
+        t: &[f64],
+        y: &[f64],
+        names: &[String],
+        model: &mut DiscreteDmp,
+    ) -> Result<()> {
+        let learned = self.learned(&[Demo::Arrays(names, t, y)])?;
+        learned.write_into(&self.basis, model, &mut self.work.weights)
+    }
+
     fn learn_demos(&mut self, demos: &[Demo<'_>]) -> Result<DiscreteDmp> {
+        self.learned(demos)?.into_dmp(&self.basis)
+    }
+
+    fn learned<'a>(&mut self, demos: &[Demo<'a>]) -> Result<Learned<'a, ExponentialDecay>> {
         let alpha_x = self.alpha_x;
         let canonical = ExponentialDecay { alpha_x };
         let (o, basis, ws) = (&self.options, &self.basis, &mut self.work);
@@ -1604,19 +1720,19 @@ impl SecondOrderDmp {
         let rates = [("α_v", alpha_v, 2.0), ("β_v", alpha_v / 4.0, 1.0)];
         let ws = &mut Workspace::default();
         let demos: Vec<Demo<'_>> = demos.iter().map(Demo::Trajectory).collect();
-        learn_point_attractor(canonical, &basis, &demos, o, &rates, ws)
+        learn_point_attractor(canonical, &basis, &demos, o, &rates, ws)?.into_dmp(&basis)
     }
 }
 
 /// Discrete learning for any point-attractive canonical system (SPEC §4).
-fn learn_point_attractor<C: CanonicalSystem>(
+fn learn_point_attractor<'a, C: CanonicalSystem>(
     canonical: C,
     basis: &GaussianBasis,
-    demos: &[Demo<'_>],
+    demos: &[Demo<'a>],
     o: &LearnOptions,
     rates: &[(&str, f64, f64)],
     ws: &mut Workspace,
-) -> Result<Dmp<C, GaussianBasis>> {
+) -> Result<Learned<'a, C>> {
     {
         let d = check_demo_dims(demos)?;
         check_size(d, basis.len(), &o.regression)?;
@@ -1686,30 +1802,125 @@ fn learn_point_attractor<C: CanonicalSystem>(
         }
         let (w, stats) = fit(&canonical, basis, &tr, o, dt, &prepared, d, ws)?;
         check_weights(&w)?;
-        let first = first_of(&prepared)?;
-        let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
-        let mut dmp = Dmp::from_flat(
+        let names = first_of(demos)?.names();
+        let first = prepared.swap_remove(0);
+        Ok(Learned {
             canonical,
-            basis.clone(),
             tr,
-            scale,
-            w,
-            (first.start.clone(), first.goal.clone(), first.tau),
-            first_of(demos)?.names().to_vec(),
+            scale: o.scaling.unwrap_or(ForcingScale::GoalOffset),
+            integrator: o.integrator,
+            dt,
+            weights: w,
+            start: first.start,
+            goal: first.goal,
+            tau: first.tau,
+            amp: first.amp,
+            names,
+            stats,
+        })
+    }
+}
+
+/// What discrete learning found, before it becomes a model ([`Learned::into_dmp`]) or
+/// replaces one's content ([`Learned::write_into`]).
+struct Learned<'a, C> {
+    canonical: C,
+    tr: Transformation,
+    scale: ForcingScale,
+    integrator: Integrator,
+    dt: f64,
+    weights: Vec<f64>,
+    /// of the first demonstration
+    start: Vec<f64>,
+    goal: Vec<f64>,
+    tau: f64,
+    amp: Vec<f64>,
+    names: &'a [String],
+    stats: Option<FitStats>,
+}
+
+impl<C: CanonicalSystem> Learned<'_, C> {
+    /// `|g − y0| + ε` per DOF for eq. 2.18's normalized scaling.
+    fn offset_norms(&self) -> impl Iterator<Item = f64> + '_ {
+        (self.goal.iter().zip(&self.start))
+            .map(|(g, s)| libm::fabs(g - s) + crate::dmp::OFFSET_EPSILON)
+    }
+
+    /// The model, over a copy of `basis`.
+    fn into_dmp(self, basis: &GaussianBasis) -> Result<Dmp<C, GaussianBasis>> {
+        let offset_norm: Vec<f64> = match self.scale {
+            ForcingScale::NormalizedGoalOffset => self.offset_norms().collect(),
+            _ => Vec::new(),
+        };
+        let mut dmp = Dmp::from_flat(
+            self.canonical,
+            basis.clone(),
+            self.tr,
+            self.scale,
+            self.weights,
+            (self.start, self.goal, self.tau),
+            self.names.to_vec(),
         )?;
-        match scale {
-            ForcingScale::Amplitude => dmp.amplitude = first.amp.clone(),
+        match self.scale {
+            ForcingScale::Amplitude => dmp.amplitude = self.amp,
+            ForcingScale::NormalizedGoalOffset => dmp.offset_norm = offset_norm,
+            ForcingScale::GoalOffset => {}
+        }
+        dmp.integrator = self.integrator;
+        dmp.dt = self.dt;
+        dmp.stats = self.stats;
+        Ok(dmp)
+    }
+
+    /// Makes `m` the model [`Learned::into_dmp`] would give, in `m`'s memory where sizes
+    /// allow (basis and names copied only when they differ); `m`'s old weights go to
+    /// `spare`. `m` is unchanged on error.
+    fn write_into(
+        self,
+        basis: &GaussianBasis,
+        m: &mut Dmp<C, GaussianBasis>,
+        spare: &mut Vec<f64>,
+    ) -> Result<()> {
+        Dmp::<C, GaussianBasis>::check_parts(
+            basis,
+            &self.tr,
+            &self.weights,
+            (&self.start, &self.goal, self.tau),
+            self.names,
+        )?;
+        let d = self.goal.len();
+        let ones = |v: &mut Vec<f64>| {
+            v.clear();
+            v.resize(d, 1.0);
+        };
+        ones(&mut m.amplitude);
+        ones(&mut m.offset_norm);
+        match self.scale {
+            ForcingScale::Amplitude => m.amplitude.copy_from_slice(&self.amp),
             ForcingScale::NormalizedGoalOffset => {
-                dmp.offset_norm = (first.goal.iter().zip(&first.start))
-                    .map(|(g, s)| libm::fabs(g - s) + crate::dmp::OFFSET_EPSILON)
-                    .collect()
+                for (o, v) in m.offset_norm.iter_mut().zip(self.offset_norms()) {
+                    *o = v;
+                }
             }
             ForcingScale::GoalOffset => {}
         }
-        dmp.integrator = o.integrator;
-        dmp.dt = dt;
-        dmp.stats = stats;
-        Ok(dmp)
+        if m.basis != *basis {
+            m.basis = basis.clone();
+        }
+        if m.names.as_slice() != self.names {
+            m.names = self.names.to_vec();
+        }
+        *spare = core::mem::replace(&mut m.weights, self.weights);
+        m.y0 = self.start;
+        m.goal = self.goal;
+        m.canonical = self.canonical;
+        m.transformation = self.tr;
+        m.scale = self.scale;
+        m.tau = self.tau;
+        m.integrator = self.integrator;
+        m.dt = self.dt;
+        m.stats = self.stats;
+        Ok(())
     }
 }
 

@@ -86,6 +86,44 @@ fn arrays_equal_trajectories() {
     }
 }
 
+/// Refitting into a model (of any earlier size, scaling or options) gives exactly the
+/// fresh model; a failing refit leaves the model as it was.
+#[test]
+fn refits_into_a_model_equal_fresh_fits() {
+    let mut sets = option_sets();
+    sets.push(LearnOptions {
+        scaling: Some(ForcingScale::NormalizedGoalOffset),
+        ..LearnOptions::with_basis(40)
+    });
+    let first = demo(4, 0.001, 1.5, 1.0);
+    for o in &sets {
+        let mut learner = DiscreteLearner::new(o).unwrap();
+        // the model to refit into comes from other options and another DOF count
+        let other = LearnOptions::with_basis(12);
+        let mut model = DiscreteDmp::learn(std::slice::from_ref(&first), &other).unwrap();
+        for traj in [
+            demo(7, 0.001, 1.0, 1.0),
+            demo(7, 0.001, 1.0, -3.0),
+            demo(2, 0.001, 2.5, 0.7),
+            jittered(3),
+            demo(7, 0.001, 1.0, 1.0),
+        ] {
+            let fresh = DiscreteDmp::learn(std::slice::from_ref(&traj), o).unwrap();
+            learner
+                .learn_arrays_into(&traj.t, &traj.y, &traj.names, &mut model)
+                .unwrap();
+            assert_eq!(model, fresh, "{o:?}");
+            let mut bad = traj.clone();
+            bad.y[5] = f64::INFINITY;
+            let err = learner
+                .learn_arrays_into(&bad.t, &bad.y, &bad.names, &mut model)
+                .unwrap_err();
+            assert!(err.to_string().contains("inf"), "{err}");
+            assert_eq!(model, fresh, "a failed refit changed the model ({o:?})");
+        }
+    }
+}
+
 /// The same bad input gives the same message through either entry.
 #[test]
 fn arrays_fail_like_trajectories() {

@@ -12,8 +12,13 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 struct Peak;
 static LIVE: AtomicUsize = AtomicUsize::new(0);
 static PEAK: AtomicUsize = AtomicUsize::new(0);
+/// Allocations and bytes allocated (not freed) so far.
+static COUNT: AtomicUsize = AtomicUsize::new(0);
+static BYTES: AtomicUsize = AtomicUsize::new(0);
 
 fn grow(n: usize) {
+    COUNT.fetch_add(1, Ordering::SeqCst);
+    BYTES.fetch_add(n, Ordering::SeqCst);
     let now = LIVE.fetch_add(n, Ordering::SeqCst) + n;
     PEAK.fetch_max(now, Ordering::SeqCst);
 }
@@ -143,4 +148,31 @@ fn learning_memory_is_linear_in_the_demo() {
     }
     // the FFT length is a power of two, so the ratio is 8 or 16 around 10
     assert!((6.0..=17.0).contains(&ratio), "rhythmic peak ratio {ratio}");
+
+    // a refit into a model's memory (W2's size: 7 DOFs, 50 kernels) allocates only a few
+    // per-DOF vectors: not the weights, the kernels or the names (in this test so that no
+    // other test allocates meanwhile); without the statistics, which are new vectors
+    let o = LearnOptions {
+        stats: false,
+        ..LearnOptions::with_basis(50)
+    };
+    let demo = reach(1001, 7, false);
+    let mut learner = dmpkit::learn::DiscreteLearner::new(&o).unwrap();
+    let mut model = learner.learn_arrays(&demo.t, &demo.y, &demo.names).unwrap();
+    learner
+        .learn_arrays_into(&demo.t, &demo.y, &demo.names, &mut model)
+        .unwrap();
+    let (c0, b0) = (COUNT.load(Ordering::SeqCst), BYTES.load(Ordering::SeqCst));
+    learner
+        .learn_arrays_into(&demo.t, &demo.y, &demo.names, &mut model)
+        .unwrap();
+    let (count, bytes) = (
+        COUNT.load(Ordering::SeqCst) - c0,
+        BYTES.load(Ordering::SeqCst) - b0,
+    );
+    println!("refit into the model: {count} allocations, {bytes} B");
+    assert!(
+        count <= 10 && bytes < 7 * 50 * 8,
+        "refit allocated {count} times, {bytes} B"
+    );
 }
