@@ -103,6 +103,9 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
 
 /// Checks that every entry of `values` is finite.
 pub(crate) fn finite_all(name: &'static str, values: &[f64]) -> Result<()> {
+    if crate::simd::all_finite(values) {
+        return Ok(());
+    }
     match values.iter().find(|v| !v.is_finite()) {
         Some(v) => Err(Error::param(name, *v, "must be finite")),
         None => Ok(()),

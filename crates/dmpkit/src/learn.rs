@@ -1451,6 +1451,9 @@ fn check_targets(demos: &[Prepared<'_>], tr: &Transformation, d: usize) -> Resul
 
 /// The fitted weights must be finite (the forcing target of eq. 2.12 can overflow).
 fn check_weights(w: &[f64]) -> Result<()> {
+    if crate::simd::all_finite(w) {
+        return Ok(());
+    }
     match w.iter().find(|v| !v.is_finite()) {
         Some(v) => Err(Error::Data(alloc::format!(
             "a fitted weight is {v}: the forcing term of the demonstration (eq. 2.12) \
@@ -1746,44 +1749,36 @@ fn learn_point_attractor<'a, C: CanonicalSystem>(
             let row = |k: usize| y.get(k * d..(k + 1) * d).unwrap_or(&[]).to_vec();
             let (start, goal) = (row(0), row(p.saturating_sub(1)));
             let bounds = column_bounds(&y, d);
-            // per DOF: g − y0, the range, and whether it moves at all
-            let offsets: Vec<f64> = goal.iter().zip(&start).map(|(g, s)| g - s).collect();
-            let ranges: Vec<f64> = bounds.iter().map(|&(lo, hi)| hi - lo).collect();
-            // A DOF whose range is at rounding level (a constant resampled by the spline
-            // varies by ~10⁻¹⁷) does not move: it gets zero weights, as an exactly constant one.
-            let moves: Vec<bool> = bounds
-                .iter()
-                .map(|&(lo, hi)| hi - lo > STILL * (1.0 + libm::fabs(lo).max(libm::fabs(hi))))
-                .collect();
             let scale = o.scaling.unwrap_or(ForcingScale::GoalOffset);
-            if scale == ForcingScale::GoalOffset {
-                let dofs = offsets.iter().zip(&ranges).zip(&moves).enumerate();
-                for (j, ((&off, &range), &moves)) in dofs {
-                    if libm::fabs(off) <= ZERO_OFFSET * (1.0 + range) && moves {
-                        return Err(Error::demo(
-                            i,
-                            alloc::format!(
-                                "DOF '{}' ends where it starts (g − y0 = {off:e}): eq. 2.3 scales the \
-                                 forcing term by g − y0 and cannot represent it; use the amplitude \
-                                 scaling of eq. 2.19",
-                                names.get(j).map_or("?", |s| s.as_str())
-                            ),
-                        ));
-                    }
+            let mut amp = Vec::with_capacity(d);
+            for (j, ((&g, &s), &(lo, hi))) in goal.iter().zip(&start).zip(&bounds).enumerate() {
+                // per DOF: g − y0, the range, and whether it moves at all. A DOF whose range
+                // is at rounding level (a constant resampled by the spline varies by ~10⁻¹⁷)
+                // does not move: it gets zero weights, as an exactly constant one.
+                let (off, range) = (g - s, hi - lo);
+                let moves = range > STILL * (1.0 + libm::fabs(lo).max(libm::fabs(hi)));
+                if scale == ForcingScale::GoalOffset
+                    && libm::fabs(off) <= ZERO_OFFSET * (1.0 + range)
+                    && moves
+                {
+                    return Err(Error::demo(
+                        i,
+                        alloc::format!(
+                            "DOF '{}' ends where it starts (g − y0 = {off:e}): eq. 2.3 scales the \
+                             forcing term by g − y0 and cannot represent it; use the amplitude \
+                             scaling of eq. 2.19",
+                            names.get(j).map_or("?", |s| s.as_str())
+                        ),
+                    ));
                 }
-            }
-            let amp: Vec<f64> = offsets
-                .iter()
-                .zip(&ranges)
-                .zip(&moves)
-                .map(|((&off, &range), &moves)| match scale {
+                amp.push(match scale {
                     _ if !moves => 0.0,
                     ForcingScale::GoalOffset => off,
                     // eq. 2.18 during fitting: the quotient (≈ ±1; +1 when g = y0)
                     ForcingScale::NormalizedGoalOffset => fit_quotient(off),
                     ForcingScale::Amplitude => range,
-                })
-                .collect();
+                });
+            }
             prepared.push(Prepared {
                 y,
                 yd,

@@ -121,8 +121,8 @@ pub fn all_finite(v: &[f64]) -> bool {
     with_simd(AllFinite(v))
 }
 
-/// The loop of [`all_finite`]: 32 independent partial sums of `x · 0`, so that the adds'
-/// latency does not bound it.
+/// The loop of [`all_finite`]: 32 independent partial sums of `x · 0` (one multiply-add
+/// each with FMA), so that the adds' latency does not bound it.
 struct AllFinite<'a>(&'a [f64]);
 
 impl VectorLoop for AllFinite<'_> {
@@ -132,8 +132,8 @@ impl VectorLoop for AllFinite<'_> {
         let (c, r) = self.0.as_chunks::<32>();
         let mut acc = [0.0; 32];
         for x in c {
-            for (a, v) in acc.iter_mut().zip(x) {
-                *a += v * 0.0;
+            for (a, &v) in acc.iter_mut().zip(x) {
+                *a = madd::<FMA>(v, 0.0, *a);
             }
         }
         acc.iter().chain(r).all(|a| (a * 0.0) == 0.0)
