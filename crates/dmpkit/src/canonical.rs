@@ -58,6 +58,49 @@ pub trait CanonicalSystem {
         }
         s
     }
+    /// Phases and gates at the four stages of `n` uncoupled RK4 steps of `h = dt/τ` from
+    /// `s`, as [`advance`] takes them: stage `q` of step `e` at `x[q·stride + e]` (and
+    /// `g`); returns the state after the steps. Batched rollouts evaluate the kernels
+    /// there. Default: step by step. (`x`, `g` must hold `3·stride + n` values; fewer
+    /// steps are taken otherwise.)
+    fn rk4_stages(
+        &self,
+        s: [f64; 2],
+        h: f64,
+        n: usize,
+        stride: usize,
+        (x, g): (&mut [f64], &mut [f64]),
+    ) -> [f64; 2] {
+        let n = n
+            .min(stride)
+            .min(x.len().min(g.len()).saturating_sub(3 * stride));
+        let mut s = s;
+        let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
+        for e in 0..n {
+            let mut put = |q: usize, s: [f64; 2]| {
+                if let (Some(x), Some(g)) = (x.get_mut(q * stride + e), g.get_mut(q * stride + e)) {
+                    (*x, *g) = (self.phase(s), self.gate(s));
+                }
+            };
+            put(0, s);
+            let k1 = self.rate(s, 0.0);
+            let sa = add(s, k1, 0.5 * h);
+            put(1, sa);
+            let k2 = self.rate(sa, 0.0);
+            let sb = add(s, k2, 0.5 * h);
+            put(2, sb);
+            let k3 = self.rate(sb, 0.0);
+            let sc = add(s, k3, h);
+            put(3, sc);
+            let k4 = self.rate(sc, 0.0);
+            s = [
+                s[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+                s[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            ];
+            self.wrap(&mut s);
+        }
+        s
+    }
 }
 
 /// One uncoupled step of `h = dt/τ` of the canonical system alone, as [`crate::Dmp::step`]
@@ -138,32 +181,83 @@ impl CanonicalSystem for ExponentialDecay {
         let z = self.alpha_x * h;
         let r = match integrator {
             Integrator::Euler => 1.0 - z,
-            Integrator::Rk4 => 1.0 - z * (1.0 - z / 2.0 * (1.0 - z / 3.0 * (1.0 - z / 4.0))),
+            Integrator::Rk4 => rk4_factor(z),
         };
-        let flush = |v: f64| if v.abs() < 1e-300 { 0.0 } else { v };
-        // sixteen interleaved chains x_{k+16} = x_k r^16, seeded x0, x0 r, …, x0 r^15
-        let mut q = [s[0]; 16];
-        let mut p = s[0];
-        for v in q.iter_mut() {
-            *v = flush(p);
-            p *= r;
-        }
-        let r16 = (0..16).fold(1.0, |a, _| a * r);
         let start = x.len();
         x.resize(start + n, 0.0);
-        let out = x.get_mut(start..).unwrap_or(&mut []);
-        let mut chunks = out.chunks_exact_mut(16);
-        for o in &mut chunks {
-            o.copy_from_slice(&q);
-            q = q.map(|v| flush(v * r16));
-        }
-        let rest = chunks.into_remainder();
-        let k = rest.len();
-        rest.copy_from_slice(q.get(..k).unwrap_or(&[]));
-        let end = q.get(k).copied().unwrap_or(0.0);
+        let end = geometric(s[0], r, x.get_mut(start..).unwrap_or(&mut []));
         g.extend_from_slice(x.get(start..).unwrap_or(&[]));
         [end, s[1]]
     }
+    /// Linear too: the stages' phases are the step's phase times `1 − z/2`,
+    /// `1 − z/2 + z²/4` and `1 − z (1 − z/2 + z²/4)` (`z = α_x h`), the steps' phases the
+    /// products of [`ExponentialDecay::sweep`] (equal to stepping to a few ulps).
+    fn rk4_stages(
+        &self,
+        s: [f64; 2],
+        h: f64,
+        n: usize,
+        stride: usize,
+        (x, g): (&mut [f64], &mut [f64]),
+    ) -> [f64; 2] {
+        let n = n
+            .min(stride)
+            .min(x.len().min(g.len()).saturating_sub(3 * stride));
+        let z = self.alpha_x * h;
+        let half = 1.0 - 0.5 * z;
+        let second = 1.0 - 0.5 * z * half;
+        let factors = [half, second, 1.0 - z * second];
+        let (x0, rest) = x.split_at_mut(stride.min(x.len()));
+        let x0 = x0.get_mut(..n).unwrap_or(&mut []);
+        let end = geometric(s[0], rk4_factor(z), x0);
+        for (q, c) in factors.into_iter().enumerate() {
+            let xq = rest.get_mut(q * stride..q * stride + n).unwrap_or(&mut []);
+            for (o, &v) in xq.iter_mut().zip(&*x0) {
+                *o = flush(v * c);
+            }
+        }
+        let all = x.get(..3 * stride + n).unwrap_or(&[]);
+        for (g, &v) in g.iter_mut().zip(all) {
+            *g = v;
+        }
+        [end, s[1]]
+    }
+}
+
+/// One RK4 step of `ẋ = −x` with `z = α_x h`: its fourth-order Taylor polynomial of `e^−z`.
+fn rk4_factor(z: f64) -> f64 {
+    1.0 - z * (1.0 - z / 2.0 * (1.0 - z / 3.0 * (1.0 - z / 4.0)))
+}
+
+/// A value below 10⁻³⁰⁰ as 0 (see [`ExponentialDecay::wrap`]).
+#[inline]
+fn flush(v: f64) -> f64 {
+    if v.abs() < 1e-300 {
+        0.0
+    } else {
+        v
+    }
+}
+
+/// Fills `out` with `x0 r^k` (flushed like `wrap`) and returns the next value: sixteen
+/// interleaved chains `x_{k+16} = x_k r^16`, seeded `x0, x0 r, …, x0 r^15`.
+fn geometric(x0: f64, r: f64, out: &mut [f64]) -> f64 {
+    let mut q = [x0; 16];
+    let mut p = x0;
+    for v in q.iter_mut() {
+        *v = flush(p);
+        p *= r;
+    }
+    let r16 = (0..16).fold(1.0, |a, _| a * r);
+    let mut chunks = out.chunks_exact_mut(16);
+    for o in &mut chunks {
+        o.copy_from_slice(&q);
+        q = q.map(|v| flush(v * r16));
+    }
+    let rest = chunks.into_remainder();
+    let k = rest.len();
+    rest.copy_from_slice(q.get(..k).unwrap_or(&[]));
+    q.get(k).copied().unwrap_or(0.0)
 }
 
 #[inline]
@@ -391,5 +485,61 @@ mod tests {
         }
         assert_eq!(end, s);
         assert!(g.iter().all(|&v| v == 1.0));
+    }
+
+    /// The decay's closed-form RK4 stages equal those of the default, step-by-step
+    /// method (which is `advance`'s arithmetic) to rounding, with the same end state.
+    #[test]
+    fn rk4_stages_follow_the_steps() {
+        let c = ExponentialDecay {
+            alpha_x: 25.0 / 3.0,
+        };
+        /// The decay without its override: the trait's default method.
+        struct Stepped(ExponentialDecay);
+        impl CanonicalSystem for Stepped {
+            fn initial_state(&self) -> [f64; 2] {
+                self.0.initial_state()
+            }
+            fn rate(&self, s: [f64; 2], cc: f64) -> [f64; 2] {
+                self.0.rate(s, cc)
+            }
+            fn phase(&self, s: [f64; 2]) -> f64 {
+                self.0.phase(s)
+            }
+            fn gate(&self, s: [f64; 2]) -> f64 {
+                self.0.gate(s)
+            }
+            fn default_duration(&self, tau: f64) -> f64 {
+                self.0.default_duration(tau)
+            }
+            fn wrap(&self, s: &mut [f64; 2]) {
+                self.0.wrap(s)
+            }
+        }
+        for (h, n, stride) in [(1e-3, 1001, 1024), (0.05, 37, 40), (0.01, 2048, 2048)] {
+            let mut a = (vec![0.0; 4 * stride], vec![0.0; 4 * stride]);
+            let mut b = a.clone();
+            let s0 = [0.8, 0.0];
+            let ea = c.rk4_stages(s0, h, n, stride, (&mut a.0, &mut a.1));
+            let eb = Stepped(c).rk4_stages(s0, h, n, stride, (&mut b.0, &mut b.1));
+            for q in 0..4 {
+                for e in 0..n {
+                    let (i, want) = (q * stride + e, b.0[q * stride + e]);
+                    let tol = 1e-12 * want.abs() + 1e-300;
+                    assert!((a.0[i] - want).abs() <= tol, "h={h} stage {q} step {e}");
+                    assert_eq!((a.1[i], b.1[i]), (a.0[i], b.0[i]), "gates are phases");
+                }
+            }
+            assert!((ea[0] - eb[0]).abs() <= 1e-12 * eb[0].abs() + 1e-300);
+            // the state after n steps is advance's
+            let mut s = s0;
+            for _ in 0..n {
+                s = advance(&c, s, h, Integrator::Rk4);
+            }
+            assert!((ea[0] - s[0]).abs() <= 1e-12 * s[0].abs());
+        }
+        // too small buffers: fewer steps, no panic
+        let (mut x, mut g) = (vec![0.0; 10], vec![0.0; 10]);
+        c.rk4_stages([1.0, 0.0], 0.01, 100, 8, (&mut x, &mut g));
     }
 }

@@ -943,7 +943,6 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         let cs = &self.canonical;
         let mut s = st.phase;
         let (yv, zv, vd, goal) = (&mut st.y, &mut st.z, &mut st.yd, &st.goal);
-        let h6 = dt / 6.0;
         let mut k0 = 0;
         while k0 < rows {
             let kb = (rows - k0).min(BLOCK);
@@ -953,35 +952,12 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 gates.clear();
                 s = cs.sweep(s, dt * inv_tau, integrator, kb, (&mut ph, &mut gates));
             }
-            for e in (0..kb).filter(|_| stages > 1) {
-                let mut put = |q: usize, s: [f64; 2]| {
-                    ph[q * BLOCK + e] = cs.phase(s);
-                    gates[q * BLOCK + e] = cs.gate(s);
-                };
-                // (the last sample is evaluated, not stepped: only its stage 0 is used, but
-                // its other stages are computed as for any step, so that every stage's
-                // phases keep falling and stay on the batched kernel path)
-                let rate = |s: [f64; 2]| {
-                    let r = cs.rate(s, 0.0);
-                    [r[0] * inv_tau, r[1] * inv_tau]
-                };
-                let adv = |s: [f64; 2], r: [f64; 2], h: f64| [s[0] + h * r[0], s[1] + h * r[1]];
-                // RK4: the phases of its four stages
-                put(0, s);
-                let r1 = rate(s);
-                let sa = adv(s, r1, 0.5 * dt);
-                put(1, sa);
-                let r2 = rate(sa);
-                let sb = adv(s, r2, 0.5 * dt);
-                put(2, sb);
-                let r3 = rate(sb);
-                let sc4 = adv(s, r3, dt);
-                put(3, sc4);
-                let r4 = rate(sc4);
-                for j in 0..2 {
-                    s[j] += h6 * (r1[j] + 2.0 * r2[j] + 2.0 * r3[j] + r4[j]);
-                }
-                cs.wrap(&mut s);
+            if stages == 4 {
+                // RK4: the phases of its four stages (the last sample is evaluated, not
+                // stepped: only its stage 0 is used, but its other stages are computed as
+                // for any step, so that every stage's phases keep falling and stay on the
+                // batched kernel path)
+                s = cs.rk4_stages(s, dt * inv_tau, kb, BLOCK, (&mut ph, &mut gates));
             }
             for q in 0..stages {
                 let mq = &mut means[q * BLOCK * lanes..(q * BLOCK + kb) * lanes];

@@ -1032,7 +1032,22 @@ impl GaussianBasis {
         }
         let refs = &mut sc.g[..];
         let (mut j, mut prev, mut lowest) = (0, first, 0.0f64);
-        for (&x, r) in phases.iter().zip(refs.iter_mut()) {
+        // Falling phases (checked as a fold, which vectorizes) inside the span are a run
+        // in the middle (found by bisection): their references are 0 (refs are zeroed
+        // above), only the phases before and after it are searched one at a time.
+        let falling =
+            (phases.iter().zip(phases.iter().skip(1))).fold(true, |ok, (a, b)| ok & (b <= a));
+        let (lo_in, hi_in) = if falling && span {
+            let lo = phases.partition_point(|&x| x > c_top);
+            (lo, lo.max(phases.partition_point(|&x| x >= c_bottom)))
+        } else {
+            (0, 0)
+        };
+        if lo_in < hi_in {
+            lowest = lowest.min(-gap);
+        }
+        for e in (0..lo_in).chain(hi_in..m) {
+            let (x, r) = (phases[e], &mut refs[e]);
             if !(x <= prev && x >= 0.0) {
                 // not falling: one phase at a time
                 return false;
