@@ -961,11 +961,7 @@ impl Basis for GaussianBasis {
     /// For falling phases (a decaying canonical system): `ln Ψ_i ≥ CUTOFF` exactly where
     /// `|x − c_i| ≤ (−CUTOFF / h_i)^½`, a contiguous run of samples found by bisection.
     fn sample_ranges(&self, phases: &[f64], out: &mut [(usize, usize)]) -> bool {
-        // folds, not `all`: without the early exit they vectorize
-        let falling = phases
-            .iter()
-            .zip(phases.iter().skip(1))
-            .fold(true, |a, (p0, p1)| a & (p1 <= p0));
+        let falling = crate::simd::all_steps(phases, |p0, p1| p1 <= p0);
         if !(falling && out.len() == self.centers.len() && crate::simd::all_finite(phases)) {
             return false;
         }
@@ -1032,11 +1028,10 @@ impl GaussianBasis {
         }
         let refs = &mut sc.g[..];
         let (mut j, mut prev, mut lowest) = (0, first, 0.0f64);
-        // Falling phases (checked as a fold, which vectorizes) inside the span are a run
-        // in the middle (found by bisection): their references are 0 (refs are zeroed
-        // above), only the phases before and after it are searched one at a time.
-        let falling =
-            (phases.iter().zip(phases.iter().skip(1))).fold(true, |ok, (a, b)| ok & (b <= a));
+        // Falling phases inside the span are a run in the middle (found by bisection):
+        // their references are 0 (refs are zeroed above), only the phases before and after
+        // it are searched one at a time.
+        let falling = crate::simd::all_steps(phases, |a, b| b <= a);
         let (lo_in, hi_in) = if falling && span {
             let lo = phases.partition_point(|&x| x > c_top);
             (lo, lo.max(phases.partition_point(|&x| x >= c_bottom)))

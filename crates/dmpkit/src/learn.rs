@@ -1899,7 +1899,8 @@ impl<C: CanonicalSystem> Learned<'_, C> {
             }
             ForcingScale::GoalOffset => {}
         }
-        if m.basis != *basis {
+        // (everything else in a Gaussian basis follows from its centres and widths)
+        if m.basis.centers() != basis.centers() || m.basis.widths() != basis.widths() {
             m.basis = basis.clone();
         }
         if m.names.as_slice() != self.names {

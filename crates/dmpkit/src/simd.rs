@@ -108,6 +108,28 @@ pub(crate) fn sum_of<const M: usize, const FMA: bool>(v: [&[f64]; M]) -> f64 {
     acc.iter().sum::<f64>() + tail
 }
 
+/// Whether `step(v[k], v[k+1])` holds for every pair of neighbours: a fold without early
+/// exit, compiled for the vector unit (it vectorizes).
+#[inline]
+pub(crate) fn all_steps(v: &[f64], step: impl Fn(f64, f64) -> bool) -> bool {
+    with_simd(AllSteps(v, step))
+}
+
+/// The loop of [`all_steps`].
+struct AllSteps<'a, F>(&'a [f64], F);
+
+impl<F: Fn(f64, f64) -> bool> VectorLoop for AllSteps<'_, F> {
+    type Output = bool;
+    #[inline(always)]
+    fn run<const FMA: bool>(self) -> bool {
+        let (v, step) = (self.0, self.1);
+        let next = v.get(1..).unwrap_or(&[]);
+        v.iter()
+            .zip(next)
+            .fold(true, |ok, (&a, &b)| ok & step(a, b))
+    }
+}
+
 /// Whether every value is finite, without branching per value (so it vectorizes):
 /// `x · 0` is NaN exactly when `x` is infinite or NaN. A fast first check before looking
 /// for the offending value to name it.

@@ -55,10 +55,7 @@ fn pairs(v: &[f64]) -> impl Iterator<Item = (f64, f64)> + '_ {
 
 /// [`Trajectory::is_uniform`] of the times `t`.
 pub(crate) fn uniform_times(t: &[f64], dt: f64) -> bool {
-    // a fold, not `all`: without the early exit it vectorizes
-    pairs(t).fold(true, |ok, (a, b)| {
-        ok & (libm::fabs(b - a - dt) <= 1e-6 * dt)
-    })
+    crate::simd::all_steps(t, |a, b| libm::fabs(b - a - dt) <= 1e-6 * dt)
 }
 
 /// `v[k]` for a message, NaN if out of range.
@@ -229,7 +226,7 @@ pub(crate) fn validate_parts(
             Ok(())
         };
         // a fold over all samples (it vectorizes), the search only to name a bad sample
-        let increasing = pairs(t).fold(true, |ok, (a, b)| ok & (b > a));
+        let increasing = crate::simd::all_steps(t, |a, b| b > a);
         if !(increasing && crate::simd::all_finite(t)) {
             if let Some((k, x)) = t.iter().enumerate().find(|(_, x)| !x.is_finite()) {
                 return Err(Error::Data(format!("time at sample {} is {x}", k + 1)));
