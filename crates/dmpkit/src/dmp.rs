@@ -1113,36 +1113,42 @@ impl Block<'_> {
         };
         let steps = if self.evaluate_last { kb - 1 } else { kb };
         let h6 = dt / 6.0;
+        // RK4's step sizes of y (ẏ = z/τ) and z
+        let (hy, hz, fy, h6y) = (0.5 * dt * inv_tau, 0.5 * dt, dt * inv_tau, h6 * inv_tau);
         for e in 0..steps {
             let o = e * d + j0;
             store(yo, o, y, r);
             store(vo, o, v, r);
             let a1 = zdot(&row(0, e), &y, &z);
             if RK4 {
+                // the stages as multiply-adds (ẏ = z/τ folded into the step sizes), the
+                // weighted sums of the stages gathered as they come, so that the chain
+                // from step to step is short
                 let (y0, z0) = (y, z);
                 let (mut yt, mut zt) = ([0.0; G], [0.0; G]);
-                let mut ky1 = [0.0; G];
+                let (mut zs, mut az) = (z0, a1);
                 for g in 0..G {
-                    ky1[g] = z0[g] * inv_tau;
-                    (yt[g], zt[g]) = (y0[g] + 0.5 * dt * ky1[g], z0[g] + 0.5 * dt * a1[g]);
+                    yt[g] = madd::<FMA>(hy, z0[g], y0[g]);
+                    zt[g] = madd::<FMA>(hz, a1[g], z0[g]);
                 }
                 let a2 = zdot(&row(1, e), &yt, &zt);
-                let mut ky2 = [0.0; G];
                 for g in 0..G {
-                    ky2[g] = zt[g] * inv_tau;
-                    (yt[g], zt[g]) = (y0[g] + 0.5 * dt * ky2[g], z0[g] + 0.5 * dt * a2[g]);
+                    zs[g] = madd::<FMA>(2.0, zt[g], zs[g]);
+                    az[g] = madd::<FMA>(2.0, a2[g], az[g]);
+                    yt[g] = madd::<FMA>(hy, zt[g], y0[g]);
+                    zt[g] = madd::<FMA>(hz, a2[g], z0[g]);
                 }
                 let a3 = zdot(&row(2, e), &yt, &zt);
-                let mut ky3 = [0.0; G];
                 for g in 0..G {
-                    ky3[g] = zt[g] * inv_tau;
-                    (yt[g], zt[g]) = (y0[g] + dt * ky3[g], z0[g] + dt * a3[g]);
+                    zs[g] = madd::<FMA>(2.0, zt[g], zs[g]);
+                    az[g] = madd::<FMA>(2.0, a3[g], az[g]);
+                    yt[g] = madd::<FMA>(fy, zt[g], y0[g]);
+                    zt[g] = madd::<FMA>(dt, a3[g], z0[g]);
                 }
                 let a4 = zdot(&row(3, e), &yt, &zt);
                 for g in 0..G {
-                    let ky4 = zt[g] * inv_tau;
-                    y[g] += h6 * (ky1[g] + 2.0 * ky2[g] + 2.0 * ky3[g] + ky4);
-                    z[g] += h6 * (a1[g] + 2.0 * a2[g] + 2.0 * a3[g] + a4[g]);
+                    y[g] = madd::<FMA>(h6y, zs[g] + zt[g], y0[g]);
+                    z[g] = madd::<FMA>(h6, a4[g], madd::<FMA>(h6, az[g], z0[g]));
                 }
             } else {
                 for g in 0..G {
