@@ -105,7 +105,7 @@ mod fit {
     }
 
     /// W2 refitted by a kept `DiscreteLearner` from borrowed arrays without the per-kernel
-    /// statistics: what Python's `imitate` runs.
+    /// statistics.
     #[divan::bench(sample_count = 200)]
     fn w2_learner_no_stats(bencher: Bencher) {
         let (d, duration, n) = W2;
@@ -118,6 +118,32 @@ mod fit {
         bencher.bench_local(|| {
             learner
                 .learn_arrays(black_box(&demo.t), black_box(&demo.y), &demo.names)
+                .expect("fit")
+        });
+    }
+
+    /// [`w2_learner_no_stats`] into the previous model's memory: what Python's `imitate`
+    /// runs.
+    #[divan::bench(sample_count = 200)]
+    fn w2_refit_into(bencher: Bencher) {
+        let (d, duration, n) = W2;
+        let demo = discrete_demo(d, duration);
+        let o = LearnOptions {
+            stats: false,
+            ..options(n)
+        };
+        let mut learner = dmpkit::learn::DiscreteLearner::new(&o).expect("options");
+        let mut model = learner
+            .learn_arrays(&demo.t, &demo.y, &demo.names)
+            .expect("fit");
+        bencher.bench_local(|| {
+            learner
+                .learn_arrays_into(
+                    black_box(&demo.t),
+                    black_box(&demo.y),
+                    &demo.names,
+                    &mut model,
+                )
                 .expect("fit")
         });
     }
