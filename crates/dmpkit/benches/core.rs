@@ -104,17 +104,22 @@ mod fit {
         bench_fit(bencher, W3);
     }
 
-    /// W2 refitted by a kept `DiscreteLearner` from borrowed arrays without the per-kernel
-    /// statistics.
-    #[divan::bench(sample_count = 200)]
-    fn w2_learner_no_stats(bencher: Bencher) {
+    /// The W2 demonstration and a learner without the per-kernel statistics.
+    fn w2_learner() -> (Trajectory, dmpkit::learn::DiscreteLearner) {
         let (d, duration, n) = W2;
-        let demo = discrete_demo(d, duration);
         let o = LearnOptions {
             stats: false,
             ..options(n)
         };
-        let mut learner = dmpkit::learn::DiscreteLearner::new(&o).expect("options");
+        let learner = dmpkit::learn::DiscreteLearner::new(&o).expect("options");
+        (discrete_demo(d, duration), learner)
+    }
+
+    /// W2 refitted by a kept `DiscreteLearner` from borrowed arrays without the per-kernel
+    /// statistics.
+    #[divan::bench(sample_count = 200)]
+    fn w2_learner_no_stats(bencher: Bencher) {
+        let (demo, mut learner) = w2_learner();
         bencher.bench_local(|| {
             learner
                 .learn_arrays(black_box(&demo.t), black_box(&demo.y), &demo.names)
@@ -126,13 +131,7 @@ mod fit {
     /// runs.
     #[divan::bench(sample_count = 200)]
     fn w2_refit_into(bencher: Bencher) {
-        let (d, duration, n) = W2;
-        let demo = discrete_demo(d, duration);
-        let o = LearnOptions {
-            stats: false,
-            ..options(n)
-        };
-        let mut learner = dmpkit::learn::DiscreteLearner::new(&o).expect("options");
+        let (demo, mut learner) = w2_learner();
         let mut model = learner
             .learn_arrays(&demo.t, &demo.y, &demo.names)
             .expect("fit");

@@ -71,9 +71,7 @@ pub trait CanonicalSystem {
         stride: usize,
         (x, g): (&mut [f64], &mut [f64]),
     ) -> [f64; 2] {
-        let n = n
-            .min(stride)
-            .min(x.len().min(g.len()).saturating_sub(3 * stride));
+        let n = stage_steps(n, stride, x.len().min(g.len()));
         let mut s = s;
         let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
         for e in 0..n {
@@ -200,9 +198,7 @@ impl CanonicalSystem for ExponentialDecay {
         stride: usize,
         (x, g): (&mut [f64], &mut [f64]),
     ) -> [f64; 2] {
-        let n = n
-            .min(stride)
-            .min(x.len().min(g.len()).saturating_sub(3 * stride));
+        let n = stage_steps(n, stride, x.len().min(g.len()));
         let z = self.alpha_x * h;
         let half = 1.0 - 0.5 * z;
         let second = 1.0 - 0.5 * z * half;
@@ -222,6 +218,12 @@ impl CanonicalSystem for ExponentialDecay {
         }
         [end, s[1]]
     }
+}
+
+/// Steps of [`CanonicalSystem::rk4_stages`] that fit: at most `n`, `stride`, and
+/// `len − 3·stride`.
+fn stage_steps(n: usize, stride: usize, len: usize) -> usize {
+    n.min(stride).min(len.saturating_sub(3 * stride))
 }
 
 /// One RK4 step of `ẋ = −x` with `z = α_x h`: its fourth-order Taylor polynomial of `e^−z`.
