@@ -337,7 +337,8 @@ impl crate::simd::VectorLoop for Targets<'_, '_> {
 /// start each of the rows before, at and after it (the lanes past `D` reach into the next
 /// row: not used), the rows at the ends and the last interior ones (whose next row has
 /// fewer than eight values left) through [`Prepared::target`]. Equal to
-/// [`Prepared::targets`].
+/// [`Prepared::targets`] to rounding (the interior rows as multiply-adds of the same
+/// differences).
 struct RowTargets<'a, 'b> {
     demo: &'a Prepared<'b>,
     tr: &'a Transformation,
@@ -1798,7 +1799,10 @@ fn learn_point_attractor<'a, C: CanonicalSystem>(
         let (w, stats) = fit(&canonical, basis, &tr, o, dt, &prepared, d, ws)?;
         check_weights(&w)?;
         let names = first_of(demos)?.names();
-        let first = prepared.swap_remove(0);
+        // (the first demonstration's start, goal, τ and scales make the model)
+        let Some(first) = prepared.into_iter().next() else {
+            return Err(Error::Data("no demonstration given".into()));
+        };
         Ok(Learned {
             canonical,
             tr,
