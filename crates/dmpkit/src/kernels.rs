@@ -1031,7 +1031,9 @@ impl GaussianBasis {
         // Falling phases inside the span are a run in the middle (found by bisection):
         // their references are 0 (refs are zeroed above), only the phases before and after
         // it are searched one at a time.
-        let falling = crate::simd::all_steps(phases, |a, b| b <= a);
+        // (not negative: the last, smallest one is ≥ 0)
+        let falling = crate::simd::all_steps(phases, |a, b| b <= a)
+            && phases.last().is_some_and(|&x| x >= 0.0);
         let (lo_in, hi_in) = if falling && span {
             let lo = phases.partition_point(|&x| x > c_top);
             (lo, lo.max(phases.partition_point(|&x| x >= c_bottom)))
