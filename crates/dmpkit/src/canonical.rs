@@ -264,11 +264,7 @@ fn geometric(x0: f64, r: f64, out: &mut [f64]) -> f64 {
 
 #[inline]
 fn flush_tiny(s: &mut [f64; 2]) {
-    for v in s.iter_mut() {
-        if v.abs() < 1e-300 {
-            *v = 0.0;
-        }
-    }
+    *s = s.map(flush);
 }
 
 /// Eq. 2.5: `τ φ̇ = 1 + C_c`, φ wrapped to `[0, 2π)`; a limit cycle of period `2πτ`.
