@@ -304,12 +304,13 @@ impl ModelFile {
             ));
         }
         let scale = if discrete {
-            if scaling == Some(ForcingScale::NormalizedGoalOffset) && offset_norm.is_none() {
+            let scale = scaling.unwrap_or(ForcingScale::GoalOffset);
+            if scale == ForcingScale::NormalizedGoalOffset && offset_norm.is_none() {
                 return Err(Error::Model(
                     "normalized_goal_offset scaling needs offset_norm".into(),
                 ));
             }
-            scaling.unwrap_or(ForcingScale::GoalOffset)
+            scale
         } else {
             if !matches!(scaling, None | Some(ForcingScale::Amplitude)) {
                 return Err(Error::Model(
@@ -318,6 +319,18 @@ impl ModelFile {
             }
             ForcingScale::Amplitude
         };
+        // a file keeps these only for the scaling that uses them (`to_file`): a model
+        // loaded with them under another scaling would not save to itself
+        if scale != ForcingScale::NormalizedGoalOffset && offset_norm.is_some() {
+            return Err(Error::Model(
+                "offset_norm belongs to normalized_goal_offset scaling only".into(),
+            ));
+        }
+        if scale != ForcingScale::Amplitude && amplitude.is_some() {
+            return Err(Error::Model(
+                "amplitude belongs to amplitude scaling only".into(),
+            ));
+        }
         macro_rules! build {
             ($canonical:expr, $basis:ty) => {{
                 let basis = <$basis>::try_from(self.kernels)?;
