@@ -397,6 +397,14 @@ def dtw(Y1: _ArrayLike, Y2: _ArrayLike, band: Optional[int] = None) -> float:
     divided by the path length). band: Sakoe-Chiba half-width in samples (widened to
     |P1 - P2|), None = no band. O(P1 P2): subsample long recordings (Y[::10])."""
 
+def dtw_matrix(
+    sequences: Sequence[_ArrayLike], band: Optional[int] = None
+) -> npt.NDArray[np.float64]:
+    """Pairwise DTW distances (as dtw) of position sequences, each (P, D) or (P,), the
+    same D for all: (M, M), symmetric, zero diagonal, on all cores without the GIL.
+    band: Sakoe-Chiba half-width in samples for every pair, None = no band. For
+    leave_one_out(D, labels, higher_is_better=False)."""
+
 def leave_one_out(
     S: _ArrayLike,
     labels: Sequence[Any],
@@ -422,6 +430,7 @@ __all__ = [
     "correlation",
     "similarity",
     "dtw",
+    "dtw_matrix",
     "leave_one_out",
     "__version__",
 ]

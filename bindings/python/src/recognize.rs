@@ -318,6 +318,46 @@ fn dtw(
     Ok(py.detach(|| core::dtw(&a, &b, d1, band)))
 }
 
+/// dtw_matrix(sequences, band=None) -> ndarray (M, M)
+///
+/// Pairwise DTW distances (as dtw) of a list of position sequences, each of shape (P, D)
+/// (or (P,) for one DOF), the same D for all: symmetric, zero diagonal, computed on all
+/// cores without the GIL. band: Sakoe–Chiba half-width in samples for every pair (None =
+/// no band), widened per pair to |P1 − P2|. Pass the result to
+/// leave_one_out(D, labels, higher_is_better=False).
+#[pyfunction]
+#[pyo3(signature = (sequences, band=None))]
+fn dtw_matrix<'py>(
+    py: Python<'py>,
+    sequences: &Bound<'py, PyAny>,
+    band: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let list = items(
+        sequences,
+        &format!(
+            "sequences must be a list of position arrays, got {}",
+            type_of(sequences)
+        ),
+    )?;
+    let mut seqs = Vec::with_capacity(list.len());
+    let mut dims = None;
+    for (i, obj) in list.iter().enumerate() {
+        let (y, d) = sequence(obj, &format!("sequences[{i}]"))?;
+        match dims {
+            Some(d0) if d0 != d => {
+                return Err(PyValueError::new_err(format!(
+                    "sequences[{i}] has {d} DOFs (columns), sequences[0] has {d0}"
+                )))
+            }
+            _ => dims = Some(d),
+        }
+        seqs.push(y);
+    }
+    let band = band_arg(band)?;
+    let m = py.detach(|| core::dtw_pairs(&seqs, dims.unwrap_or(1), |_, _| band));
+    PyArray1::from_vec(py, m.values).reshape([m.n, m.n])
+}
+
 /// Class indices of `labels` (in order of first appearance) and the distinct labels.
 fn label_indices<'py>(
     py: Python<'py>,
@@ -419,6 +459,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(correlation, m)?)?;
     m.add_function(wrap_pyfunction!(similarity, m)?)?;
     m.add_function(wrap_pyfunction!(dtw, m)?)?;
+    m.add_function(wrap_pyfunction!(dtw_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(leave_one_out, m)?)?;
     Ok(())
 }

@@ -108,7 +108,12 @@ def test_other_features_by_name():
 def test_dtw_baseline_through_leave_one_out_with_distances():
     demos, labels = dataset()
     Y = [y[::4] for _, y in demos]
-    D = np.array([[dmpkit.dtw(a, b) for b in Y] for a in Y])
+    D = dmpkit.dtw_matrix(Y)
+    # the parallel matrix is the pairwise dtw, exactly (same core function per pair)
+    np.testing.assert_array_equal(D, [[dmpkit.dtw(a, b) for b in Y] for a in Y])
+    np.testing.assert_array_equal(
+        dmpkit.dtw_matrix(Y, band=3), [[dmpkit.dtw(a, b, band=3) for b in Y] for a in Y]
+    )
     acc, predicted, _ = dmpkit.leave_one_out(D, labels, higher_is_better=False)
     # measured 5/15: gains 0.5-2 and offsets ±1 move the positions more than the shape
     # does; DTW is not scale-invariant, the forcing feature is (15/15 above)
@@ -268,6 +273,24 @@ def test_dtw_errors():
     with pytest.raises(TypeError, match="band must be an int"):
         dmpkit.dtw([0.0, 1.0], [0.0], band=True)
     assert dmpkit.dtw([0.0, 1.0], [0.0], band=10**30) == 1.0
+
+
+def test_dtw_matrix_shapes_and_errors():
+    assert dmpkit.dtw_matrix([]).shape == (0, 0)
+    np.testing.assert_array_equal(dmpkit.dtw_matrix([[0.0, 1.0]]), [[0.0]])
+    # (P,) and (P, 1) are both one DOF; tuples and int lists are accepted
+    D = dmpkit.dtw_matrix(([0, 1, 2], np.array([[0.0], [2.0]])))
+    np.testing.assert_array_equal(D, [[0.0, 1.0], [1.0, 0.0]])
+    with pytest.raises(ValueError, match=r"sequences\[1\] has 3 DOFs \(columns\), sequences\[0\] has 2"):
+        dmpkit.dtw_matrix([np.zeros((5, 2)), np.zeros((5, 3))])
+    with pytest.raises(ValueError, match=r"sequences\[1\] must have at least one sample"):
+        dmpkit.dtw_matrix([np.zeros((5, 2)), np.zeros((0, 2))])
+    with pytest.raises(ValueError, match=r"sequences\[0\]\[1\] is NaN"):
+        dmpkit.dtw_matrix([[0.0, np.nan], [0.0]])
+    with pytest.raises(ValueError, match="band must be >= 0"):
+        dmpkit.dtw_matrix([[0.0], [1.0]], band=-2)
+    with pytest.raises(TypeError, match="sequences must be a list"):
+        dmpkit.dtw_matrix(np.zeros((3, 2)))
 
 
 def test_leave_one_out_errors():

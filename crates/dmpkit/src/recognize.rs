@@ -811,7 +811,20 @@ pub fn dtw_matrix(demos: &[Trajectory], o: &DtwOptions) -> Result<Matrix> {
         }
     }
     let seqs: Vec<Vec<f64>> = demos.iter().map(|x| decimate(x, o.stride)).collect();
-    let n = demos.len();
+    Ok(dtw_pairs(&seqs, d, |a, b| {
+        o.band.map(|f| (f * a.max(b) as f64).ceil() as usize)
+    }))
+}
+
+/// Pairwise [`dtw`] distances of position sequences of `d` DOFs each (flat, row-major;
+/// symmetric, zero diagonal), on all cores. `band(na, nb)` gives the Sakoe–Chiba
+/// half-width in samples for a pair of sequences of `na` and `nb` samples.
+pub fn dtw_pairs(
+    seqs: &[Vec<f64>],
+    d: usize,
+    band: impl Fn(usize, usize) -> Option<usize> + Sync,
+) -> Matrix {
+    let n = seqs.len();
     // Row i computes the pairs (i, j > i); rows are ordered short, long, short, … so that
     // contiguous chunks of them carry similar work.
     let order: Vec<usize> = (0..n)
@@ -823,11 +836,7 @@ pub fn dtw_matrix(demos: &[Trajectory], o: &DtwOptions) -> Result<Matrix> {
         };
         seqs.iter()
             .skip(i + 1)
-            .map(|sj| {
-                let len = (si.len().max(sj.len()) / d) as f64;
-                let band = o.band.map(|b| (b * len).ceil() as usize);
-                dtw(si, sj, d, band)
-            })
+            .map(|sj| dtw(si, sj, d, band(si.len() / d.max(1), sj.len() / d.max(1))))
             .collect::<Vec<f64>>()
     });
     let mut m = Matrix {
@@ -839,7 +848,7 @@ pub fn dtw_matrix(demos: &[Trajectory], o: &DtwOptions) -> Result<Matrix> {
             m.set_pair(i, i + 1 + k, v);
         }
     }
-    Ok(m)
+    m
 }
 
 // ---------------------------------------------------------------------------------------
