@@ -16,7 +16,7 @@ use crate::canonical::{
 use crate::error::{positive, Error, Result};
 use crate::integrate::Integrator;
 use crate::kernels::{
-    dot_window, kernel_rows, row_lanes, Basis, FourierBasis, GaussianBasis, Scratch, VonMisesBasis,
+    dot_window, row_lanes, Basis, FourierBasis, GaussianBasis, Scratch, VonMisesBasis,
 };
 use crate::learn::FitStats;
 use crate::trajectory::Trajectory;
@@ -64,6 +64,8 @@ pub struct Dmp<C, B> {
     pub(crate) integrator: Integrator,
     /// `D × N`, row-major by DOF.
     pub(crate) weights: Vec<f64>,
+    /// The weights kernel-major for `step` (see [`crate::kernels::kernel_rows`]).
+    pub(crate) wt: Vec<f64>,
     pub(crate) y0: Vec<f64>,
     pub(crate) goal: Vec<f64>,
     pub(crate) amplitude: Vec<f64>,
@@ -153,26 +155,34 @@ pub struct RolloutOptions {
 /// Largest number of samples × DOFs a rollout may produce (guards against absurd durations).
 pub const MAX_ROLLOUT_VALUES: usize = 200_000_000;
 
-/// Dot product with four independent accumulators (breaks the add-latency chain).
-// in bounds: `chunks_exact(4)` yields slices of exactly four values (`as_chunks` measured
-// ~1 % slower in `Dmp::step`)
-#[allow(clippy::indexing_slicing)]
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        acc[0] += x[0] * y[0];
-        acc[1] += x[1] * y[1];
-        acc[2] += x[2] * y[2];
-        acc[3] += x[3] * y[3];
+/// `Σ_k ψ_k · rows[k·L + c0 + j]` for lanes `j < 8` (DOFs `c0 … c0 + 7`) over a window's
+/// kernel rows ([`crate::kernels::kernel_rows`], `L` lanes each): the weighted sums of
+/// eq. 2.2 for eight DOFs at once, one multiply-add per kernel and lane.
+#[inline(always)]
+fn window_lanes(psi: &[f64], rows: &[f64], l: usize, c0: usize) -> [f64; 8] {
+    let mut acc = [0.0; 8];
+    if l == 8 {
+        // (4 ≤ D ≤ 7: rows of exactly eight lanes, the common case, unrolled)
+        for (&p, row) in psi.iter().zip(rows.as_chunks::<8>().0) {
+            acc.iter_mut().zip(row).for_each(|(a, &w)| *a += p * w);
+        }
+        return acc;
     }
-    let mut tail = 0.0;
-    for (x, y) in ra.iter().zip(rb) {
-        tail += x * y;
+    let rows = rows.chunks_exact(l.max(1));
+    if l.is_multiple_of(8) {
+        // groups of eight lanes (L = 16, 24, …)
+        for (&p, row) in psi.iter().zip(rows) {
+            if let Some(r) = row.get(c0..).and_then(|r| r.first_chunk::<8>()) {
+                acc.iter_mut().zip(r).for_each(|(a, &w)| *a += p * w);
+            }
+        }
+    } else {
+        // the 2 or 4 lanes of D ≤ 3
+        for (&p, row) in psi.iter().zip(rows) {
+            acc.iter_mut().zip(row).for_each(|(a, &w)| *a += p * w);
+        }
     }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    acc
 }
 
 impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
@@ -261,13 +271,14 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     ) -> Result<Self> {
         Self::check_parts(&basis, &transformation, &flat, (&y0, &goal, tau), &names)?;
         let d = goal.len();
-        Ok(Dmp {
+        let mut dmp = Dmp {
             canonical,
             basis,
             transformation,
             scale,
             integrator: Integrator::Euler,
             weights: flat,
+            wt: Vec::new(),
             y0,
             goal,
             amplitude: vec![1.0; d],
@@ -276,7 +287,16 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             dt: 0.001,
             names,
             stats: None,
-        })
+        };
+        dmp.refresh_rows();
+        Ok(dmp)
+    }
+
+    /// Rebuilds the kernel-major copy of the weights that `step` reads; after every change
+    /// of the weights.
+    pub(crate) fn refresh_rows(&mut self) {
+        let l = crate::kernels::row_lanes(self.dims());
+        crate::kernels::kernel_rows(&self.weights, self.basis.len(), l, &mut self.wt);
     }
 
     /// Number of DOFs `D`.
@@ -303,6 +323,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         }
         crate::error::finite_all("weight", w)?;
         self.weights.copy_from_slice(w);
+        self.refresh_rows();
         Ok(())
     }
     /// The kernels.
@@ -476,7 +497,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     // 10·D, split into the D-long `y`, `z`, `dy`, `dz` of RK4); `weights` (D·N) and
     // `offset_norm` (D) keep the sizes `from_parts` gave them; `psi[lo..hi]` only when
     // `hi ≤ N = psi.len()` (`lo ≤ hi`: a `normalized` window lies in `0..N`, see
-    // `dot_window`); `c.ct[d]` only when `c.ct.len() == dims`
+    // `dot_window`), and `wt[lo·L..hi·L]` only then and when `wt.len() == N·L`; `c.ct[d]`
+    // only when `c.ct.len() == dims`
     #[allow(clippy::too_many_arguments, clippy::indexing_slicing)]
     #[inline]
     fn rates(
@@ -502,12 +524,20 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         let dims = y.len();
         let (lo, hi) = (win.start, win.start + win.len);
         let contiguous = hi <= n && psi.len() == n;
+        // the window's kernel-major weight rows (always there for a window inside 0..N)
+        let l = crate::kernels::row_lanes(dims);
+        let rows = (contiguous && self.wt.len() == n * l)
+            .then(|| (&psi[lo..hi], &self.wt[lo * l..hi * l]));
+        let mut sums = [0.0; 8];
         for d in 0..dims {
-            let w = &self.weights[d * n..(d + 1) * n];
-            let acc = if contiguous {
-                dot(&psi[lo..hi], &w[lo..hi])
-            } else {
-                dot_window(psi, w, win)
+            let acc = match rows {
+                Some((p, r)) => {
+                    if d % 8 == 0 {
+                        sums = window_lanes(p, r, l, d);
+                    }
+                    sums[d % 8]
+                }
+                None => dot_window(psi, &self.weights[d * n..(d + 1) * n], win),
             };
             let amp = match self.scale {
                 ForcingScale::GoalOffset => st.goal[d] - st.start[d],
@@ -902,7 +932,6 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     ) -> Result<Trajectory> {
         self.check(st, dt, &Coupling::default())?;
         let d = self.dims();
-        let n = self.basis.len();
         let rows = steps + 1;
         let tau = st.tau;
         let inv_tau = 1.0 / tau;
@@ -932,8 +961,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         let mut sc = Scratch::default();
         // the kernels' weights as rows of L lanes: the D DOFs, then 1 (the normalizer)
         let lanes = row_lanes(d);
-        let mut wt = Vec::new();
-        kernel_rows(&self.weights, n, lanes, &mut wt);
+        let wt = &self.wt;
         // stage q of block row e: kernel input ph[q·BLOCK + e], gate gates[…], and the
         // kernel sums of all DOFs side by side in means[(q·BLOCK + e)·L ..][..L], with the
         // normalizer Σψ in lane D

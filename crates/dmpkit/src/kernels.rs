@@ -438,14 +438,42 @@ pub fn normalized_general<B: Basis + ?Sized>(b: &B, phase: f64, out: &mut [f64])
         out[j] = 1.0;
         return (Window { start: j, len: 1 }, 1.0);
     }
+    (w, window_exps(out, w, m))
+}
+
+/// `Ψ_i = e^(out_i − m)` over the window (wrapping for circular bases), in place; returns
+/// `Σ Ψ_i` in window order. One loop without the sum, so that the exps vectorize (a
+/// log-activation more than 700 below `m` counts as `e^-700`, as in the batched paths).
+#[inline]
+fn window_exps(out: &mut [f64], w: Window, m: f64) -> f64 {
+    let n = out.len();
+    let first = w.len.min(n.saturating_sub(w.start));
+    let (head, tail) = out.split_at_mut(w.start.min(n));
+    let parts = [
+        tail.get_mut(..first).unwrap_or(&mut []),
+        head.get_mut(..(w.len - first).min(w.start))
+            .unwrap_or(&mut []),
+    ];
     let mut sum = 0.0;
-    for i in w.indices(out.len()) {
-        if let Some(o) = out.get_mut(i) {
-            *o = exp_nonpositive(*o - m);
-            sum += *o;
+    for part in parts {
+        crate::simd::with_avx2(ShiftedExps(&mut *part, m));
+        sum = part.iter().fold(sum, |s, &v| s + v);
+    }
+    sum
+}
+
+/// `v ← e^(v − m)` (the loop of [`window_exps`]).
+struct ShiftedExps<'a>(&'a mut [f64], f64);
+
+impl crate::simd::VectorLoop for ShiftedExps<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const FMA: bool>(self) {
+        let (v, m) = (self.0, self.1);
+        for o in v.iter_mut() {
+            *o = exp_nonpositive_clamped::<FMA>(*o - m);
         }
     }
-    (w, sum)
 }
 
 /// Finds the window of kernels that matter and writes their log-activations into `out`.
@@ -780,7 +808,14 @@ impl Basis for GaussianBasis {
         let c = &self.centers;
         let n = c.len();
         // first index whose centre is on the far side of x
-        let p = if self.decreasing {
+        // (a count for few kernels: no chain of dependent loads, it vectorizes)
+        let p = if n <= 64 {
+            if self.decreasing {
+                c.iter().map(|&ci| usize::from(ci > x)).sum()
+            } else {
+                c.iter().map(|&ci| usize::from(ci < x)).sum()
+            }
+        } else if self.decreasing {
             c.partition_point(|&ci| ci > x)
         } else {
             c.partition_point(|&ci| ci < x)
@@ -898,18 +933,11 @@ impl Basis for GaussianBasis {
             m = m.max(a);
             lo -= 1;
         }
-        let mut sum = 0.0;
-        for o in &mut out[lo..hi] {
-            *o = exp_nonpositive(*o - m);
-            sum += *o;
-        }
-        (
-            Window {
-                start: lo,
-                len: hi - lo,
-            },
-            sum,
-        )
+        let w = Window {
+            start: lo,
+            len: hi - lo,
+        };
+        (w, window_exps(out, w, m))
     }
 
     /// Through [`GaussianBasis::weighted_rows`] when the basis is
@@ -1653,6 +1681,30 @@ mod tests {
         let mut out = vec![0.0; 50];
         let (w, _) = b.normalized(0.5, &mut out);
         assert!(w.len < 20, "window of {} kernels", w.len);
+    }
+
+    #[test]
+    fn nearest_is_the_closest_centre() {
+        // counted for n ≤ 64, bisected above: both must give the first closest centre
+        for n in [1, 2, 5, 63, 64, 65, 200] {
+            let dec = GaussianBasis::equally_spaced_in_time(n, 25.0 / 3.0).unwrap();
+            let inc = GaussianBasis::new(
+                dec.centers().iter().rev().map(|c| 2.0 * c).collect(),
+                dec.widths().to_vec(),
+            )
+            .unwrap();
+            for b in [&dec, &inc] {
+                let c = b.centers();
+                for k in 0..=997 {
+                    let x = -0.5 + 3.0 * k as f64 / 997.0;
+                    let best = (0..n)
+                        .min_by(|&i, &j| (c[i] - x).abs().total_cmp(&(c[j] - x).abs()))
+                        .unwrap();
+                    let got = b.nearest(x);
+                    assert_eq!((c[got] - x).abs(), (c[best] - x).abs(), "n={n} x={x}");
+                }
+            }
+        }
     }
 
     #[test]

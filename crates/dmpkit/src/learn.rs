@@ -1920,6 +1920,7 @@ impl<C: CanonicalSystem> Learned<'_, C> {
         m.integrator = self.integrator;
         m.dt = self.dt;
         m.stats = self.stats;
+        m.refresh_rows();
         Ok(())
     }
 }

@@ -44,6 +44,27 @@ pub(crate) fn with_simd<L: VectorLoop>(l: L) -> L::Output {
     l.run::<false>()
 }
 
+/// [`with_simd`] without AVX-512, for the short loops of one real-time step: there the
+/// 512-bit copy made `Dmp::step` slower (W5: 124 vs 99 ns), not faster.
+#[inline(always)]
+pub(crate) fn with_avx2<L: VectorLoop>(l: L) -> L::Output {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    {
+        #[cfg(test)]
+        let baseline = FORCE.load(core::sync::atomic::Ordering::Relaxed) == 1;
+        #[cfg(not(test))]
+        let baseline = false;
+        if !baseline
+            && std::is_x86_feature_detected!("fma")
+            && std::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            return unsafe { avx2(l) };
+        }
+    }
+    l.run::<false>()
+}
+
 /// Tests only: 0 = choose by the CPU, 1 = the baseline code, 2 = at most AVX2 (so that
 /// every compiled variant is exercised on any test machine).
 #[cfg(test)]

@@ -286,3 +286,59 @@ fn fourier_input() {
         );
     }
 }
+
+/// The step's forcing term (eight DOFs at a time from kernel-major weight rows) equals
+/// `Dmp::forcing` (one DOF at a time) for every DOF count, i.e. every lane layout: 2, 4,
+/// 8, 16 and 24 lanes, goal-offset and amplitude scaling, also after `set_weights`.
+#[test]
+fn step_forcing_equals_forcing_for_any_dof_count() {
+    let n = 30;
+    let basis = GaussianBasis::equally_spaced_in_time(n, 25.0 / 3.0).unwrap();
+    for d in [1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 23] {
+        for scale in [ForcingScale::GoalOffset, ForcingScale::Amplitude] {
+            let w: Vec<Vec<f64>> = (0..d)
+                .map(|j| {
+                    (0..n)
+                        .map(|i| 100.0 * ((i * 7 + j * 3) as f64).sin())
+                        .collect()
+                })
+                .collect();
+            let y0: Vec<f64> = (0..d).map(|j| 0.1 * j as f64).collect();
+            let goal: Vec<f64> = (0..d).map(|j| 1.0 + 0.3 * (j as f64).cos()).collect();
+            let tr = Transformation {
+                alpha_z: 25.0,
+                beta_z: 6.25,
+            };
+            let canonical = ExponentialDecay {
+                alpha_x: 25.0 / 3.0,
+            };
+            let mut dmp =
+                Dmp::from_parts(canonical, basis.clone(), tr, scale, w, y0, goal, 1.0).unwrap();
+            for round in 0..2 {
+                if round == 1 {
+                    let w2: Vec<f64> = dmp.weights_flat().iter().map(|v| 0.5 * v - 3.0).collect();
+                    dmp.set_weights(&w2).unwrap();
+                }
+                for x in [1.0, 0.7, 0.31, 0.05, 1e-3, 1e-6] {
+                    let mut st = dmp.start();
+                    st.phase = [x, 0.0];
+                    let mut psi = vec![0.0; n];
+                    let mut f = vec![0.0; d];
+                    dmp.forcing(st.phase, &st, &mut psi, &mut f);
+                    let (y, z, g) = (st.y.clone(), st.z.clone(), st.goal.clone());
+                    dmp.step(&mut st, 1e-3, &Coupling::default()).unwrap();
+                    for j in 0..d {
+                        // ÿ at the start of the step (τ = 1)
+                        let want = tr.rate(y[j], z[j], g[j], f[j], 0.0);
+                        let tol = 1e-12 * (want.abs() + f[j].abs() + 1.0);
+                        assert!(
+                            (st.ydd[j] - want).abs() <= tol,
+                            "D={d} {scale:?} round {round} x={x} dof {j}: {} vs {want}",
+                            st.ydd[j]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
