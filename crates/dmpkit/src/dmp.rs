@@ -500,7 +500,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     // `dot_window`), and `wt[lo·L..hi·L]` only then and when `wt.len() == N·L`; `c.ct[d]`
     // only when `c.ct.len() == dims`
     #[allow(clippy::too_many_arguments, clippy::indexing_slicing)]
-    #[inline]
+    #[inline(always)]
     fn rates(
         &self,
         s: [f64; 2],
