@@ -990,7 +990,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             for q in 0..stages {
                 let mq = &mut means[q * BLOCK * lanes..(q * BLOCK + kb) * lanes];
                 self.basis
-                    .weighted_rows(&ph[q * BLOCK..q * BLOCK + kb], d, &wt, mq, &mut sc);
+                    .weighted_rows(&ph[q * BLOCK..q * BLOCK + kb], d, wt, mq, &mut sc);
             }
             let b = Block {
                 tr,

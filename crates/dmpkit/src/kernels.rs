@@ -277,13 +277,17 @@ pub fn kernel_rows(weights: &[f64], n: usize, lanes: usize, wt: &mut Vec<f64>) {
     }
     let d = weights.len() / n;
     wt.resize(n * lanes, 0.0);
-    for (i, row) in wt.chunks_exact_mut(lanes).enumerate() {
-        for (j, o) in row.iter_mut().enumerate().take(d + 1) {
-            *o = if j == d {
-                1.0
-            } else {
-                weights.get(j * n + i).copied().unwrap_or(0.0)
-            };
+    // DOF by DOF: each weight row read in order, written down one lane
+    for (j, w) in weights.chunks_exact(n).enumerate() {
+        for (row, &v) in wt.chunks_exact_mut(lanes).zip(w) {
+            if let Some(o) = row.get_mut(j) {
+                *o = v;
+            }
+        }
+    }
+    for row in wt.chunks_exact_mut(lanes) {
+        if let Some(o) = row.get_mut(d) {
+            *o = 1.0;
         }
     }
 }
