@@ -11,7 +11,8 @@ fuzz_target!(|data: &[u8]| {
         Ok(m) => {
             common::run(&m);
             let back = dmpkit::Model::from_json(&m.to_json()).expect("a loaded model saves");
-            assert_eq!(back.to_file(), m.to_file());
+            // the model itself, not only its file: a field read but not written shows here
+            assert_eq!(back, m);
         }
         Err(e) => assert!(!e.to_string().contains('\n')),
     }

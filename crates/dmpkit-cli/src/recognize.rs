@@ -12,7 +12,7 @@
 //! `dmp learn` format); `--lasa` reads `data/lasa`, written by `scripts/fetch-lasa`.
 //! `--table` evaluates every method on the whole set, the single-pattern classes and
 //! their first five instances, each under every transform, and prints a Markdown table.
-//! (A `--matrix FIG.png` image of the similarity matrix is left to the plotting work.)
+//! `--matrix FIG.png` (or `.svg`) draws the similarity matrix in grey levels (Fig. 13).
 // No indexing that could panic (unit tests may index); also denied at the crate root.
 #![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
