@@ -924,7 +924,10 @@ impl Basis for GaussianBasis {
                 break;
             }
             out[hi] = a;
-            m = m.max(a);
+            // (no NaN here: x, c and h are finite; one instruction instead of f64::max's four)
+            if a > m {
+                m = a;
+            }
             hi += 1;
         }
         let mut lo = j;
@@ -934,7 +937,9 @@ impl Basis for GaussianBasis {
                 break;
             }
             out[lo - 1] = a;
-            m = m.max(a);
+            if a > m {
+                m = a;
+            }
             lo -= 1;
         }
         let w = Window {
