@@ -173,6 +173,20 @@ mod rollout {
         bench_rollout(bencher, W3);
     }
 
+    /// W3 into one kept trajectory (`rollout_into`): the outputs' memory reused.
+    #[divan::bench(sample_count = 50)]
+    fn w3_into(bencher: Bencher) {
+        let (d, duration, n) = W3;
+        let dmp = DiscreteDmp::learn(&[discrete_demo(d, duration)], &options(n)).expect("fit");
+        let o = RolloutOptions::default();
+        let mut out = dmp.rollout(&o).expect("rollout");
+        bencher.bench_local(|| {
+            black_box(&dmp)
+                .rollout_into(black_box(&o), &mut out)
+                .expect("rollout")
+        });
+    }
+
     #[divan::bench(sample_count = 100)]
     fn w4_rhythmic_1dof_2s_20k(bencher: Bencher) {
         let dmp = RhythmicDmp::learn(&[rhythmic_demo()], &options(20)).expect("fit");

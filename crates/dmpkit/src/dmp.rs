@@ -815,8 +815,36 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     /// [`Basis::weighted_rows`] call per integrator stage, and then the transformation
     /// systems are integrated through the block, all DOFs of a sample side by side.
     pub fn rollout(&self, o: &RolloutOptions) -> Result<Trajectory> {
+        let mut out = Trajectory {
+            names: Vec::new(),
+            t: Vec::new(),
+            y: Vec::new(),
+            yd: None,
+            ydd: None,
+        };
+        self.rollout_into(o, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Dmp::rollout`] into an existing trajectory, reusing its memory: for replaying a
+    /// movement again and again (a planner trying goals, a controller's loop) without
+    /// allocating the outputs each time. On success `out` equals what `rollout` returns;
+    /// on error it is left as it was.
+    ///
+    /// ```
+    /// use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions, Trajectory};
+    /// let demo = Trajectory::from_fn(1, 0.01, 1.0, |t, y| y[0] = t * t).unwrap();
+    /// let dmp = DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(10)).unwrap();
+    /// let mut out = dmp.rollout(&RolloutOptions::default()).unwrap();
+    /// for g in [0.5, 1.5, 2.0] {
+    ///     let o = RolloutOptions { goal: Some(vec![g]), ..Default::default() };
+    ///     dmp.rollout_into(&o, &mut out).unwrap(); // the same buffers each time
+    ///     assert!((out.y.last().unwrap() - g).abs() < 0.05);
+    /// }
+    /// ```
+    pub fn rollout_into(&self, o: &RolloutOptions, out: &mut Trajectory) -> Result<()> {
         let (mut st, dt, steps, integrator) = self.rollout_setup(o)?;
-        self.rollout_batched(&mut st, dt, steps, integrator)
+        self.rollout_batched(&mut st, dt, steps, integrator, out)
     }
 
     /// [`Dmp::rollout`] with coupling terms; `before_step(k, state)` runs before step `k`
@@ -929,7 +957,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         dt: f64,
         steps: usize,
         integrator: Integrator,
-    ) -> Result<Trajectory> {
+        out: &mut Trajectory,
+    ) -> Result<()> {
         self.check(st, dt, &Coupling::default())?;
         let d = self.dims();
         let rows = steps + 1;
@@ -948,10 +977,17 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             Integrator::Euler => 1,
             Integrator::Rk4 => 4,
         };
-        let t: Vec<f64> = (0..rows).map(|k| k as f64 * dt).collect();
-        let mut y = Vec::with_capacity(rows * d);
-        let mut yd = Vec::with_capacity(rows * d);
-        let mut ydd = Vec::with_capacity(rows * d);
+        // the outputs in `out`'s memory (nothing below fails)
+        out.names.clone_from(&self.names);
+        out.t.clear();
+        out.t.extend((0..rows).map(|k| k as f64 * dt));
+        let y = &mut out.y;
+        let yd = out.yd.get_or_insert_with(Vec::new);
+        let ydd = out.ydd.get_or_insert_with(Vec::new);
+        for v in [&mut *y, &mut *yd, &mut *ydd] {
+            v.clear();
+            v.reserve(rows * d);
+        }
         // a block's rows, and room for the lanes of a vector past the last DOF of the last
         let mut block_out = [
             vec![0.0; BLOCK * d + 8],
@@ -1032,13 +1068,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             ydd.extend_from_slice(&ab[..kb * d]);
             k0 += kb;
         }
-        Ok(Trajectory {
-            names: self.names.clone(),
-            t,
-            y,
-            yd: Some(yd),
-            ydd: Some(ydd),
-        })
+        Ok(())
     }
 }
 

@@ -160,3 +160,74 @@ proptest! {
         same(&d, &ro);
     }
 }
+
+/// `rollout_into` gives exactly what `rollout` gives, into a trajectory of any earlier
+/// content (other names, sizes, no derivatives), keeps its memory when the size repeats, and
+/// leaves it as it was on an error.
+#[test]
+fn rollout_into_equals_rollout_and_reuses_memory() {
+    let demo = Trajectory::from_fn(3, 0.002, 1.0, |t, y| {
+        let p = fig1(t).0;
+        y.copy_from_slice(&[p, -2.0 * p, p * p]);
+    })
+    .unwrap();
+    let dmp =
+        DiscreteDmp::learn(std::slice::from_ref(&demo), &LearnOptions::with_basis(20)).unwrap();
+    let rhythmic = RhythmicDmp::learn(
+        &[Trajectory::from_fn(1, 0.001, 2.0, |t, y| {
+            y[0] = (2.0 * std::f64::consts::PI * t).sin()
+        })
+        .unwrap()],
+        &LearnOptions::with_basis(20),
+    )
+    .unwrap();
+    let mut out = Trajectory {
+        names: vec!["old".into()],
+        t: vec![0.0; 7],
+        y: vec![1.0; 5000],
+        yd: None,
+        ydd: Some(vec![2.0; 3]),
+    };
+    let options = [
+        RolloutOptions::default(),
+        RolloutOptions {
+            goal: Some(vec![0.5, -1.0, 2.0]),
+            duration: Some(1.7),
+            integrator: Some(Integrator::Rk4),
+            ..Default::default()
+        },
+        RolloutOptions {
+            dt: Some(0.004),
+            tau: Some(0.6),
+            ..Default::default()
+        },
+    ];
+    for o in &options {
+        dmp.rollout_into(o, &mut out).unwrap();
+        assert_eq!(out, dmp.rollout(o).unwrap());
+    }
+    rhythmic
+        .rollout_into(&RolloutOptions::default(), &mut out)
+        .unwrap();
+    assert_eq!(out, rhythmic.rollout(&RolloutOptions::default()).unwrap());
+    // the same size again: the same buffers
+    dmp.rollout_into(&options[0], &mut out).unwrap();
+    let ptrs = |t: &Trajectory| {
+        (
+            t.y.as_ptr(),
+            t.yd.as_ref().unwrap().as_ptr(),
+            t.ydd.as_ref().unwrap().as_ptr(),
+        )
+    };
+    let before = ptrs(&out);
+    dmp.rollout_into(&options[0], &mut out).unwrap();
+    assert_eq!(ptrs(&out), before);
+    // an error leaves the trajectory as it was
+    let kept = out.clone();
+    let bad = RolloutOptions {
+        goal: Some(vec![1.0]),
+        ..Default::default()
+    };
+    assert!(dmp.rollout_into(&bad, &mut out).is_err());
+    assert_eq!(out, kept);
+}
