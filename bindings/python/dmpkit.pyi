@@ -92,12 +92,15 @@ class DiscreteDMP:
         dt: Optional[float] = None,
         *,
         obstacles: Optional["Obstacles"] = None,
+        holding: Optional["Holding"] = None,
+        y_actual: Optional[_ArrayLike] = None,
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
         """One integration step; returns (y, yd) after the step and the ydd it applied.
 
         obstacles: an Obstacles whose avoidance term (eqs. 3.2-3.4) is added to C_t for
         this step; the DMP must have 2 or 3 DOFs, as many as obstacles.n_dims (else
-        ValueError)."""
+        ValueError). holding, y_actual: a Holding and the measured position (n_dims,),
+        both or neither: its feedback (eqs. 3.9-3.11) is added to C_t and slows the step."""
     @overload
     def open_loop(
         self,
@@ -233,6 +236,9 @@ class RhythmicDMP:
         coupling_t: Optional[_ArrayLike] = None,
         coupling_c: float = 0.0,
         dt: Optional[float] = None,
+        *,
+        holding: Optional["Holding"] = None,
+        y_actual: Optional[_ArrayLike] = None,
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
         """One integration step, as DiscreteDMP.step (no obstacles: obstacle avoidance is
         DiscreteDMP's only)."""
@@ -359,6 +365,43 @@ class Obstacles:
     def __len__(self) -> int: ...
     def __reduce__(self) -> Tuple[Any, ...]: ...
 
+@final
+class Holding:
+    """Disturbance rejection while the robot is held (paper eqs. 3.8-3.11), for
+    DiscreteDMP.step / RhythmicDMP.step(holding=h, y_actual=y_measured).
+
+    The filtered tracking error e' = alpha_e (y_actual - y - e) feeds back as C_t = k_t e
+    and slows the DMP, tau -> tau (1 + k_c |e|^2): while the robot is held the movement
+    waits, and it resumes when released. Defaults are the paper's gains. Mutable (keeps e
+    between steps); picklable (with e).
+    """
+
+    def __new__(
+        cls,
+        n_dims: int,
+        alpha_e: float = 5.0,
+        k_t: float = 1000.0,
+        k_c: float = 10000.0,
+    ) -> "Holding": ...
+    @property
+    def error(self) -> _FloatArray:
+        """(n_dims,) copy of the filtered error e."""
+    @property
+    def tau_factor(self) -> float:
+        """1 + k_c |e|^2: how much the next step slows the DMP."""
+    @property
+    def alpha_e(self) -> float: ...
+    @property
+    def k_t(self) -> float: ...
+    @property
+    def k_c(self) -> float: ...
+    @property
+    def n_dims(self) -> int: ...
+    def reset(self) -> None:
+        """e = 0 (a new movement)."""
+    def __reduce__(self) -> Tuple[Any, ...]: ...
+    def __setstate__(self, state: Any) -> None: ...
+
 # ---------------------------------------------------------------------------------------
 # Movement recognition (paper section 3.3; the core's dmpkit::recognize)
 
@@ -425,6 +468,7 @@ __all__ = [
     "DiscreteDMP",
     "RhythmicDMP",
     "Obstacles",
+    "Holding",
     "from_json",
     "features",
     "correlation",

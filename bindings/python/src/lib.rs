@@ -16,8 +16,8 @@
 use std::f64::consts::TAU as TWO_PI;
 
 use dmpkit_core::{
-    learn::DiscreteLearner, Basis, CanonicalSystem, Coupling, DiscreteDmp, Dmp, ForcingScale,
-    Integrator, LearnOptions, Model, Regression, RhythmicDmp, RolloutOptions, State, Trajectory,
+    learn::DiscreteLearner, Basis, CanonicalSystem, DiscreteDmp, Dmp, ForcingScale, Integrator,
+    LearnOptions, Model, Regression, RhythmicDmp, RolloutOptions, State, Trajectory,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -25,6 +25,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 mod convert;
+mod holding;
 mod obstacles;
 mod recognize;
 use convert::{array, count, filter_gain, positive, shape_str, vector, vector_into};
@@ -645,6 +646,24 @@ type StepOut<'py> = (
     Bound<'py, PyArray1<f64>>,
 );
 
+/// `step()`'s holding arguments: both or neither.
+fn holding_arg<'a>(
+    holding: Option<&'a mut holding::PyHolding>,
+    y_actual: Option<&Bound<'_, PyAny>>,
+    dims: usize,
+) -> PyResult<Option<&'a mut dmpkit_core::coupling::Holding>> {
+    match (holding, y_actual.filter(|o| !o.is_none())) {
+        (None, None) => Ok(None),
+        (Some(h), Some(ya)) => Ok(Some(h.for_step(dims, ya)?)),
+        (Some(_), None) => Err(PyValueError::new_err(
+            "holding needs y_actual, the measured position (one value per DOF)",
+        )),
+        (None, Some(_)) => Err(PyValueError::new_err(
+            "y_actual is the measured position for holding: pass holding=Holding(n_dims) too",
+        )),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn step_live<'py, C: CanonicalSystem, B: Basis>(
     py: Python<'py>,
@@ -654,7 +673,10 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
     coupling_t: Option<&Bound<'py, PyAny>>,
     coupling_c: f64,
     flush_phase: bool,
-    avoid: Option<&mut dmpkit_core::coupling::ObstacleAvoidance>,
+    (avoid, hold): (
+        Option<&mut dmpkit_core::coupling::ObstacleAvoidance>,
+        Option<&mut dmpkit_core::coupling::Holding>,
+    ),
 ) -> PyResult<StepOut<'py>> {
     if !coupling_c.is_finite() {
         return Err(PyValueError::new_err(format!(
@@ -668,19 +690,16 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
             ct_buf
         }
     };
-    let hint = match avoid {
-        None => {
-            live.dmp
-                .step(&mut live.st, dt, &Coupling { ct, cc: coupling_c })
-                .map_err(lib_err)?;
-            " (reset() to start over)"
-        }
-        Some(a) => {
-            obstacles::step_avoiding(&live.dmp, &mut live.st, dt, ct, coupling_c, a)
-                .map_err(lib_err)?;
-            " (or the obstacles' gamma / beta; reset() to start over)"
+    let hint = match (avoid.is_some(), hold.is_some()) {
+        (false, false) => " (reset() to start over)",
+        (true, false) => " (or the obstacles' gamma / beta; reset() to start over)",
+        (false, true) => " (or the holding gains; reset() to start over)",
+        (true, true) => {
+            " (or the obstacles' gamma / beta, the holding gains; reset() to start over)"
         }
     };
+    holding::step_terms(&live.dmp, &mut live.st, dt, (ct, coupling_c), avoid, hold)
+        .map_err(lib_err)?;
     // Work-around for the core: the decaying phase x of a discrete DMP that keeps running
     // long after its end (t ≳ 85 τ) reaches the subnormal range and stays there (Euler's
     // x·(1 − α_x dt/τ) rounds back to the smallest subnormal), which makes every later
@@ -1158,7 +1177,7 @@ impl PyDiscrete {
         Ok(())
     }
 
-    /// step(coupling_t=None, coupling_c=0.0, dt=None, *, obstacles=None) -> (y, yd, ydd)
+    /// step(coupling_t=None, coupling_c=0.0, dt=None, *, obstacles=None, holding=None, y_actual=None) -> (y, yd, ydd)
     ///
     /// Advances the running state by one step of dt (default: the model's dt) and
     /// returns position and velocity after the step and the acceleration the step
@@ -1166,8 +1185,11 @@ impl PyDiscrete {
     /// coupling C_t added to the transformation system (eq. 3.1), one value per DOF;
     /// coupling_c: temporal coupling C_c of the canonical system. obstacles: an
     /// Obstacles object (2 or 3 DOFs, as many as its centers' columns) whose avoidance
-    /// term (eqs. 3.2-3.4) is added to C_t for this step.
-    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None, *, obstacles=None))]
+    /// term (eqs. 3.2-3.4) is added to C_t for this step. holding, y_actual: a Holding
+    /// object and the measured position (n_dims,): its feedback (eqs. 3.9-3.11) is added
+    /// to C_t and slows this step, and its error filter advances.
+    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None, *, obstacles=None, holding=None, y_actual=None))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -1175,6 +1197,8 @@ impl PyDiscrete {
         coupling_c: f64,
         dt: Option<f64>,
         mut obstacles: Option<PyRefMut<'_, obstacles::PyObstacles>>,
+        mut holding: Option<PyRefMut<'_, holding::PyHolding>>,
+        y_actual: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<StepOut<'py>> {
         let dt = dt.unwrap_or(self.opts.dt);
         let PyDiscrete { live, ct_buf, .. } = self;
@@ -1184,7 +1208,8 @@ impl PyDiscrete {
             Some(o) => Some(o.for_step(live.dims())?),
             None => None,
         };
-        step_live(py, live, ct_buf, dt, ct, coupling_c, true, avoid)
+        let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
+        step_live(py, live, ct_buf, dt, ct, coupling_c, true, (avoid, hold))
     }
 
     /// open_loop(dt=None, duration=None, derivatives=False, *, obstacles=None) -> (T, Y) or (T, Y, YD, YDD)
@@ -1617,25 +1642,29 @@ impl PyRhythmic {
         Ok(())
     }
 
-    /// step(coupling_t=None, coupling_c=0.0, dt=None) -> (y, yd, ydd)
+    /// step(coupling_t=None, coupling_c=0.0, dt=None, *, holding=None, y_actual=None) -> (y, yd, ydd)
     ///
     /// Advances the running state by one step of dt (default: the model's dt); returns
     /// position and velocity after the step and the acceleration the step applied, as
     /// float64 arrays of shape (n_dims,). coupling_t: C_t per DOF; coupling_c: C_c of the
-    /// phase oscillator (tau φ' = 1 + C_c). (Obstacle avoidance is DiscreteDMP's only.)
-    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None))]
+    /// phase oscillator (tau φ' = 1 + C_c). holding, y_actual: as DiscreteDMP.step.
+    /// (Obstacle avoidance is DiscreteDMP's only.)
+    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None, *, holding=None, y_actual=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         coupling_t: Option<&Bound<'py, PyAny>>,
         coupling_c: f64,
         dt: Option<f64>,
+        mut holding: Option<PyRefMut<'_, holding::PyHolding>>,
+        y_actual: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<StepOut<'py>> {
         let dt = dt.unwrap_or(self.opts.dt);
         let PyRhythmic { live, ct_buf, .. } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
         let ct = coupling_t.filter(|o| !o.is_none());
-        step_live(py, live, ct_buf, dt, ct, coupling_c, false, None)
+        let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
+        step_live(py, live, ct_buf, dt, ct, coupling_c, false, (None, hold))
     }
 
     /// open_loop(dt=None, duration=None, derivatives=False) -> (T, Y) or (T, Y, YD, YDD)
@@ -1934,6 +1963,7 @@ fn dmpkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyDiscrete>()?;
     m.add_class::<PyRhythmic>()?;
     m.add_class::<obstacles::PyObstacles>()?;
+    m.add_class::<holding::PyHolding>()?;
     m.add_function(wrap_pyfunction!(from_json, m)?)?;
     recognize::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -1,11 +1,10 @@
 //! Obstacle avoidance (paper eqs. 3.2–3.4, spheres as the core's extension) for
 //! `DiscreteDMP`: the `Obstacles` class holds the core's `ObstacleAvoidance`, and
 //! `open_loop(obstacles=...)` / `step(obstacles=...)` run the core's coupled rollout and
-//! coupled step with it. Only arguments, shapes and errors are translated here; the
+//! coupled step with it (`holding::step_terms`). Only arguments, shapes and errors are translated here; the
 //! coupling term is the core's.
 
-use dmpkit_core::coupling::{Context, CouplingTerm, Obstacle, ObstacleAvoidance};
-use dmpkit_core::{Basis, CanonicalSystem, Dmp, State};
+use dmpkit_core::coupling::{Obstacle, ObstacleAvoidance};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -83,38 +82,6 @@ impl PyObstacles {
 
     fn radii_vec(&self) -> Vec<f64> {
         self.avoid.obstacles.iter().map(|o| o.radius).collect()
-    }
-}
-
-/// `step()`'s own `coupling_t` and `coupling_c`, added to the avoidance term's.
-struct Given<'a> {
-    ct: &'a [f64],
-    cc: f64,
-}
-
-impl CouplingTerm for Given<'_> {
-    fn coupling(&mut self, _cx: &Context<'_>, ct: &mut [f64]) -> f64 {
-        for (c, v) in ct.iter_mut().zip(self.ct) {
-            *c += v;
-        }
-        self.cc
-    }
-}
-
-/// One coupled step of the core with the avoidance term (and the given `C_t`, `C_c`).
-pub(crate) fn step_avoiding<C: CanonicalSystem, B: Basis>(
-    dmp: &Dmp<C, B>,
-    st: &mut State,
-    dt: f64,
-    ct: &[f64],
-    cc: f64,
-    avoid: &mut ObstacleAvoidance,
-) -> dmpkit_core::Result<()> {
-    if ct.is_empty() && cc == 0.0 {
-        dmp.step_coupled(st, dt, &mut [avoid])
-    } else {
-        let mut given = Given { ct, cc };
-        dmp.step_coupled(st, dt, &mut [avoid, &mut given])
     }
 }
 

@@ -50,3 +50,25 @@ def rdmp():
     r = dmpkit.RhythmicDMP(1, n_basis=20)
     r.imitate(*rhythmic_demo())
     return r
+
+
+def stub_classes():
+    """The classes of dmpkit.pyi by name (ast nodes)."""
+    import ast
+    from pathlib import Path
+
+    tree = ast.parse((Path(__file__).parents[1] / "dmpkit.pyi").read_text())
+    return {n.name: n for n in tree.body if isinstance(n, ast.ClassDef)}
+
+
+def stub_method(cls_node, name):
+    """The stub's method `name` of a class node (the first, for overloads)."""
+    import ast
+
+    return next(n for n in cls_node.body if isinstance(n, ast.FunctionDef) and n.name == name)
+
+
+def stub_new_params(cls_node):
+    """The parameter names of a stub class's __new__ after cls."""
+    a = stub_method(cls_node, "__new__").args
+    return [x.arg for x in a.args[1:] + a.kwonlyargs]

@@ -237,13 +237,11 @@ def test_stubs_declare_obstacles():
     """dmpkit.pyi names Obstacles' constructor parameters and the new keyword."""
     import ast
     import inspect
-    from pathlib import Path
 
-    tree = ast.parse((Path(__file__).parents[1] / "dmpkit.pyi").read_text())
-    classes = {n.name: n for n in tree.body if isinstance(n, ast.ClassDef)}
-    new = next(n for n in classes["Obstacles"].body if isinstance(n, ast.FunctionDef) and n.name == "__new__")
-    a = new.args
-    assert [x.arg for x in a.args[1:] + a.kwonlyargs] == list(inspect.signature(dmpkit.Obstacles).parameters)
+    from conftest import stub_classes, stub_new_params
+
+    classes = stub_classes()
+    assert stub_new_params(classes["Obstacles"]) == list(inspect.signature(dmpkit.Obstacles).parameters)
     for name in ("step", "open_loop"):
         params = inspect.signature(getattr(dmpkit.DiscreteDMP, name)).parameters
         assert params["obstacles"].kind is inspect.Parameter.KEYWORD_ONLY
