@@ -239,9 +239,11 @@ class RhythmicDMP:
         *,
         holding: Optional["Holding"] = None,
         y_actual: Optional[_ArrayLike] = None,
+        frequency: Optional["AdaptiveFrequency"] = None,
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
         """One integration step, as DiscreteDMP.step (no obstacles: obstacle avoidance is
-        DiscreteDMP's only)."""
+        DiscreteDMP's only). frequency: an AdaptiveFrequency that locks frequency and phase
+        to the external rhythm given to it (eq. 3.7)."""
     @overload
     def open_loop(
         self,
@@ -402,6 +404,61 @@ class Holding:
     def __reduce__(self) -> Tuple[Any, ...]: ...
     def __setstate__(self, state: Any) -> None: ...
 
+@final
+class AdaptiveFrequency:
+    """Adaptive frequency and phase locking of a RhythmicDMP (paper eq. 3.7, Figure 10),
+    for RhythmicDMP.step(frequency=lock).
+
+    tau phi' = omega, tau omega' = k_omega (omega_ext - omega) + k_phi wrap(phi_ext - phi
+    + phase_offset); omega is the frequency relative to the learned one (1 replays it, 0 is
+    rest, the default start). Give the external rhythm before each step with
+    set_external(phase, angular_frequency) (e.g. from BeatTracker.estimate). The waveform
+    is kept at any frequency. k_phi=None: equal to k_omega. Mutable; picklable.
+    """
+
+    def __new__(
+        cls,
+        k_omega: float = 10.0,
+        k_phi: Optional[float] = None,
+        phase_offset: float = 0.0,
+        omega: float = 0.0,
+    ) -> "AdaptiveFrequency": ...
+    def set_external(self, phase: float, angular_frequency: float) -> None:
+        """The external rhythm now: phase (rad, any range), angular frequency (rad/s, >= 0)."""
+    def clear_external(self) -> None:
+        """No external rhythm: omega stays where it is."""
+    @property
+    def omega(self) -> float:
+        """Relative frequency (1 = learned, 0 = rest)."""
+    @omega.setter
+    def omega(self, value: float) -> None: ...
+    @property
+    def k_omega(self) -> float: ...
+    @property
+    def k_phi(self) -> float: ...
+    @property
+    def phase_offset(self) -> float:
+        """Desired phase offset to the external rhythm, rad."""
+    @phase_offset.setter
+    def phase_offset(self, value: float) -> None: ...
+    def __reduce__(self) -> Tuple[Any, ...]: ...
+    def __setstate__(self, state: Any) -> None: ...
+
+@final
+class BeatTracker:
+    """Phase and angular frequency of an external rhythm known only from its beat events
+    (beat k is phase 2 pi k). The next interval is predicted from the last two (a linear
+    trend), the phase extrapolated between beats. Not picklable."""
+
+    def __new__(cls) -> "BeatTracker": ...
+    def beat(self, t: float) -> None:
+        """A beat heard at time t, s."""
+    def estimate(self, t: float) -> Optional[Tuple[float, float]]:
+        """(phase in [0, 2 pi), angular frequency in rad/s) at time t; None before two beats."""
+    @property
+    def predicted_period(self) -> Optional[float]:
+        """Predicted length of the current inter-beat interval, s."""
+
 # ---------------------------------------------------------------------------------------
 # Movement recognition (paper section 3.3; the core's dmpkit::recognize)
 
@@ -469,6 +526,8 @@ __all__ = [
     "RhythmicDMP",
     "Obstacles",
     "Holding",
+    "AdaptiveFrequency",
+    "BeatTracker",
     "from_json",
     "features",
     "correlation",

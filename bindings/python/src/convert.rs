@@ -200,6 +200,28 @@ pub fn positive(name: &str, v: f64) -> PyResult<f64> {
     }
 }
 
+/// `v` if finite and ≥ 0, else `ValueError` naming `name`.
+pub fn non_negative(name: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} must be finite and ≥ 0, got {v}"
+        )))
+    }
+}
+
+/// `v` if finite, else `ValueError` naming `name`.
+pub fn finite_value(name: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} must be finite, got {v}"
+        )))
+    }
+}
+
 /// A count in `1..=max` from a Python int (`TypeError` for other types; out-of-range and
 /// huge ints give `ValueError`, never `OverflowError`).
 pub fn count(obj: &Bound<'_, PyAny>, name: &str, max: usize) -> PyResult<usize> {

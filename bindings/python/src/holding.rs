@@ -3,14 +3,14 @@
 //! `step(holding=..., y_actual=...)` runs the core's coupled step with it. Only arguments
 //! and errors are translated here; the coupling term is the core's.
 
-use dmpkit_core::coupling::{Context, CouplingTerm, Holding, ObstacleAvoidance};
+use dmpkit_core::coupling::{AdaptiveFrequency, Context, CouplingTerm, Holding, ObstacleAvoidance};
 use dmpkit_core::{Basis, CanonicalSystem, Dmp, State};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::{count, positive, vector};
+use crate::convert::{count, non_negative, positive, vector};
 
 /// Most DOFs (as for the DMP classes' error vectors).
 const MAX_DIMS: usize = 100_000;
@@ -28,16 +28,6 @@ const MAX_DIMS: usize = 100_000;
 #[pyclass(module = "dmpkit", name = "Holding")]
 pub struct PyHolding {
     term: Holding,
-}
-
-fn gain(name: &str, v: f64) -> PyResult<f64> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(PyValueError::new_err(format!(
-            "{name} must be finite and ≥ 0, got {v}"
-        )))
-    }
 }
 
 impl PyHolding {
@@ -68,8 +58,8 @@ impl PyHolding {
         let d = count(n_dims, "n_dims", MAX_DIMS)?;
         let mut term = Holding::new(&vec![0.0; d]);
         term.alpha_e = positive("alpha_e", alpha_e)?;
-        term.k_t = gain("k_t", k_t)?;
-        term.k_c = gain("k_c", k_c)?;
+        term.k_t = non_negative("k_t", k_t)?;
+        term.k_c = non_negative("k_c", k_c)?;
         Ok(PyHolding { term })
     }
 
@@ -157,33 +147,69 @@ impl CouplingTerm for Given<'_> {
     }
 }
 
-/// One step of the core with the given `C_t`, `C_c` and, when present, the obstacle
-/// avoidance and holding terms (the core's coupled step: every term's `C_t`, `C_c` and
-/// `τ` factor from the state before the step).
+/// The coupling terms of one `step()` besides its own `C_t`, `C_c`.
+#[derive(Default)]
+pub(crate) struct Terms<'a> {
+    pub avoid: Option<&'a mut ObstacleAvoidance>,
+    pub hold: Option<&'a mut Holding>,
+    pub lock: Option<&'a mut AdaptiveFrequency>,
+}
+
+impl Terms<'_> {
+    /// What to look at when the step overflows.
+    pub(crate) fn hint(&self) -> String {
+        let what: Vec<&str> = [
+            (self.avoid.is_some(), "the obstacles' gamma / beta"),
+            (self.hold.is_some(), "the holding gains"),
+            (self.lock.is_some(), "the frequency gains"),
+        ]
+        .into_iter()
+        .filter_map(|(on, w)| on.then_some(w))
+        .collect();
+        if what.is_empty() {
+            " (reset() to start over)".to_string()
+        } else {
+            format!(" (or {}; reset() to start over)", what.join(", "))
+        }
+    }
+}
+
+/// A term that adds nothing (fills the unused places of `step_terms`' fixed list).
+struct Null;
+
+impl CouplingTerm for Null {
+    fn coupling(&mut self, _cx: &Context<'_>, _ct: &mut [f64]) -> f64 {
+        0.0
+    }
+}
+
+/// One step of the core with the given `C_t`, `C_c` and the present terms (the core's
+/// coupled step: every term's `C_t`, `C_c` and `τ` factor from the state before the step);
+/// the plain step when there are none.
 pub(crate) fn step_terms<C: CanonicalSystem, B: Basis>(
     dmp: &Dmp<C, B>,
     st: &mut State,
     dt: f64,
     (ct, cc): (&[f64], f64),
-    avoid: Option<&mut ObstacleAvoidance>,
-    hold: Option<&mut Holding>,
+    terms: Terms<'_>,
 ) -> dmpkit_core::Result<()> {
-    let mut given = Given { ct, cc };
-    let given_term: Option<&mut dyn CouplingTerm> =
-        (!ct.is_empty() || cc != 0.0).then_some(&mut given);
-    let mut terms: [Option<&mut dyn CouplingTerm>; 3] = [
-        avoid.map(|a| a as &mut dyn CouplingTerm),
-        hold.map(|h| h as &mut dyn CouplingTerm),
-        given_term,
-    ];
-    match &mut terms {
-        [None, None, _] => dmp.step(st, dt, &dmpkit_core::Coupling { ct, cc }),
-        [Some(a), None, None] | [None, Some(a), None] => dmp.step_coupled(st, dt, &mut [&mut **a]),
-        [Some(a), Some(b), None] | [Some(a), None, Some(b)] | [None, Some(a), Some(b)] => {
-            dmp.step_coupled(st, dt, &mut [&mut **a, &mut **b])
-        }
-        [Some(a), Some(b), Some(c)] => {
-            dmp.step_coupled(st, dt, &mut [&mut **a, &mut **b, &mut **c])
-        }
+    if terms.avoid.is_none() && terms.hold.is_none() && terms.lock.is_none() {
+        return dmp.step(st, dt, &dmpkit_core::Coupling { ct, cc });
     }
+    let mut given = Given { ct, cc };
+    let present: [Option<&mut dyn CouplingTerm>; 4] = [
+        terms.avoid.map(|a| a as &mut dyn CouplingTerm),
+        terms.hold.map(|h| h as &mut dyn CouplingTerm),
+        terms.lock.map(|l| l as &mut dyn CouplingTerm),
+        (!ct.is_empty() || cc != 0.0).then_some(&mut given as &mut dyn CouplingTerm),
+    ];
+    // the present ones first, in this order, without allocating
+    let (mut z0, mut z1, mut z2, mut z3) = (Null, Null, Null, Null);
+    let mut list: [&mut dyn CouplingTerm; 4] = [&mut z0, &mut z1, &mut z2, &mut z3];
+    let mut n = 0;
+    for (slot, t) in list.iter_mut().zip(present.into_iter().flatten()) {
+        *slot = t;
+        n += 1;
+    }
+    dmp.step_coupled(st, dt, list.get_mut(..n).unwrap_or_default())
 }

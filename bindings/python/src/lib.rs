@@ -25,6 +25,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 mod convert;
+mod frequency;
 mod holding;
 mod obstacles;
 mod recognize;
@@ -673,10 +674,7 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
     coupling_t: Option<&Bound<'py, PyAny>>,
     coupling_c: f64,
     flush_phase: bool,
-    (avoid, hold): (
-        Option<&mut dmpkit_core::coupling::ObstacleAvoidance>,
-        Option<&mut dmpkit_core::coupling::Holding>,
-    ),
+    terms: holding::Terms<'_>,
 ) -> PyResult<StepOut<'py>> {
     if !coupling_c.is_finite() {
         return Err(PyValueError::new_err(format!(
@@ -690,16 +688,8 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
             ct_buf
         }
     };
-    let hint = match (avoid.is_some(), hold.is_some()) {
-        (false, false) => " (reset() to start over)",
-        (true, false) => " (or the obstacles' gamma / beta; reset() to start over)",
-        (false, true) => " (or the holding gains; reset() to start over)",
-        (true, true) => {
-            " (or the obstacles' gamma / beta, the holding gains; reset() to start over)"
-        }
-    };
-    holding::step_terms(&live.dmp, &mut live.st, dt, (ct, coupling_c), avoid, hold)
-        .map_err(lib_err)?;
+    let hint = terms.hint();
+    holding::step_terms(&live.dmp, &mut live.st, dt, (ct, coupling_c), terms).map_err(lib_err)?;
     // Work-around for the core: the decaying phase x of a discrete DMP that keeps running
     // long after its end (t ≳ 85 τ) reaches the subnormal range and stays there (Euler's
     // x·(1 − α_x dt/τ) rounds back to the smallest subnormal), which makes every later
@@ -716,7 +706,7 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
         .chain(&st.ydd)
         .all(|v| v.is_finite())
     {
-        return Err(overflow("step", st.t, hint));
+        return Err(overflow("step", st.t, &hint));
     }
     Ok((
         PyArray1::from_slice(py, &st.y),
@@ -1209,7 +1199,12 @@ impl PyDiscrete {
             None => None,
         };
         let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
-        step_live(py, live, ct_buf, dt, ct, coupling_c, true, (avoid, hold))
+        let terms = holding::Terms {
+            avoid,
+            hold,
+            ..Default::default()
+        };
+        step_live(py, live, ct_buf, dt, ct, coupling_c, true, terms)
     }
 
     /// open_loop(dt=None, duration=None, derivatives=False, *, obstacles=None) -> (T, Y) or (T, Y, YD, YDD)
@@ -1642,14 +1637,17 @@ impl PyRhythmic {
         Ok(())
     }
 
-    /// step(coupling_t=None, coupling_c=0.0, dt=None, *, holding=None, y_actual=None) -> (y, yd, ydd)
+    /// step(coupling_t=None, coupling_c=0.0, dt=None, *, holding=None, y_actual=None, frequency=None) -> (y, yd, ydd)
     ///
     /// Advances the running state by one step of dt (default: the model's dt); returns
     /// position and velocity after the step and the acceleration the step applied, as
     /// float64 arrays of shape (n_dims,). coupling_t: C_t per DOF; coupling_c: C_c of the
     /// phase oscillator (tau φ' = 1 + C_c). holding, y_actual: as DiscreteDMP.step.
-    /// (Obstacle avoidance is DiscreteDMP's only.)
-    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None, *, holding=None, y_actual=None))]
+    /// frequency: an AdaptiveFrequency that locks the DMP's frequency and phase to the
+    /// external rhythm given to it (eq. 3.7) and advances its ω. (Obstacle avoidance is
+    /// DiscreteDMP's only.)
+    #[pyo3(signature = (coupling_t=None, coupling_c=0.0, dt=None, *, holding=None, y_actual=None, frequency=None))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -1658,13 +1656,21 @@ impl PyRhythmic {
         dt: Option<f64>,
         mut holding: Option<PyRefMut<'_, holding::PyHolding>>,
         y_actual: Option<&Bound<'py, PyAny>>,
+        mut frequency: Option<PyRefMut<'_, frequency::PyAdaptiveFrequency>>,
     ) -> PyResult<StepOut<'py>> {
         let dt = dt.unwrap_or(self.opts.dt);
         let PyRhythmic { live, ct_buf, .. } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
         let ct = coupling_t.filter(|o| !o.is_none());
         let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
-        step_live(py, live, ct_buf, dt, ct, coupling_c, false, (None, hold))
+        let tau = live.st.tau;
+        let lock = frequency.as_deref_mut().map(|f| f.for_step(tau));
+        let terms = holding::Terms {
+            hold,
+            lock,
+            ..Default::default()
+        };
+        step_live(py, live, ct_buf, dt, ct, coupling_c, false, terms)
     }
 
     /// open_loop(dt=None, duration=None, derivatives=False) -> (T, Y) or (T, Y, YD, YDD)
@@ -1964,6 +1970,8 @@ fn dmpkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRhythmic>()?;
     m.add_class::<obstacles::PyObstacles>()?;
     m.add_class::<holding::PyHolding>()?;
+    m.add_class::<frequency::PyAdaptiveFrequency>()?;
+    m.add_class::<frequency::PyBeatTracker>()?;
     m.add_function(wrap_pyfunction!(from_json, m)?)?;
     recognize::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -10,7 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::{array, positive, shape_str};
+use crate::convert::{array, non_negative, positive, shape_str};
 
 /// Largest |centre coordinate| or radius accepted (as for starts and goals).
 const MAX_COORD: f64 = 1e300;
@@ -139,11 +139,7 @@ impl PyObstacles {
                 return Err(too_large(&format!("radii[{i}]"), *r));
             }
         }
-        if !(gamma.is_finite() && gamma >= 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "gamma must be finite and ≥ 0, got {gamma}"
-            )));
-        }
+        non_negative("gamma", gamma)?;
         positive("beta", beta)?;
         let obstacles = c
             .data
