@@ -29,6 +29,10 @@ pub struct Trajectory {
     pub ydd: Option<Vec<f64>>,
 }
 
+/// Most samples [`Trajectory::dominant_period`] analyses at the demonstration's own step
+/// (2¹⁸: 262 s at 1 kHz); longer ones are searched on block means.
+pub const PERIOD_SEARCH_SAMPLES: usize = 1 << 18;
+
 /// Fewest samples a demonstration may have.
 pub const MIN_SAMPLES: usize = 3;
 
@@ -542,11 +546,37 @@ impl Trajectory {
     /// signal (power summed over DOFs), moved to its lowest sub-harmonic that still carries
     /// at least 5 % of the peak power, then refined by maximizing the power of the first
     /// five harmonics. Needs at least one full period in the demonstration.
+    ///
+    /// A demonstration of more than [`PERIOD_SEARCH_SAMPLES`] samples is searched on the
+    /// means of consecutive blocks of `s` samples (the fewest that leave at most that
+    /// many), i.e. on a grid of step `s·dt` whose Nyquist frequency is `1/(2 s dt)`: a
+    /// 10⁴ s recording at 1 kHz is searched below 12.8 Hz, in a second instead of minutes
+    /// and a gigabyte of FFT buffers.
     pub fn dominant_period(&self, dt: f64) -> Result<f64> {
         self.validate()?;
         let dt = crate::error::positive("dt", dt)?;
         let d = self.dims();
         let p = self.len();
+        if p > PERIOD_SEARCH_SAMPLES {
+            let s = p.div_ceil(PERIOD_SEARCH_SAMPLES);
+            let rows = p.div_ceil(s);
+            let mut y = Vec::with_capacity(rows * d);
+            for block in self.y.chunks(s * d) {
+                let n = (block.len() / d).max(1) as f64;
+                for j in 0..d {
+                    let sum: f64 = block.iter().skip(j).step_by(d).sum();
+                    y.push(sum / n);
+                }
+            }
+            let coarse = Trajectory {
+                names: self.names.clone(),
+                t: (0..rows).map(|k| (k * s) as f64 * dt).collect(),
+                y,
+                yd: None,
+                ydd: None,
+            };
+            return coarse.dominant_period(dt * s as f64);
+        }
         let cols: Vec<Vec<f64>> = (0..d)
             .map(|j| {
                 let c = Self::column(&self.y, d, j);
@@ -1100,6 +1130,24 @@ mod tests {
             .unwrap();
             let p = tr.dominant_period(dt).unwrap();
             assert!((p - 1.0).abs() < 0.005 * 1.0, "duration {dur}: period {p}");
+        }
+    }
+
+    #[test]
+    fn period_of_a_long_recording_from_block_means() {
+        // more than PERIOD_SEARCH_SAMPLES samples: searched on means of 2 and of 5 samples,
+        // two DOFs, an irrational period (the same bound as the Figure 3 signal)
+        let dt = 0.001;
+        for dur in [300.0, 1100.0] {
+            let tr = Trajectory::from_fn(2, dt, dur, |t, y| {
+                let w = 2.0 * PI * t / 0.77;
+                y[0] = libm::sin(w) + 0.25 * libm::cos(2.0 * w + 0.77);
+                y[1] = 0.5 * libm::cos(w + 1.0);
+            })
+            .unwrap();
+            assert!(tr.len() > PERIOD_SEARCH_SAMPLES);
+            let p = tr.dominant_period(dt).unwrap();
+            assert!((p - 0.77).abs() < 0.005 * 0.77, "duration {dur}: period {p}");
         }
     }
 
