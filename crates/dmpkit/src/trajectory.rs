@@ -1147,7 +1147,10 @@ mod tests {
             .unwrap();
             assert!(tr.len() > PERIOD_SEARCH_SAMPLES);
             let p = tr.dominant_period(dt).unwrap();
-            assert!((p - 0.77).abs() < 0.005 * 0.77, "duration {dur}: period {p}");
+            assert!(
+                (p - 0.77).abs() < 0.005 * 0.77,
+                "duration {dur}: period {p}"
+            );
         }
     }
 

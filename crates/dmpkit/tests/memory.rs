@@ -128,7 +128,7 @@ fn learning_memory_is_linear_in_the_demo() {
             );
         }
     }
-    // rhythmic: the period search pads to a power of two ≥ 4 P for its FFT
+    // rhythmic: the period search pads to a power of two ≥ 4 P for its FFT (see below)
     let mut peaks = Vec::new();
     for samples in [100_000usize, 1_000_000] {
         let demo = periodic(samples);
@@ -146,8 +146,15 @@ fn learning_memory_is_linear_in_the_demo() {
     for line in &report {
         println!("{line}");
     }
-    // the FFT length is a power of two, so the ratio is 8 or 16 around 10
-    assert!((6.0..=17.0).contains(&ratio), "rhythmic peak ratio {ratio}");
+    // The period search's FFT pads to a power of two ≥ 4 P, P ≤ 2¹⁸ (longer recordings are
+    // searched on block means): 10⁵ samples pad to 2¹⁹, 10⁶ (averaged to 250 000) to 2²⁰,
+    // so the peak grows less than the length (measured 14.5 MB → 59.0 MB, 59 B/sample at
+    // 10⁶; before the block means 16× and 1 GB at 10⁷ samples).
+    assert!(
+        ratio <= 10.0 && (peaks[1].1 as f64) <= 80.0 * 1e6,
+        "rhythmic peak ratio {ratio}, {} B at 10⁶ samples",
+        peaks[1].1
+    );
 
     // a refit into a model's memory (W2's size: 7 DOFs, 50 kernels) allocates only a few
     // per-DOF vectors: not the weights, the kernels or the names (in this test so that no
