@@ -156,21 +156,32 @@ pub(crate) struct Terms<'a> {
 }
 
 impl Terms<'_> {
-    /// What to look at when the step overflows.
-    pub(crate) fn hint(&self) -> String {
-        let what: Vec<&str> = [
-            (self.avoid.is_some(), "the obstacles' gamma / beta"),
-            (self.hold.is_some(), "the holding gains"),
-            (self.lock.is_some(), "the frequency gains"),
+    /// Which terms are present (for [`hint`], taken before the step consumes them).
+    pub(crate) fn present(&self) -> [bool; 3] {
+        [
+            self.avoid.is_some(),
+            self.hold.is_some(),
+            self.lock.is_some(),
         ]
+    }
+}
+
+/// What to look at when a step with the `present` terms overflows (built only then).
+pub(crate) fn hint(present: [bool; 3]) -> String {
+    let names = [
+        "the obstacles' gamma / beta",
+        "the holding gains",
+        "the frequency gains",
+    ];
+    let what: Vec<&str> = names
         .into_iter()
-        .filter_map(|(on, w)| on.then_some(w))
+        .zip(present)
+        .filter_map(|(w, on)| on.then_some(w))
         .collect();
-        if what.is_empty() {
-            " (reset() to start over)".to_string()
-        } else {
-            format!(" (or {}; reset() to start over)", what.join(", "))
-        }
+    if what.is_empty() {
+        " (reset() to start over)".to_string()
+    } else {
+        format!(" (or {}; reset() to start over)", what.join(", "))
     }
 }
 

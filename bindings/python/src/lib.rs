@@ -688,7 +688,7 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
             ct_buf
         }
     };
-    let hint = terms.hint();
+    let present = terms.present();
     holding::step_terms(&live.dmp, &mut live.st, dt, (ct, coupling_c), terms).map_err(lib_err)?;
     // Work-around for the core: the decaying phase x of a discrete DMP that keeps running
     // long after its end (t ≳ 85 τ) reaches the subnormal range and stays there (Euler's
@@ -706,7 +706,7 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
         .chain(&st.ydd)
         .all(|v| v.is_finite())
     {
-        return Err(overflow("step", st.t, &hint));
+        return Err(overflow("step", st.t, &holding::hint(present)));
     }
     Ok((
         PyArray1::from_slice(py, &st.y),
