@@ -430,8 +430,9 @@ class RhythmicDMP:
     def __reduce__(self) -> Tuple[Any, ...]: ...
     def __setstate__(self, state: dict) -> None: ...
 
-def from_json(s: str) -> Union[DiscreteDMP, RhythmicDMP]:
-    """Load a dmpkit model file of either kind."""
+def from_json(s: str) -> Union[DiscreteDMP, RhythmicDMP, "CartesianDMP"]:
+    """Load a dmpkit model file as the class of its kind: discrete, rhythmic, cartesian or
+    cartesian_rhythmic (CartesianDMP); other kinds are a ValueError naming the kind."""
 
 @final
 class Obstacles:
@@ -619,11 +620,15 @@ class BeatTracker:
 
 @final
 class CartesianDMP:
-    """Cartesian pose DMP (docs/MODEL.md §14): a position and a unit quaternion (w, x, y,
-    z) on one phase; discrete (point to point) or rhythmic=True (limit cycle around an
-    anchor pose). The orientation's state is the logarithmic error 2 log(g^-1 q) to the
-    goal, so the output is unit by construction and converges to the goal orientation.
-    One class for both kinds: from_json loads either kind of pose model file.
+    """Cartesian pose DMP (docs/MODEL.md §14): a position and a unit quaternion on one
+    phase; discrete (point to point) or rhythmic=True (limit cycle around an anchor pose).
+    The orientation's state is the logarithmic error 2 log(g^-1 q) to the goal, so the
+    output is unit by construction and converges to the goal orientation. One class for
+    both kinds: from_json loads either kind of pose model file.
+
+    A pose is the 7-vector x, y, z, qw, qx, qy, qz (scalar-first quaternion, either sign,
+    normalised), as in movement_primitives. Picklable (model, configuration and running
+    state, bit for bit).
     """
 
     def __new__(
@@ -636,18 +641,31 @@ class CartesianDMP:
         regression: Literal["least_squares", "lwr"] = "least_squares",
         scaling: Optional[Literal["goal_offset", "amplitude"]] = None,
     ) -> "CartesianDMP": ...
-    def imitate(self, T: _ArrayLike, P: _ArrayLike, Q: _ArrayLike) -> None:
-        """Learn from T (P,), positions (P, 3), quaternions (P, 4) w, x, y, z (any sign)."""
+    def imitate(
+        self,
+        T: _ArrayLike,
+        Y: Optional[_ArrayLike] = None,
+        Q: Optional[_ArrayLike] = None,
+        *,
+        P: Optional[_ArrayLike] = None,
+    ) -> None:
+        """Learn from T (P,) and poses Y (P, 7) x, y, z, qw, qx, qy, qz; or
+        imitate(T, P, Q) with positions P (P, 3) and quaternions Q (P, 4) w, x, y, z.
+        Quaternions of any norm > 0 and either sign."""
     def configure(
         self,
         *,
+        start_y: Optional[_ArrayLike] = None,
+        goal_y: Optional[_ArrayLike] = None,
+        tau: Optional[float] = None,
         start_position: Optional[_ArrayLike] = None,
         start_orientation: Optional[_ArrayLike] = None,
         goal_position: Optional[_ArrayLike] = None,
         goal_orientation: Optional[_ArrayLike] = None,
-        tau: Optional[float] = None,
     ) -> None:
-        """New start / goal (rhythmic: anchor) pose parts and tau; resets the state."""
+        """New start / goal (rhythmic: anchor) poses (7,) or their parts (position (3,),
+        quaternion (4,); a pose with its parts is a ValueError) and tau; resets the
+        state."""
     def reset(self) -> None: ...
     def step(
         self,
@@ -656,31 +674,35 @@ class CartesianDMP:
         orientation: Optional[_ArrayLike] = None,
         angular_velocity: Optional[_ArrayLike] = None,
         dt: Optional[float] = None,
-    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
-        """One step; measured values given replace the state's (closed loop). Returns
-        (position (3,), velocity (3,), orientation (4,), angular_velocity (3,))."""
+        *,
+        y: Optional[_ArrayLike] = None,
+    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """One step; measured values given replace the state's (closed loop): the pose y
+        (7,) or its parts position (3,), orientation (4,); velocity (3,), angular_velocity
+        (3,) rad/s in the fixed frame. Returns (y (7,) x, y, z, qw, qx, qy, qz, velocity
+        (3,), angular_velocity (3,))."""
     @overload
     def open_loop(
         self,
         dt: Optional[float] = None,
         duration: Optional[float] = None,
         derivatives: Literal[False] = False,
-    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
-        """(T (P,), positions (P, 3), quaternions (P, 4))."""
+    ) -> Tuple[_FloatArray, _FloatArray]:
+        """(T (P,), Y (P, 7) x, y, z, qw, qx, qy, qz)."""
     @overload
     def open_loop(
         self,
         dt: Optional[float] = None,
         duration: Optional[float] = None,
         derivatives: Literal[True] = ...,
-    ) -> Tuple[
-        _FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray
-    ]:
-        """(T, positions, quaternions, velocities, accelerations, angular velocities,
-        angular accelerations)."""
+    ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+        """(T, Y, linear velocities, linear accelerations, angular velocities (rad/s),
+        angular accelerations (rad/s^2)), the last four (P, 3) in the fixed frame."""
     def to_json(self) -> str: ...
     @staticmethod
     def from_json(s: str) -> "CartesianDMP": ...
+    def __reduce__(self) -> Tuple[Any, ...]: ...
+    def __setstate__(self, state: Any) -> None: ...
     @property
     def rhythmic(self) -> bool: ...
     @property
@@ -696,7 +718,43 @@ class CartesianDMP:
     def goal(self) -> Tuple[_FloatArray, _FloatArray]:
         """(position (3,), quaternion (4,)); the anchor of a rhythmic DMP."""
     @property
+    def start_y(self) -> _FloatArray:
+        """The start pose (7,) x, y, z, qw, qx, qy, qz."""
+    @property
+    def goal_y(self) -> _FloatArray:
+        """The goal (rhythmic: anchor) pose (7,) x, y, z, qw, qx, qy, qz."""
+    @property
     def t(self) -> float: ...
+
+# ---------------------------------------------------------------------------------------
+# Rotation conversions (scalar-first quaternions w, x, y, z), row by row over any leading
+# dimensions: (3, 3) -> (4,), (n, 3, 3) -> (n, 4), ...
+#
+# Hemisphere: q and -q are the same rotation. From matrices: w >= 0. From rotation
+# vectors: exp(V/2) (w < 0 past half a turn; continuous along a path). To rotation
+# vectors and axis-angle: the angle in [0, pi], the same for q and -q.
+
+def quaternions_from_matrices(R: _ArrayLike) -> _FloatArray:
+    """Unit quaternions (..., 4), w >= 0, of rotation matrices R (..., 3, 3); each must be
+    a rotation to 1e-6 (every entry of R^T R - I and det R - 1), else ValueError."""
+
+def matrices_from_quaternions(Q: _ArrayLike) -> _FloatArray:
+    """Rotation matrices (..., 3, 3) of quaternions Q (..., 4) (normalised, norm >= 1e-6)."""
+
+def quaternions_from_rotation_vectors(V: _ArrayLike) -> _FloatArray:
+    """Unit quaternions (..., 4) exp(V/2) of rotation vectors V (..., 3) (axis * angle)."""
+
+def rotation_vectors_from_quaternions(Q: _ArrayLike) -> _FloatArray:
+    """Rotation vectors (..., 3), angle in [0, pi], of quaternions Q (..., 4)."""
+
+def quaternions_from_axis_angle(axis: _ArrayLike, angle: _ArrayLike) -> _FloatArray:
+    """Unit quaternions (..., 4) of rotations by angle (scalar or (...)) about axis
+    (..., 3) (normalised; norm >= 1e-6); one axis (3,) with angles (...) turns about it
+    by each angle."""
+
+def axis_angle_from_quaternions(Q: _ArrayLike) -> Tuple[_FloatArray, _FloatArray]:
+    """(unit axes (..., 3), angles (...) in [0, pi]) of quaternions Q (..., 4); no
+    rotation has the axis (1, 0, 0)."""
 
 # ---------------------------------------------------------------------------------------
 # Movement recognition (paper section 3.3; the core's dmpkit::recognize)
@@ -896,6 +954,12 @@ __all__ = [
     "CartesianDMP",
     "Sequence",
     "from_json",
+    "quaternions_from_matrices",
+    "matrices_from_quaternions",
+    "quaternions_from_rotation_vectors",
+    "rotation_vectors_from_quaternions",
+    "quaternions_from_axis_angle",
+    "axis_angle_from_quaternions",
     "features",
     "correlation",
     "similarity",

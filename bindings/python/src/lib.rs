@@ -31,6 +31,7 @@ mod obstacles;
 mod optimize;
 mod pose;
 mod recognize;
+mod rotations;
 mod sequence;
 use convert::{array, count, filter_gain, positive, shape_str, vector, vector_into};
 
@@ -1123,15 +1124,21 @@ enum Loaded {
 
 /// Parses a model file; kinds other than discrete and rhythmic are refused by name.
 fn load_model(s: &str) -> PyResult<Loaded> {
+    if dmpkit_core::model::is_pose_file(s) {
+        return Err(PyValueError::new_err(
+            "the model file holds a Cartesian pose DMP: load it with CartesianDMP.from_json \
+             (or dmpkit.from_json)",
+        ));
+    }
     let m = Model::from_json(s).map_err(lib_err)?;
-    let kind = m.kind();
     #[allow(unreachable_patterns)]
     match m {
         Model::Discrete(d) => Ok(Loaded::Discrete(d)),
         Model::Rhythmic(r) => Ok(Loaded::Rhythmic(r)),
-        _ => Err(PyValueError::new_err(format!(
-            "the model file holds a {kind:?} model: the Python package runs discrete and \
-             rhythmic DMPs only"
+        m => Err(PyValueError::new_err(format!(
+            "the model file holds a {} model: the Python package runs the kinds discrete, \
+             rhythmic, cartesian and cartesian_rhythmic",
+            m.kind_name()
         ))),
     }
 }
@@ -2414,11 +2421,15 @@ impl PyRhythmic {
     }
 }
 
-/// from_json(s) -> DiscreteDMP | RhythmicDMP
+/// from_json(s) -> DiscreteDMP | RhythmicDMP | CartesianDMP
 ///
-/// Loads a dmpkit model file of either kind.
+/// Loads a dmpkit model file as the class of its kind: discrete, rhythmic, or a
+/// Cartesian pose (cartesian, cartesian_rhythmic).
 #[pyfunction]
 fn from_json(py: Python<'_>, s: String) -> PyResult<Py<PyAny>> {
+    if dmpkit_core::model::is_pose_file(&s) {
+        return Ok(Py::new(py, pose::PyCartesian::load(&s)?)?.into_any());
+    }
     match load_model(&s)? {
         Loaded::Discrete(d) => Ok(Py::new(py, PyDiscrete::with_model(d))?.into_any()),
         Loaded::Rhythmic(r) => Ok(Py::new(py, PyRhythmic::with_model(r))?.into_any()),
@@ -2440,6 +2451,7 @@ fn dmpkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(from_json, m)?)?;
     recognize::register(m)?;
     optimize::register(m)?;
+    rotations::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

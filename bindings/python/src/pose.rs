@@ -3,24 +3,28 @@
 //!
 //! One class for both kinds: the core's model file (`PoseModel`) holds either, so
 //! `CartesianDMP.from_json` loads whichever the file names, and every verb has the same
-//! arguments for both (the rhythmic kind's goal is the anchor).
+//! arguments for both (the rhythmic kind's goal is the anchor). A pose is the 7-vector
+//! `x, y, z, qw, qx, qy, qz` (scalar-first quaternion), as in movement_primitives.
 
 use dmpkit_core::model::PoseModel;
-use dmpkit_core::pose::PoseRolloutOptions;
+use dmpkit_core::pose::{Orientation, PoseRolloutOptions};
 use dmpkit_core::{
-    CartesianDmp, LearnOptions, Pose, PoseState, Quaternion, Regression, RhythmicCartesianDmp,
-    Trajectory,
+    CartesianDmp, LearnOptions, Pose, PoseDmp, PoseState, Quaternion, Regression,
+    RhythmicCartesianDmp, Trajectory,
 };
 use numpy::{PyArray1, PyArray2};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{array, count, positive, shape_str, vector};
-use crate::{lib_err, parse_scaling, DEFAULT_BASIS, MAX_BASIS};
+use crate::convert::{array, count, positive, shape_str, vector, vector_into};
+use crate::{lib_err, option_name, parse_scaling, DEFAULT_BASIS, MAX_BASIS};
 
 /// Smallest quaternion norm accepted (the core's `MIN_NORM`).
 const MIN_NORM: f64 = dmpkit_core::quaternion::MIN_NORM;
+
+/// The columns of a pose 7-vector.
+const POSE_COLUMNS: &str = "x, y, z, qw, qx, qy, qz";
 
 /// Runs `$e` with `$p` bound to the discrete or rhythmic pose DMP of a `PoseModel`.
 macro_rules! with_pose {
@@ -32,6 +36,19 @@ macro_rules! with_pose {
     };
 }
 
+/// `q / |q|`, or a `ValueError` naming `what` when `|q| < MIN_NORM`.
+fn normalised(q: &[f64], what: &str) -> PyResult<[f64; 4]> {
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if n < MIN_NORM {
+        return Err(PyValueError::new_err(format!(
+            "{what} has norm {n:e}: a quaternion must be nonzero (norm >= {MIN_NORM:e})"
+        )));
+    }
+    let mut out = [0.0; 4];
+    out.iter_mut().zip(q).for_each(|(o, v)| *o = v / n);
+    Ok(out)
+}
+
 /// A quaternion argument `(w, x, y, z)`: shape (4,), finite, norm ≥ 10⁻⁶ (normalised).
 fn quaternion(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 4]> {
     let a = array(obj, name)?;
@@ -41,23 +58,32 @@ fn quaternion(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 4]> {
             shape_str(&a.shape)
         )));
     }
-    let n = a.data.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if n < MIN_NORM {
+    normalised(&a.data, name)
+}
+
+/// A pose argument `x, y, z, qw, qx, qy, qz`: shape (7,), finite, the quaternion part
+/// of norm ≥ 10⁻⁶ (normalised; either sign).
+fn pose7(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Pose> {
+    let a = array(obj, name)?;
+    if a.shape != [7] {
         return Err(PyValueError::new_err(format!(
-            "{name} has norm {n:e}: a quaternion must be nonzero (norm >= {MIN_NORM:e})"
+            "{name} must have shape (7,) (a pose {POSE_COLUMNS}), got shape {}",
+            shape_str(&a.shape)
         )));
     }
-    let mut q = [0.0; 4];
-    q.iter_mut().zip(&a.data).for_each(|(o, v)| *o = v / n);
-    Ok(q)
+    let (p, q) = a.data.split_at(3);
+    Ok(Pose {
+        position: first3(p),
+        orientation: Quaternion::from_array(normalised(
+            q,
+            &format!("{name}[3:7] (the quaternion qw, qx, qy, qz)"),
+        )?),
+    })
 }
 
 /// A 3-vector argument.
 fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
-    let v = vector(obj, name, 3)?;
-    let mut out = [0.0; 3];
-    out.iter_mut().zip(&v).for_each(|(o, x)| *o = *x);
-    Ok(out)
+    Ok(first3(&vector(obj, name, 3)?))
 }
 
 /// `(P, w)` rows of `name`, checked against `p` samples.
@@ -81,7 +107,14 @@ fn matrix<'py>(py: Python<'py>, v: &[f64], w: usize) -> PyResult<Bound<'py, PyAr
 }
 
 fn not_imitated() -> PyErr {
-    PyValueError::new_err("CartesianDMP has no model yet: call imitate(T, P, Q) or from_json first")
+    PyValueError::new_err("CartesianDMP has no model yet: call imitate(T, Y) or from_json first")
+}
+
+/// `ValueError` for a pose given both whole (`y`) and in parts.
+fn both(whole: &str, parts: &str) -> PyErr {
+    PyValueError::new_err(format!(
+        "give {whole} (the pose {POSE_COLUMNS}) or {parts}, not both"
+    ))
 }
 
 /// Cartesian pose DMP (docs/MODEL.md §14).
@@ -97,6 +130,8 @@ pub struct PyCartesian {
     state: Option<PoseState>,
     /// configure()'d start, goal and τ (`None`: the learned ones).
     config: PoseRolloutOptions,
+    /// Scratch for the measured values of `step` (capacity 4: no allocation there).
+    buf: Vec<f64>,
 }
 
 impl PyCartesian {
@@ -116,9 +151,30 @@ impl PyCartesian {
             model: Some(model),
             state: None,
             config: PoseRolloutOptions::default(),
+            buf: Vec::with_capacity(4),
         };
         s.reset()?;
         Ok(s)
+    }
+
+    /// Loads a pose model file (`CartesianDMP.from_json`, `dmpkit.from_json`).
+    pub(crate) fn load(s: &str) -> PyResult<Self> {
+        if !dmpkit_core::model::is_pose_file(s) {
+            if let Ok(m) = dmpkit_core::Model::from_json(s) {
+                let hint = match m {
+                    dmpkit_core::Model::Discrete(_) | dmpkit_core::Model::Rhythmic(_) => {
+                        ": load it with dmpkit.from_json"
+                    }
+                    _ => "",
+                };
+                return Err(PyValueError::new_err(format!(
+                    "the model file holds a {} model, not a Cartesian pose model (kind \
+                     cartesian or cartesian_rhythmic){hint}",
+                    m.kind_name()
+                )));
+            }
+        }
+        Self::with_model(PoseModel::from_json(s).map_err(lib_err)?)
     }
 
     /// A fresh state at the configured start.
@@ -131,34 +187,55 @@ impl PyCartesian {
         })
     }
 
-    /// A configured pose: the given parts over the configured (or learned) ones.
+    /// A configured pose: the whole 7-vector `y`, or the given parts over the
+    /// configured (or learned) ones.
     fn pose_arg(
         base: Pose,
+        y: Option<&Bound<'_, PyAny>>,
         position: Option<&Bound<'_, PyAny>>,
         orientation: Option<&Bound<'_, PyAny>>,
-        names: (&str, &str),
+        names: [&str; 3],
     ) -> PyResult<Pose> {
-        let mut p = base;
-        if let Some(v) = position.filter(|v| !v.is_none()) {
-            p.position = vec3(v, names.0)?;
+        let (y, position, orientation) = (given(y), given(position), given(orientation));
+        if let Some(y) = y {
+            if position.is_some() || orientation.is_some() {
+                return Err(both(names[0], &format!("{}/{}", names[1], names[2])));
+            }
+            return pose7(y, names[0]);
         }
-        if let Some(v) = orientation.filter(|v| !v.is_none()) {
-            p.orientation = Quaternion::from_array(quaternion(v, names.1)?);
+        let mut p = base;
+        if let Some(v) = position {
+            p.position = vec3(v, names[1])?;
+        }
+        if let Some(v) = orientation {
+            p.orientation = Quaternion::from_array(quaternion(v, names[2])?);
         }
         Ok(p)
     }
+
+    /// The configured (or learned) start and goal poses.
+    fn poses(&self) -> PyResult<(Pose, Pose)> {
+        let (s, g) = self.model()?.poses();
+        Ok((
+            self.config.start.unwrap_or(s),
+            self.config.goal.unwrap_or(g),
+        ))
+    }
+
+    /// `buf` filled from a measured array of `d` values (the fast read of
+    /// `convert::vector_into` for contiguous float64 arrays).
+    fn read<const N: usize>(
+        buf: &mut Vec<f64>,
+        obj: &Bound<'_, PyAny>,
+        name: &str,
+    ) -> PyResult<[f64; N]> {
+        vector_into(obj, name, buf, N)?;
+        Ok(fixed(buf))
+    }
 }
 
-fn state_tuple<'py>(py: Python<'py>, st: &PoseState) -> PyResult<Bound<'py, PyTuple>> {
-    PyTuple::new(
-        py,
-        [
-            PyArray1::from_slice(py, st.position()).into_any(),
-            PyArray1::from_slice(py, st.velocity()).into_any(),
-            PyArray1::from_slice(py, &st.orientation.to_array()).into_any(),
-            PyArray1::from_slice(py, &st.angular_velocity).into_any(),
-        ],
-    )
+fn pose_array<'py>(py: Python<'py>, p: &Pose) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, &p.to_array())
 }
 
 #[pymethods]
@@ -201,23 +278,26 @@ impl PyCartesian {
             model: None,
             state: None,
             config: PoseRolloutOptions::default(),
+            buf: Vec::with_capacity(4),
         })
     }
 
-    /// imitate(T, P, Q)
+    /// imitate(T, Y) or imitate(T, P, Q)
     ///
     /// Learns from one demonstration (docs/MODEL.md §14): T (P,) strictly increasing
-    /// times (s), P (P, 3) positions, Q (P, 4) orientations as quaternions w, x, y, z
-    /// (any norm > 0, either sign: the core makes them unit and continuous). Start, goal
-    /// (rhythmic: anchor = mean orientation) and tau come from the demonstration.
+    /// times (s) and Y (P, 7) poses x, y, z, qw, qx, qy, qz (scalar-first quaternion), or
+    /// positions P (P, 3) and quaternions Q (P, 4) w, x, y, z apart. The quaternions may
+    /// have any norm > 0 and either sign (the core makes them unit and continuous). Start,
+    /// goal (rhythmic: anchor = mean orientation) and tau come from the demonstration.
     /// Resets the configuration and the running state.
-    #[pyo3(signature = (T, P, Q))]
+    #[pyo3(signature = (T, Y=None, Q=None, *, P=None))]
     #[allow(non_snake_case)]
     fn imitate(
         &mut self,
         T: &Bound<'_, PyAny>,
-        P: &Bound<'_, PyAny>,
-        Q: &Bound<'_, PyAny>,
+        Y: Option<&Bound<'_, PyAny>>,
+        Q: Option<&Bound<'_, PyAny>>,
+        P: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let t = array(T, "T")?;
         if t.shape.len() != 1 {
@@ -227,21 +307,45 @@ impl PyCartesian {
             )));
         }
         let n = t.data.len();
-        let pos = rows(P, "P", 3, n, "a position x, y, z")?;
-        let quat = rows(Q, "Q", 4, n, "a quaternion w, x, y, z")?;
-        for (k, q) in quat.chunks(4).enumerate() {
-            let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if norm < MIN_NORM {
-                return Err(PyValueError::new_err(format!(
-                    "Q[{k}] has norm {norm:e}: quaternions must be nonzero \
-                     (norm >= {MIN_NORM:e})"
-                )));
+        let (y, q_name): (Vec<f64>, fn(usize) -> String) = match (given(Y), given(Q), given(P)) {
+            (Some(_), _, Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "give Y (P, 7) poses, or P (P, 3) positions with Q (P, 4) quaternions, \
+                     not Y and P",
+                ))
             }
-        }
-        let mut y = Vec::with_capacity(7 * n);
-        for (p, q) in pos.chunks(3).zip(quat.chunks(4)) {
-            y.extend_from_slice(p);
-            y.extend_from_slice(q);
+            (Some(y), None, None) => (
+                rows(y, "Y", 7, n, &format!("a pose {POSE_COLUMNS}"))?,
+                (|k| format!("Y[{k}, 3:7] (the quaternion qw, qx, qy, qz)")) as fn(usize) -> String,
+            ),
+            (p, Some(q), p2) => {
+                let Some(p) = p.or(p2) else {
+                    return Err(PyValueError::new_err(
+                        "imitate(T, P, Q) needs the positions P (P, 3) with Q",
+                    ));
+                };
+                let pos = rows(p, "P", 3, n, "a position x, y, z")?;
+                let quat = rows(q, "Q", 4, n, "a quaternion w, x, y, z")?;
+                let mut y = Vec::with_capacity(7 * n);
+                for (p, q) in pos.chunks(3).zip(quat.chunks(4)) {
+                    y.extend_from_slice(p);
+                    y.extend_from_slice(q);
+                }
+                (y, (|k| format!("Q[{k}]")) as fn(usize) -> String)
+            }
+            (None, None, Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "imitate(T, P=...) needs the quaternions Q (P, 4) too, or give Y (P, 7)",
+                ))
+            }
+            (None, None, None) => {
+                return Err(PyValueError::new_err(format!(
+                    "imitate(T, Y) needs Y (P, 7): one pose {POSE_COLUMNS} per sample of T"
+                )))
+            }
+        };
+        for (k, row) in y.chunks(7).enumerate() {
+            normalised(row.get(3..).unwrap_or(&[]), &q_name(k))?;
         }
         let mut demo = Trajectory::new(t.data, y, 7).map_err(lib_err)?;
         demo.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
@@ -265,34 +369,41 @@ impl PyCartesian {
         self.reset()
     }
 
-    /// configure(*, start_position=None, start_orientation=None, goal_position=None,
-    /// goal_orientation=None, tau=None)
+    /// configure(*, start_y=None, goal_y=None, tau=None, start_position=None,
+    /// start_orientation=None, goal_position=None, goal_orientation=None)
     ///
-    /// A new start pose, goal (rhythmic: anchor) pose and tau (docs/MODEL.md §14): a
-    /// position (3,), a quaternion (4,) w, x, y, z (normalised; either sign). Arguments not
-    /// given keep their configured (or learned) value. Resets the running state.
-    #[pyo3(signature = (*, start_position=None, start_orientation=None, goal_position=None,
-                        goal_orientation=None, tau=None))]
+    /// A new start pose, goal (rhythmic: anchor) pose and tau (docs/MODEL.md §14):
+    /// start_y / goal_y are poses (7,) x, y, z, qw, qx, qy, qz, or give the parts, a
+    /// position (3,) and a quaternion (4,) w, x, y, z (quaternions are normalised, either
+    /// sign). A pose and its parts together are a ValueError. Arguments not given keep
+    /// their configured (or learned) value. Resets the running state.
+    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, start_position=None,
+                        start_orientation=None, goal_position=None, goal_orientation=None))]
+    #[allow(clippy::too_many_arguments)]
     fn configure(
         &mut self,
+        start_y: Option<&Bound<'_, PyAny>>,
+        goal_y: Option<&Bound<'_, PyAny>>,
+        tau: Option<f64>,
         start_position: Option<&Bound<'_, PyAny>>,
         start_orientation: Option<&Bound<'_, PyAny>>,
         goal_position: Option<&Bound<'_, PyAny>>,
         goal_orientation: Option<&Bound<'_, PyAny>>,
-        tau: Option<f64>,
     ) -> PyResult<()> {
-        let (start, goal) = self.model()?.poses();
+        let (start, goal) = self.poses()?;
         let start = Self::pose_arg(
-            self.config.start.unwrap_or(start),
+            start,
+            start_y,
             start_position,
             start_orientation,
-            ("start_position", "start_orientation"),
+            ["start_y", "start_position", "start_orientation"],
         )?;
         let goal = Self::pose_arg(
-            self.config.goal.unwrap_or(goal),
+            goal,
+            goal_y,
             goal_position,
             goal_orientation,
-            ("goal_position", "goal_orientation"),
+            ["goal_y", "goal_position", "goal_orientation"],
         )?;
         let tau = match tau {
             Some(v) => Some(positive("tau", v)?),
@@ -321,15 +432,20 @@ impl PyCartesian {
         Ok(())
     }
 
-    /// step(position=None, velocity=None, orientation=None, angular_velocity=None, dt=None)
-    /// -> (position, velocity, orientation, angular_velocity)
+    /// step(position=None, velocity=None, orientation=None, angular_velocity=None,
+    /// dt=None, *, y=None) -> (y, velocity, angular_velocity)
     ///
     /// One step of dt (default: the model's) from the running state (docs/MODEL.md §14).
     /// Closed loop: measured values given here replace the state's before the step
-    /// (PoseDmp::set_measured; parts not given keep the state's own). Returns the pose
-    /// and velocities at t + dt: position (3,), velocity (3,), orientation (4,) unit w,
-    /// x, y, z, angular velocity (3,) rad/s in the fixed frame.
-    #[pyo3(signature = (position=None, velocity=None, orientation=None, angular_velocity=None, dt=None))]
+    /// (PoseDmp::set_measured; parts not given keep the state's own): the pose y (7,)
+    /// x, y, z, qw, qx, qy, qz, or its parts position (3,) and orientation (4,) w, x, y,
+    /// z (normalised, either sign; y with either part is a ValueError), velocity (3,),
+    /// angular_velocity (3,) rad/s in the fixed frame. Returns the state at t + dt: the
+    /// pose y (7,) (unit quaternion), the linear velocity (3,) and the angular velocity
+    /// (3,) rad/s in the fixed frame.
+    #[pyo3(signature = (position=None, velocity=None, orientation=None, angular_velocity=None,
+                        dt=None, *, y=None))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -338,62 +454,86 @@ impl PyCartesian {
         orientation: Option<&Bound<'py, PyAny>>,
         angular_velocity: Option<&Bound<'py, PyAny>>,
         dt: Option<f64>,
+        y: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let dt = match dt {
             Some(v) => positive("dt", v)?,
             None => self.model()?.dt(),
         };
-        let (position, velocity, orientation, angular_velocity) = (
+        let (y, position, velocity, orientation, angular_velocity) = (
+            given(y),
             given(position),
             given(velocity),
             given(orientation),
             given(angular_velocity),
         );
-        let measured = position.is_some()
+        let measured = y.is_some()
+            || position.is_some()
             || velocity.is_some()
             || orientation.is_some()
             || angular_velocity.is_some();
-        let (p, v, q, w) = {
+        if measured {
             let st = self.state.as_ref().ok_or_else(not_imitated)?;
-            (
-                match position {
-                    Some(o) => vec3(o, "position")?,
-                    None => first3(st.position()),
-                },
-                match velocity {
-                    Some(o) => vec3(o, "velocity")?,
-                    None => first3(st.velocity()),
-                },
-                match orientation {
-                    Some(o) => quaternion(o, "orientation")?,
-                    None => st.orientation.to_array(),
-                },
-                match angular_velocity {
-                    Some(o) => vec3(o, "angular_velocity")?,
-                    None => st.angular_velocity,
-                },
-            )
-        };
+            let buf = &mut self.buf;
+            let (p, q) = match y {
+                Some(y) => {
+                    if position.is_some() || orientation.is_some() {
+                        return Err(both("y", "position/orientation"));
+                    }
+                    let pose = Self::read::<7>(buf, y, "y")?;
+                    let (p, q) = pose.split_at(3);
+                    (
+                        first3(p),
+                        normalised(q, "y[3:7] (the quaternion qw, qx, qy, qz)")?,
+                    )
+                }
+                None => (
+                    match position {
+                        Some(o) => Self::read::<3>(buf, o, "position")?,
+                        None => first3(st.position()),
+                    },
+                    match orientation {
+                        Some(o) => {
+                            normalised(&Self::read::<4>(buf, o, "orientation")?, "orientation")?
+                        }
+                        None => st.orientation.to_array(),
+                    },
+                ),
+            };
+            let v = match velocity {
+                Some(o) => Self::read::<3>(buf, o, "velocity")?,
+                None => first3(st.velocity()),
+            };
+            let w = match angular_velocity {
+                Some(o) => Self::read::<3>(buf, o, "angular_velocity")?,
+                None => st.angular_velocity,
+            };
+            let model = self.model.as_ref().ok_or_else(not_imitated)?;
+            let st = self.state.as_mut().ok_or_else(not_imitated)?;
+            with_pose!(model, m => m.set_measured(st, (&p, &v), q, w).map_err(lib_err)?);
+        }
         let model = self.model.as_ref().ok_or_else(not_imitated)?;
         let st = self.state.as_mut().ok_or_else(not_imitated)?;
-        with_pose!(model, m => {
-            if measured {
-                m.set_measured(st, (&p, &v), q, w).map_err(lib_err)?;
-            }
-            m.step(st, dt).map_err(lib_err)?;
-        });
-        state_tuple(py, st)
+        with_pose!(model, m => m.step(st, dt).map_err(lib_err)?);
+        PyTuple::new(
+            py,
+            [
+                PyArray1::from_slice(py, &st.pose()),
+                PyArray1::from_slice(py, st.velocity()),
+                PyArray1::from_slice(py, &st.angular_velocity),
+            ],
+        )
     }
 
     /// open_loop(dt=None, duration=None, derivatives=False)
-    /// -> (T, positions, quaternions[, velocities, accelerations, angular_velocities,
-    /// angular_accelerations])
+    /// -> (T, Y[, velocities, accelerations, angular_velocities, angular_accelerations])
     ///
-    /// The whole movement from the configured start (docs/MODEL.md §14): T (P,),
-    /// positions (P, 3), unit quaternions (P, 4) w, x, y, z; with derivatives=True also
-    /// velocities, accelerations (P, 3), angular velocities (rad/s) and accelerations
-    /// (rad/s²) (P, 3) in the fixed frame. Duration: tau (discrete), two periods
-    /// (rhythmic). Does not change the running state.
+    /// The whole movement from the configured start (docs/MODEL.md §14): T (P,) and the
+    /// poses Y (P, 7) x, y, z, qw, qx, qy, qz (unit quaternions), as movement_primitives'
+    /// CartesianDMP; with derivatives=True also, in this order, the linear velocities and
+    /// accelerations (P, 3) and the angular velocities (rad/s) and accelerations (rad/s²)
+    /// (P, 3) in the fixed frame. Duration: tau (discrete), two periods (rhythmic). Does
+    /// not change the running state.
     #[pyo3(signature = (dt=None, duration=None, derivatives=false))]
     fn open_loop<'py>(
         &self,
@@ -408,10 +548,14 @@ impl PyCartesian {
             ..self.config.clone()
         };
         let r = self.model()?.rollout(&o).map_err(lib_err)?;
+        let mut y = Vec::with_capacity(7 * r.t.len());
+        for (p, q) in r.position.chunks(3).zip(r.orientation.chunks(4)) {
+            y.extend_from_slice(p);
+            y.extend_from_slice(q);
+        }
         let mut out: Vec<Bound<'py, PyAny>> = vec![
             PyArray1::from_slice(py, &r.t).into_any(),
-            matrix(py, &r.position, 3)?.into_any(),
-            matrix(py, &r.orientation, 4)?.into_any(),
+            matrix(py, &y, 7)?.into_any(),
         ];
         if derivatives {
             for v in [
@@ -429,7 +573,8 @@ impl PyCartesian {
     /// to_json() -> str
     ///
     /// The learned model as the core's pose model file (JSON, kind cartesian or
-    /// cartesian_rhythmic, docs/MODEL.md §14); not the configure()'d values.
+    /// cartesian_rhythmic, docs/MODEL.md §14); not the configure()'d values nor the
+    /// running state (pickle keeps those).
     fn to_json(&self) -> PyResult<String> {
         Ok(self.model()?.to_json())
     }
@@ -440,7 +585,112 @@ impl PyCartesian {
     /// tool; validates it.
     #[staticmethod]
     fn from_json(s: String) -> PyResult<Self> {
-        Self::with_model(PoseModel::from_json(&s).map_err(lib_err)?)
+        Self::load(&s)
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let d = PyDict::new(py);
+        let o = PyDict::new(py);
+        o.set_item("n_basis", self.n_basis)?;
+        o.set_item("dt", self.dt)?;
+        o.set_item("rhythmic", self.rhythmic)?;
+        o.set_item("alpha_z", self.alpha_z)?;
+        let (name, ridge) = match self.regression {
+            Regression::Lwr => ("lwr", None),
+            Regression::LeastSquares { ridge } => ("least_squares", Some(ridge)),
+        };
+        o.set_item("regression", name)?;
+        o.set_item("ridge", ridge)?;
+        o.set_item("scaling", option_name(self.scaling))?;
+        d.set_item("options", o)?;
+        if let Some(m) = &self.model {
+            d.set_item("model", m.to_json())?;
+            // the learned start and goal quaternions bit for bit (loading the file
+            // normalises them again, which may move them by an ulp)
+            let (s, g) = m.poses();
+            d.set_item(
+                "orientation",
+                (s.orientation.to_array(), g.orientation.to_array()),
+            )?;
+            let c = PyDict::new(py);
+            c.set_item("start_y", self.config.start.map(|p| p.to_array()))?;
+            c.set_item("goal_y", self.config.goal.map(|p| p.to_array()))?;
+            c.set_item("tau", self.config.tau)?;
+            d.set_item("config", c)?;
+            if let Some(st) = &self.state {
+                let r = PyDict::new(py);
+                r.set_item("t", st.state.t)?;
+                r.set_item("phase", st.state.phase)?;
+                r.set_item("y", st.state.y.clone())?;
+                r.set_item("z", st.state.z.clone())?;
+                r.set_item("yd", st.state.yd.clone())?;
+                r.set_item("ydd", st.state.ydd.clone())?;
+                r.set_item("orientation", st.orientation.to_array())?;
+                r.set_item("angular_velocity", st.angular_velocity)?;
+                r.set_item("angular_acceleration", st.angular_acceleration)?;
+                d.set_item("state", r)?;
+            }
+        }
+        let cls = py.get_type::<Self>().into_any();
+        PyTuple::new(py, [cls, PyTuple::empty(py).into_any(), d.into_any()])
+    }
+
+    fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+        let d = state.cast::<PyDict>().map_err(|_| {
+            PyTypeError::new_err("__setstate__ expects the dict made by __reduce__")
+        })?;
+        let o = sub(d, "options")?
+            .ok_or_else(|| PyValueError::new_err("pickled state lacks options"))?;
+        let mut new = Self::new(
+            Some(&need(&o, "n_basis")?),
+            need(&o, "dt")?.extract()?,
+            need(&o, "rhythmic")?.extract()?,
+            need(&o, "alpha_z")?.extract()?,
+            need(&o, "regression")?.extract()?,
+            item(&o, "scaling")?.map(|v| v.extract()).transpose()?,
+        )?;
+        if let (Regression::LeastSquares { ridge }, Some(r)) =
+            (&mut new.regression, item(&o, "ridge")?)
+        {
+            let r: f64 = r.extract()?;
+            if !(r.is_finite() && r >= 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "pickled ridge must be finite and >= 0, got {r}"
+                )));
+            }
+            *ridge = r;
+        }
+        if let Some(json) = item(d, "model")? {
+            let mut model = PoseModel::from_json(&json.extract::<String>()?).map_err(lib_err)?;
+            if matches!(model, PoseModel::Rhythmic(_)) != new.rhythmic {
+                return Err(PyValueError::new_err(
+                    "pickled options (rhythmic) do not match the pickled model's kind",
+                ));
+            }
+            if let Some(q) = item(d, "orientation")? {
+                let (s, g): ([f64; 4], [f64; 4]) = q.extract()?;
+                model = exact_orientation(model, s, g)?;
+            }
+            new.model = Some(model);
+            if let Some(c) = sub(d, "config")? {
+                let pose = |k: &str| item(&c, k)?.map(|v| pose7(&v, k)).transpose();
+                new.config = PoseRolloutOptions {
+                    start: pose("start_y")?,
+                    goal: pose("goal_y")?,
+                    tau: item(&c, "tau")?
+                        .map(|v| positive("tau", v.extract()?))
+                        .transpose()?,
+                    ..Default::default()
+                };
+            }
+            new.reset()?;
+            if let Some(r) = sub(d, "state")? {
+                let st = new.state.as_mut().ok_or_else(not_imitated)?;
+                restore(st, &r)?;
+            }
+        }
+        *self = new;
+        Ok(())
     }
 
     /// Whether the model is rhythmic (a limit cycle around the anchor pose).
@@ -471,21 +721,26 @@ impl PyCartesian {
     /// quaternion (4,)).
     #[getter]
     fn goal<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let g = match self.config.goal {
-            Some(g) => g,
-            None => self.model()?.poses().1,
-        };
-        pose_tuple(py, &g)
+        pose_tuple(py, &self.poses()?.1)
     }
 
     /// The configured (or learned) start pose: (position (3,), quaternion (4,)).
     #[getter]
     fn start<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let s = match self.config.start {
-            Some(s) => s,
-            None => self.model()?.poses().0,
-        };
-        pose_tuple(py, &s)
+        pose_tuple(py, &self.poses()?.0)
+    }
+
+    /// The configured (or learned) goal (rhythmic: anchor) pose (7,) x, y, z, qw, qx,
+    /// qy, qz.
+    #[getter]
+    fn goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(pose_array(py, &self.poses()?.1))
+    }
+
+    /// The configured (or learned) start pose (7,) x, y, z, qw, qx, qy, qz.
+    #[getter]
+    fn start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(pose_array(py, &self.poses()?.0))
     }
 
     /// Time of the running state, s.
@@ -511,6 +766,87 @@ impl PyCartesian {
     }
 }
 
+/// Item `k` of a pickled dict (`None` when absent or None).
+fn item<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+    Ok(d.get_item(k)?.filter(|v| !v.is_none()))
+}
+
+/// Item `k` of a pickled dict, which must be there.
+fn need<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Bound<'py, PyAny>> {
+    item(d, k)?.ok_or_else(|| PyValueError::new_err(format!("pickled state lacks {k}")))
+}
+
+/// The dict item `k` of a pickled dict, if there.
+fn sub<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Option<Bound<'py, PyDict>>> {
+    item(d, k)?
+        .map(|v| {
+            v.cast_into::<PyDict>()
+                .map_err(|_| PyTypeError::new_err(format!("pickled {k} must be a dict")))
+        })
+        .transpose()
+}
+
+/// A unit quaternion to 10⁻¹², kept bit for bit, or an error naming `what`.
+fn unit_bits(q: [f64; 4], what: &str) -> PyResult<Quaternion> {
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if (n - 1.0).abs() <= 1e-12 {
+        Ok(Quaternion::from_array(q))
+    } else {
+        Err(PyValueError::new_err(format!(
+            "pickled {what} has norm {n}: it must be a unit quaternion"
+        )))
+    }
+}
+
+/// `model` with its learned start and goal quaternions set to `start`, `goal` (the
+/// pickled bits).
+fn exact_orientation(model: PoseModel, start: [f64; 4], goal: [f64; 4]) -> PyResult<PoseModel> {
+    let (start, goal) = (
+        unit_bits(start, "start orientation")?,
+        unit_bits(goal, "goal orientation")?,
+    );
+    Ok(match model {
+        PoseModel::Discrete(p) => {
+            let mut o: Orientation = *p.orientation();
+            (o.start, o.goal) = (start, goal);
+            PoseModel::Discrete(PoseDmp::from_parts(p.dmp().clone(), o, false).map_err(lib_err)?)
+        }
+        PoseModel::Rhythmic(p) => {
+            let mut o: Orientation = *p.orientation();
+            (o.start, o.goal) = (start, goal);
+            PoseModel::Rhythmic(PoseDmp::from_parts(p.dmp().clone(), o, true).map_err(lib_err)?)
+        }
+    })
+}
+
+/// The pickled running state into `st` (which `reset` put at the configured start and
+/// goal: the frame the pickled coordinates are in).
+fn restore(st: &mut PoseState, r: &Bound<'_, PyDict>) -> PyResult<()> {
+    let six = |k: &str| vector(&need(r, k)?, k, 6);
+    let t: f64 = need(r, "t")?.extract()?;
+    let phase: [f64; 2] = need(r, "phase")?.extract()?;
+    if !(t.is_finite() && phase.iter().all(|v| v.is_finite())) {
+        return Err(PyValueError::new_err(
+            "pickled state: non-finite time or phase",
+        ));
+    }
+    let (y, z, yd, ydd) = (six("y")?, six("z")?, six("yd")?, six("ydd")?);
+    let q = vector(&need(r, "orientation")?, "orientation", 4)?;
+    let q = unit_bits(fixed(&q), "orientation")?;
+    let w = vec3(&need(r, "angular_velocity")?, "angular_velocity")?;
+    let wd = vec3(&need(r, "angular_acceleration")?, "angular_acceleration")?;
+    st.state.t = t;
+    st.state.phase = phase;
+    st.state.y = y;
+    st.state.z = z;
+    st.state.yd = yd;
+    st.state.ydd = ydd;
+    st.orientation = q;
+    st.angular_velocity = w;
+    st.angular_acceleration = wd;
+    Ok(())
+}
+
 fn pose_tuple<'py>(py: Python<'py>, p: &Pose) -> PyResult<Bound<'py, PyTuple>> {
     PyTuple::new(
         py,
@@ -527,7 +863,12 @@ fn given<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyA
 }
 
 fn first3(v: &[f64]) -> [f64; 3] {
-    let mut out = [0.0; 3];
+    fixed(v)
+}
+
+/// The first `N` values of `v` (zeros past its end).
+fn fixed<const N: usize>(v: &[f64]) -> [f64; N] {
+    let mut out = [0.0; N];
     out.iter_mut().zip(v).for_each(|(o, x)| *o = *x);
     out
 }

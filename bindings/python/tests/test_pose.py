@@ -63,18 +63,24 @@ def demo(dt=0.001, d=1.0):
     return T, P, Q
 
 
+def demo_y(**kw):
+    """T (P,) and Y (P, 7) = x, y, z, qw, qx, qy, qz of demo()."""
+    T, P, Q = demo(**kw)
+    return T, np.concatenate([P, Q], axis=1)
+
+
 @pytest.fixture
 def cdmp():
-    T, P, Q = demo()
     d = dmpkit.CartesianDMP(n_basis=50, dt=0.001)
-    d.imitate(T, P, Q)
+    d.imitate(*demo_y())
     return d
 
 
 def test_reproduces_the_demonstrated_pose_path(cdmp):
     T, P, Q = demo()
-    T2, P2, Q2 = cdmp.open_loop()
-    assert T2.shape == T.shape and P2.shape == (len(T), 3) and Q2.shape == (len(T), 4)
+    T2, Y2 = cdmp.open_loop()
+    assert T2.shape == T.shape and Y2.shape == (len(T), 7)
+    P2, Q2 = Y2[:, :3], Y2[:, 3:]
     np.testing.assert_allclose(T2, T, atol=1e-12)
     pos = np.sqrt(np.mean(np.sum((P2 - P) ** 2, axis=1)))
     ang = angle(Q2, Q)
@@ -93,9 +99,10 @@ def test_sign_flipped_quaternions_learn_the_same_model(cdmp):
     flipped = Q.copy()
     flipped[::7] *= -1  # every 7th sample in the other hemisphere, and not unit
     other = dmpkit.CartesianDMP(n_basis=50, dt=0.001)
-    other.imitate(T, P, 3.0 * flipped)
-    _, P1, Q1 = cdmp.open_loop()
-    _, P2, Q2 = other.open_loop()
+    other.imitate(T, np.concatenate([P, 3.0 * flipped], axis=1))
+    _, Y1 = cdmp.open_loop()
+    _, Y2 = other.open_loop()
+    P1, Q1, P2, Q2 = Y1[:, :3], Y1[:, 3:], Y2[:, :3], Y2[:, 3:]
     # the core makes the samples unit and continuous before learning: same data, same
     # model, to rounding of the normalisation (1e-16 relative per sample)
     assert np.abs(P1 - P2).max() < 1e-12
@@ -104,9 +111,11 @@ def test_sign_flipped_quaternions_learn_the_same_model(cdmp):
 
 def test_new_goal_orientation_is_reached(cdmp):
     goal_q = qexp([0.4, -1.1, 0.6])
-    cdmp.configure(goal_position=[0.1, 0.2, 0.3], goal_orientation=-goal_q, tau=1.5)
+    cdmp.configure(goal_y=np.r_[[0.1, 0.2, 0.3], -goal_q], tau=1.5)
     assert cdmp.tau == 1.5
-    T, P, Q = cdmp.open_loop(duration=4.0)
+    np.testing.assert_allclose(cdmp.goal_y, np.r_[[0.1, 0.2, 0.3], -goal_q], atol=1e-15)
+    T, Y = cdmp.open_loop(duration=4.0)
+    P, Q = Y[:, :3], Y[:, 3:]
     # 4 s = 2.7 tau: the phase has decayed to exp(-3 * 2.7) = 3e-4 and the critically
     # damped system (alpha_z = 25) has converged: measured 3.6e-9 rad and 5.1e-9 m;
     # 1e-7 leaves a factor of 20
@@ -120,8 +129,9 @@ def test_new_goal_orientation_is_reached(cdmp):
 
 def test_derivatives(cdmp):
     out = cdmp.open_loop(derivatives=True)
-    assert len(out) == 7
-    T, P, Q, V, A, W, Wd = out
+    assert len(out) == 6
+    T, Y, V, A, W, Wd = out
+    P, Q = Y[:, :3], Y[:, 3:]
     for a in (V, A, W, Wd):
         assert a.shape == (len(T), 3)
     dt = T[1] - T[0]
@@ -147,17 +157,19 @@ def test_derivatives(cdmp):
 
 
 def test_step_follows_open_loop(cdmp):
-    T, P, Q = cdmp.open_loop()
+    T, Y, V, A, W, Wd = cdmp.open_loop(derivatives=True)
     cdmp.reset()
-    worst_p = worst_q = 0.0
+    worst_p = worst_q = worst_v = 0.0
     for k in range(1, 200):
-        p, v, q, w = cdmp.step()
-        worst_p = max(worst_p, np.abs(p - P[k]).max())
-        worst_q = max(worst_q, angle(q, Q[k]))
-        assert abs(np.linalg.norm(q) - 1) < 1e-12
+        y, v, w = cdmp.step()
+        assert y.shape == (7,) and v.shape == (3,) and w.shape == (3,)
+        worst_p = max(worst_p, np.abs(y[:3] - Y[k, :3]).max())
+        worst_q = max(worst_q, angle(y[3:], Y[k, 3:]))
+        worst_v = max(worst_v, np.abs(v - V[k]).max(), np.abs(w - W[k]).max())
+        assert abs(np.linalg.norm(y[3:]) - 1) < 1e-12
     # step() is the core's per-step path, open_loop() its batched rollout: the same
     # integrator, equal to rounding accumulated over 200 steps
-    assert worst_p < 1e-9 and worst_q < 1e-9
+    assert worst_p < 1e-9 and worst_q < 1e-9 and worst_v < 1e-7
     assert cdmp.t == pytest.approx(199 * 0.001)
 
 
@@ -166,18 +178,21 @@ def test_closed_loop_step_from_own_state_equals_internal_step(cdmp):
     cdmp.reset()
     state = None
     worst = 0.0
-    for _ in range(300):
+    for k in range(300):
         internal = cdmp.step()
         if state is None:
             fed = other.step()
-        else:
-            p, v, q, w = state
+        elif k % 2:
+            y, v, w = state
             # hand the DMP its own last output, the orientation in the other hemisphere
-            fed = other.step(position=p, velocity=v, orientation=-q, angular_velocity=w)
+            fed = other.step(y=np.r_[y[:3], -y[3:]], velocity=v, angular_velocity=w)
+        else:
+            y, v, w = state
+            fed = other.step(position=y[:3], velocity=v, orientation=-y[3:], angular_velocity=w)
         state = fed
-        for a, b in zip(internal[:2] + internal[3:], fed[:2] + fed[3:]):
+        for a, b in zip(internal[1:], fed[1:]):
             worst = max(worst, np.abs(a - b).max())
-        worst = max(worst, angle(internal[2], fed[2]))
+        worst = max(worst, np.abs(internal[0][:3] - fed[0][:3]).max(), angle(internal[0][3:], fed[0][3:]))
     # set_measured with the state's own outputs changes it by rounding only (the core's
     # tests/pose.rs): measured 3.5e-13 over 300 steps (the velocity, ~0.75 m/s, and the
     # angular velocity carry it); 1e-10 leaves a factor of about 300
@@ -190,13 +205,13 @@ def test_closed_loop_measured_orientation_is_pulled_to_the_goal(cdmp):
     off = qmul(qexp([0.3, 0.0, 0.0]), goal_q)
     cdmp.step(orientation=off, angular_velocity=[0.0, 0.0, 0.0])
     # a disturbed orientation is measured: the step starts from it
-    p, v, q, w = cdmp.step()
-    assert abs(np.linalg.norm(q) - 1) < 1e-12
+    y, v, w = cdmp.step()
+    assert abs(np.linalg.norm(y[3:]) - 1) < 1e-12
     for _ in range(5000):
-        p, v, q, w = cdmp.step()
+        y, v, w = cdmp.step()
     # 5 s = 5 tau after the disturbance: converged to the goal (global convergence of
     # the error system, docs/MODEL.md §14)
-    assert angle(q, goal_q) < 1e-5
+    assert angle(y[3:], goal_q) < 1e-5
 
 
 def test_json_round_trip(cdmp):
@@ -205,16 +220,15 @@ def test_json_round_trip(cdmp):
     assert json.loads(s)["kind"] == "cartesian"
     back = dmpkit.CartesianDMP.from_json(s)
     # the file holds the learned model, not the configuration: the learned path
-    T1, P1, Q1 = back.open_loop()
+    T1, Y1 = back.open_loop()
     T, P, Q = demo()
-    assert angle(Q1, Q).max() < 1e-4
+    assert angle(Y1[:, 3:], Q).max() < 1e-4
     assert back.to_json() == s
     # and equals the original's learned rollout exactly: numbers are written to
     # round-trip
     cdmp2 = dmpkit.CartesianDMP(n_basis=50, dt=0.001)
-    cdmp2.imitate(*demo())
-    np.testing.assert_array_equal(cdmp2.open_loop()[2], Q1)
-    np.testing.assert_array_equal(cdmp2.open_loop()[1], P1)
+    cdmp2.imitate(*demo_y())
+    np.testing.assert_array_equal(cdmp2.open_loop()[1], Y1)
 
 
 def test_rhythmic():
@@ -224,10 +238,11 @@ def test_rhythmic():
     r = np.stack([0.3 * np.sin(ph), 0.2 * np.cos(ph) - 0.2, 0.1 * np.sin(2 * ph)], axis=1)
     Q = qmul(qexp([0.0, 0.0, 0.5]), qexp(r))
     d = dmpkit.CartesianDMP(n_basis=30, dt=0.001, rhythmic=True)
-    d.imitate(T, P, Q)
+    d.imitate(T, np.concatenate([P, Q], axis=1))
     assert d.rhythmic
     assert 2 * np.pi * d.tau == pytest.approx(1.0, rel=1e-3)
-    T2, P2, Q2 = d.open_loop(duration=3.0)
+    T2, Y2 = d.open_loop(duration=3.0)
+    P2, Q2 = Y2[:, :3], Y2[:, 3:]
     n = min(len(T), len(T2))
     # measured over the 3 periods: 9.2e-6 rad and 2.7e-6 m worst (the period is found
     # to 3.5e-6 s, which drifts the phase by about 1e-5 rad of the cycle per period);
@@ -239,14 +254,14 @@ def test_rhythmic():
     back = dmpkit.CartesianDMP.from_json(d.to_json())
     assert back.rhythmic
     # measured: 1 ulp differences (1e-16) where the reloaded anchor's frame is rebuilt
-    assert angle(back.open_loop(duration=3.0)[2], Q2).max() < 1e-12
+    assert angle(back.open_loop(duration=3.0)[1][:, 3:], Q2).max() < 1e-12
     # start and anchor turned by R turn the whole periodic motion by R: the state lives
     # in the anchor's frame (docs/MODEL.md §14; the core's test measures it to 1e-12)
     rot = qexp([0.5, 0.5, 0.0])
     d.configure(start_orientation=qmul(rot, d.start[1]), goal_orientation=qmul(rot, d.goal[1]))
-    _, P3, Q3 = d.open_loop(duration=3.0)
-    assert angle(Q3, qmul(rot, Q2)).max() < 1e-12
-    np.testing.assert_array_equal(P3, P2)
+    _, Y3 = d.open_loop(duration=3.0)
+    assert angle(Y3[:, 3:], qmul(rot, Q2)).max() < 1e-12
+    np.testing.assert_array_equal(Y3[:, :3], P2)
 
 
 def test_bad_shapes():
@@ -260,6 +275,26 @@ def test_bad_shapes():
         d.imitate(T, P[:-1], Q)
     with pytest.raises(ValueError, match=r"Q must have shape \(101, 4\)"):
         d.imitate(T, P, Q[:, 1:])
+    Y = np.concatenate([P, Q], axis=1)
+    with pytest.raises(ValueError, match=r"Y must have shape \(101, 7\) \(a pose x, y, z, qw, qx, qy, qz"):
+        d.imitate(T, Y[:, :6])
+    with pytest.raises(ValueError, match=r"Y must have shape \(101, 7\)"):
+        d.imitate(T, P)  # positions without Q
+    with pytest.raises(ValueError, match="not Y and P"):
+        d.imitate(T, Y, P=P)
+    with pytest.raises(ValueError, match="needs the quaternions Q"):
+        d.imitate(T, P=P)
+    with pytest.raises(ValueError, match=r"needs Y \(P, 7\)"):
+        d.imitate(T)
+
+
+def test_both_demonstration_forms_learn_the_same_model():
+    T, P, Q = demo(dt=0.01)
+    a, b, c = (dmpkit.CartesianDMP(n_basis=10, dt=0.01) for _ in range(3))
+    a.imitate(T, np.concatenate([P, Q], axis=1))
+    b.imitate(T, P, Q)
+    c.imitate(T=T, P=P, Q=Q)
+    assert a.to_json() == b.to_json() == c.to_json()
 
 
 def test_bad_values():
@@ -279,7 +314,34 @@ def test_bad_values():
         d.open_loop()
     with pytest.raises(ValueError, match="no model yet"):
         d.step()
-    d.imitate(T, P, Q)
+    Y = np.concatenate([P, Q], axis=1)
+    bad = Y.copy()
+    bad[3, 3:] = 0.0
+    with pytest.raises(ValueError, match=r"Y\[3, 3:7\] \(the quaternion qw, qx, qy, qz\) has norm 0"):
+        d.imitate(T, bad)
+    bad = Y.copy()
+    bad[2, 5] = np.nan
+    with pytest.raises(ValueError, match=r"Y\[2, 5\] is NaN"):
+        d.imitate(T, bad)
+    d.imitate(T, Y)
+    with pytest.raises(ValueError, match=r"goal_y\[3:7\] \(the quaternion qw, qx, qy, qz\) has norm 0"):
+        d.configure(goal_y=[1, 2, 3, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"start_y must have shape \(7,\) \(a pose x, y, z, qw, qx, qy, qz\)"):
+        d.configure(start_y=[1, 2, 3, 1, 0, 0])
+    with pytest.raises(ValueError, match=r"start_y\[6\] is NaN"):
+        d.configure(start_y=[1, 2, 3, 1, 0, 0, np.nan])
+    with pytest.raises(ValueError, match="give goal_y .* or goal_position/goal_orientation, not both"):
+        d.configure(goal_y=[1, 2, 3, 1, 0, 0, 0], goal_position=[0, 0, 0])
+    with pytest.raises(ValueError, match="give start_y .* not both"):
+        d.configure(start_y=[1, 2, 3, 1, 0, 0, 0], start_orientation=[1, 0, 0, 0])
+    with pytest.raises(ValueError, match="give y .* or position/orientation, not both"):
+        d.step(y=[1, 2, 3, 1, 0, 0, 0], position=[0, 0, 0])
+    with pytest.raises(ValueError, match=r"y\[3:7\] \(the quaternion qw, qx, qy, qz\) has norm 0"):
+        d.step(y=[1, 2, 3, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"y must have shape \(7,\)"):
+        d.step(y=np.zeros(6))
+    with pytest.raises(ValueError, match=r"position\[1\] is NaN"):
+        d.step(position=np.array([0.0, np.nan, 0.0]))
     with pytest.raises(ValueError, match="goal_orientation has norm"):
         d.configure(goal_orientation=[0, 0, 0, 0])
     with pytest.raises(ValueError, match=r"goal_orientation must have shape \(4,\)"):
@@ -297,7 +359,7 @@ def test_bad_values():
     with pytest.raises(ValueError, match="dt must be"):
         d.open_loop(dt=0.0)
     # a failed call leaves the DMP as it was
-    np.testing.assert_array_equal(d.open_loop()[2], dmpkit.CartesianDMP.from_json(d.to_json()).open_loop()[2])
+    np.testing.assert_array_equal(d.open_loop()[1], dmpkit.CartesianDMP.from_json(d.to_json()).open_loop()[1])
     with pytest.raises(ValueError):
         dmpkit.CartesianDMP.from_json("{}")
     with pytest.raises(ValueError, match="n_basis"):
@@ -332,13 +394,19 @@ def test_configured_start_and_getters(cdmp):
     # a later configure keeps the parts it does not name
     cdmp.configure(tau=2.0)
     np.testing.assert_array_equal(cdmp.start[0], [0.0, 0.0, 0.0])
-    T, P, Q = cdmp.open_loop()
+    np.testing.assert_array_equal(cdmp.start_y, np.r_[cdmp.start[0], cdmp.start[1]])
+    T, Y = cdmp.open_loop()
+    P, Q = Y[:, :3], Y[:, 3:]
     assert T[-1] == pytest.approx(2.0)  # default duration: tau
     assert angle(Q[0], new_q) < 1e-12 and np.abs(P[0]).max() < 1e-15
     # the running state starts there too
     cdmp.reset()
-    p, v, q, w = cdmp.step()
-    assert angle(q, Q[1]) < 1e-12 and np.abs(p - P[1]).max() < 1e-12
+    y, v, w = cdmp.step()
+    assert angle(y[3:], Q[1]) < 1e-12 and np.abs(y[:3] - P[1]).max() < 1e-12
+    # the 7-vector form configures the same as the parts
+    other = dmpkit.CartesianDMP.from_json(cdmp.to_json())
+    other.configure(start_y=np.r_[[0.0, 0.0, 0.0], 2.0 * new_q], tau=2.0)
+    np.testing.assert_array_equal(other.open_loop()[1], Y)
 
 
 def test_failed_step_leaves_the_state(cdmp):
@@ -354,3 +422,107 @@ def test_failed_step_leaves_the_state(cdmp):
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
     assert cdmp.t == ref.t
+
+
+# --- pickling -----------------------------------------------------------------------------
+
+
+def rhythmic_demo_y():
+    T = np.arange(0.0, 2.0 + 5e-4, 0.001)
+    ph = 2 * np.pi * T
+    P = np.stack([0.4 + 0.1 * np.sin(ph), 0.05 * np.sin(2 * ph), 0.3 + 0.02 * np.cos(ph)], axis=1)
+    Q = qmul(qexp([0.0, 0.0, 0.5]), qexp(np.stack([0.3 * np.sin(ph), 0.2 * np.cos(ph) - 0.2, 0.1 * np.sin(2 * ph)], axis=1)))
+    return T, np.concatenate([P, Q], axis=1)
+
+
+def assert_same(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("rhythmic", [False, True])
+@pytest.mark.parametrize("configured", [False, True])
+def test_pickle_round_trip_is_bit_exact(rhythmic, configured):
+    import copy
+    import pickle
+
+    d = dmpkit.CartesianDMP(n_basis=25, dt=0.002, rhythmic=rhythmic, alpha_z=20.0, regression="lwr")
+    d.imitate(*(rhythmic_demo_y() if rhythmic else demo_y(dt=0.002)))
+    if configured:
+        d.configure(goal_y=np.r_[[0.1, 0.2, 0.3], -qexp([0.4, -1.1, 0.6])], tau=1.3 * d.tau)
+        d.configure(start_orientation=qexp([0.1, 0.2, 0.3]))
+    for _ in range(37):  # a running state mid-movement
+        d.step()
+    e = pickle.loads(pickle.dumps(d))
+    assert type(e) is dmpkit.CartesianDMP and repr(e) == repr(d)
+    assert (e.rhythmic, e.n_basis, e.dt, e.tau, e.t) == (d.rhythmic, d.n_basis, d.dt, d.tau, d.t)
+    np.testing.assert_array_equal(e.start_y, d.start_y)
+    np.testing.assert_array_equal(e.goal_y, d.goal_y)
+    assert e.to_json() == d.to_json()
+    # the configured movement, bit for bit (the learned quaternions are pickled exactly:
+    # loading the model file alone renormalises them, an ulp off for the rhythmic anchor)
+    assert_same(e.open_loop(derivatives=True), d.open_loop(derivatives=True))
+    # and the running state: the next steps are the original's, bit for bit
+    f = copy.deepcopy(d)
+    for _ in range(50):
+        a = d.step()
+        assert_same(e.step(), a)
+        assert_same(f.step(), a)
+    assert e.t == d.t
+    # the constructor's options survive: imitating again gives the same model
+    T, Y = rhythmic_demo_y() if rhythmic else demo_y(dt=0.002)
+    d.imitate(T, Y)
+    e.imitate(T, Y)
+    assert e.to_json() == d.to_json()
+
+
+def test_pickle_of_an_unimitated_dmp_keeps_its_options():
+    import pickle
+
+    d = dmpkit.CartesianDMP(n_basis=7, dt=0.01, rhythmic=True, alpha_z=30.0, regression="lwr", scaling="amplitude")
+    e = pickle.loads(pickle.dumps(d))
+    assert repr(e) == repr(d)
+    with pytest.raises(ValueError, match="no model yet"):
+        e.open_loop()
+    T, Y = rhythmic_demo_y()
+    d.imitate(T, Y)
+    e.imitate(T, Y)
+    assert e.to_json() == d.to_json()
+    assert_same(e.open_loop(), d.open_loop())
+
+
+def test_pickle_of_a_loaded_model():
+    import pickle
+
+    d = dmpkit.CartesianDMP(n_basis=20, dt=0.01)
+    d.imitate(*demo_y(dt=0.01))
+    loaded = dmpkit.CartesianDMP.from_json(d.to_json())
+    back = pickle.loads(pickle.dumps(loaded))
+    assert_same(back.open_loop(derivatives=True), loaded.open_loop(derivatives=True))
+
+
+def test_bad_pickle_state(cdmp):
+    cls, args, state = cdmp.__reduce__()
+    e = cls(*args)
+    with pytest.raises(TypeError, match="expects the dict"):
+        e.__setstate__([1, 2])
+    with pytest.raises(ValueError, match="lacks options"):
+        e.__setstate__({})
+    bad = dict(state, options=dict(state["options"], rhythmic=True))
+    with pytest.raises(ValueError, match="do not match the pickled model"):
+        e.__setstate__(bad)
+    bad = dict(state, state=dict(state["state"], y=[0.0] * 5))
+    with pytest.raises(ValueError, match=r"y must have shape \(6,\)"):
+        e.__setstate__(bad)
+    bad = dict(state, orientation=([2.0, 0, 0, 0], [1.0, 0, 0, 0]))
+    with pytest.raises(ValueError, match="start orientation has norm 2"):
+        e.__setstate__(bad)
+    bad = dict(state, config=dict(state["config"], goal_y=[0, 0, 0, 0, 0, 0, 0]))
+    with pytest.raises(ValueError, match=r"goal_y\[3:7\]"):
+        e.__setstate__(bad)
+    # a refused state leaves the object as it was (not imitated)
+    with pytest.raises(ValueError, match="no model yet"):
+        e.open_loop()
+    e.__setstate__(state)
+    assert_same(e.open_loop(), cdmp.open_loop())
