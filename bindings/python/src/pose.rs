@@ -38,15 +38,11 @@ macro_rules! with_pose {
 
 /// `q / |q|`, or a `ValueError` naming `what` when `|q| < MIN_NORM`.
 fn normalised(q: &[f64], what: &str) -> PyResult<[f64; 4]> {
-    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if n < MIN_NORM {
-        return Err(PyValueError::new_err(format!(
+    crate::rotations::unit_quaternion(q).map_err(|n| {
+        PyValueError::new_err(format!(
             "{what} has norm {n:e}: a quaternion must be nonzero (norm >= {MIN_NORM:e})"
-        )));
-    }
-    let mut out = [0.0; 4];
-    out.iter_mut().zip(q).for_each(|(o, v)| *o = v / n);
-    Ok(out)
+        ))
+    })
 }
 
 /// A quaternion argument `(w, x, y, z)`: shape (4,), finite, norm ≥ 10⁻⁶ (normalised).
@@ -130,7 +126,7 @@ pub struct PyCartesian {
     state: Option<PoseState>,
     /// configure()'d start, goal and τ (`None`: the learned ones).
     config: PoseRolloutOptions,
-    /// Scratch for the measured values of `step` (capacity 4: no allocation there).
+    /// Scratch for the measured values of `step` (capacity 7: no allocation there).
     buf: Vec<f64>,
 }
 
@@ -151,7 +147,7 @@ impl PyCartesian {
             model: Some(model),
             state: None,
             config: PoseRolloutOptions::default(),
-            buf: Vec::with_capacity(4),
+            buf: Vec::with_capacity(7),
         };
         s.reset()?;
         Ok(s)
@@ -278,7 +274,7 @@ impl PyCartesian {
             model: None,
             state: None,
             config: PoseRolloutOptions::default(),
-            buf: Vec::with_capacity(4),
+            buf: Vec::with_capacity(7),
         })
     }
 
@@ -344,8 +340,12 @@ impl PyCartesian {
                 )))
             }
         };
-        for (k, row) in y.chunks(7).enumerate() {
-            normalised(row.get(3..).unwrap_or(&[]), &q_name(k))?;
+        let mut y = y;
+        for (k, row) in y.chunks_mut(7).enumerate() {
+            if let Some(q) = row.get_mut(3..) {
+                let u = normalised(q, &q_name(k))?;
+                q.iter_mut().zip(u).for_each(|(o, v)| *o = v);
+            }
         }
         let mut demo = Trajectory::new(t.data, y, 7).map_err(lib_err)?;
         demo.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
@@ -515,6 +515,17 @@ impl PyCartesian {
         let model = self.model.as_ref().ok_or_else(not_imitated)?;
         let st = self.state.as_mut().ok_or_else(not_imitated)?;
         with_pose!(model, m => m.step(st, dt).map_err(lib_err)?);
+        let out = [&st.state.y[..], &st.state.yd, &st.state.ydd];
+        let finite = out.iter().all(|v| v.iter().all(|x| x.is_finite()))
+            && st.angular_velocity.iter().all(|x| x.is_finite())
+            && st.angular_acceleration.iter().all(|x| x.is_finite());
+        if !finite {
+            return Err(crate::overflow(
+                "step",
+                st.state.t,
+                " (or the measured values; reset() to start over)",
+            ));
+        }
         PyTuple::new(
             py,
             [

@@ -104,16 +104,29 @@ fn fixed<const N: usize>(v: &[f64]) -> [f64; N] {
     out
 }
 
+/// `q / |q|` of 4 finite values; `Err(|q|)` when `|q| < MIN_NORM`. Values whose squares
+/// overflow (norm beyond 1e154) are divided by the largest first.
+pub(crate) fn unit_quaternion(q: &[f64]) -> Result<[f64; 4], f64> {
+    let mut v: [f64; 4] = fixed(q);
+    let norm = |v: &[f64; 4]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut n = norm(&v);
+    if n.is_infinite() {
+        let m = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        v.iter_mut().for_each(|x| *x /= m);
+        n = norm(&v);
+    }
+    if n.is_nan() || n < MIN_NORM {
+        return Err(n);
+    }
+    v.iter_mut().for_each(|x| *x /= n);
+    Ok(v)
+}
+
 /// The unit quaternion of `q`, or the error text of a (near) zero one.
 fn unit(q: [f64; 4]) -> Result<Quaternion, String> {
-    let q = Quaternion::from_array(q);
-    let n = q.norm();
-    if n < MIN_NORM {
-        return Err(format!(
-            "has norm {n:e}: a quaternion must be nonzero (norm >= {MIN_NORM:e})"
-        ));
-    }
-    q.unit("quaternion").map_err(|e| e.to_string())
+    unit_quaternion(&q)
+        .map(Quaternion::from_array)
+        .map_err(|n| format!("has norm {n:e}: a quaternion must be nonzero (norm >= {MIN_NORM:e})"))
 }
 
 /// `q` in the hemisphere `w ≥ 0` (the rotation angle `2 atan2(|v|, w)` in `[0, π]`).

@@ -380,6 +380,37 @@ def test_stub_signature():
     assert stub_new_params(classes["CartesianDMP"]) == list(inspect.signature(dmpkit.CartesianDMP).parameters)
 
 
+def test_stub_methods_and_functions_match():
+    import ast
+    import inspect
+    from pathlib import Path
+
+    from conftest import stub_classes, stub_method
+
+    def names(args, skip):
+        return [a.arg for a in args.posonlyargs + args.args + args.kwonlyargs][skip:]
+
+    cls = stub_classes()["CartesianDMP"]
+    for m in ("imitate", "configure", "reset", "step", "open_loop", "to_json"):
+        runtime = [p for p in inspect.signature(getattr(dmpkit.CartesianDMP, m)).parameters if p != "self"]
+        assert names(stub_method(cls, m).args, 1) == runtime, m
+    tree = ast.parse((Path(__file__).parents[1] / "dmpkit.pyi").read_text())
+    funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+    stub_all = next(n for n in tree.body if isinstance(n, ast.Assign) and n.targets[0].id == "__all__")
+    exported = {e.value for e in stub_all.value.elts}
+    for f in (
+        "quaternions_from_matrices",
+        "matrices_from_quaternions",
+        "quaternions_from_rotation_vectors",
+        "rotation_vectors_from_quaternions",
+        "quaternions_from_axis_angle",
+        "axis_angle_from_quaternions",
+        "from_json",
+    ):
+        assert f in exported, f
+        assert names(funcs[f].args, 0) == list(inspect.signature(getattr(dmpkit, f)).parameters), f
+
+
 def test_configured_start_and_getters(cdmp):
     _, P0, Q0 = demo()
     p0, q0 = cdmp.start
@@ -526,3 +557,32 @@ def test_bad_pickle_state(cdmp):
         e.open_loop()
     e.__setstate__(state)
     assert_same(e.open_loop(), cdmp.open_loop())
+
+
+def test_huge_and_tiny_quaternion_norms():
+    T, Y = demo_y(dt=0.01)
+    a, b = dmpkit.CartesianDMP(n_basis=10, dt=0.01), dmpkit.CartesianDMP(n_basis=10, dt=0.01)
+    a.imitate(T, Y)
+    big = Y.copy()
+    big[:, 3:] *= 1e300  # squares overflow: normalised over the largest component
+    b.imitate(T, big)
+    np.testing.assert_allclose(b.open_loop()[1], a.open_loop()[1], rtol=0, atol=1e-12)
+    q = qexp([0.3, -0.2, 0.1])
+    a.configure(goal_orientation=1e250 * q)
+    np.testing.assert_allclose(a.goal[1], q, atol=1e-15)
+    a.configure(goal_y=np.r_[[0.0, 0.0, 0.0], 1e-3 * q])  # small but above 1e-6: normalised
+    np.testing.assert_allclose(a.goal_y[3:], q, atol=1e-15)
+    with pytest.raises(ValueError, match=r"goal_orientation has norm 1e-7: a quaternion must be nonzero \(norm >= 1e-6\)"):
+        a.configure(goal_orientation=[1e-7, 0, 0, 0])
+    y, v, w = a.step(orientation=1e300 * q)
+    assert np.all(np.isfinite(y)) and abs(np.linalg.norm(y[3:]) - 1) < 1e-12
+
+
+def test_a_step_that_overflows_is_an_error(cdmp):
+    cdmp.reset()
+    with pytest.raises(ValueError, match=r"the step overflows double precision at t = .*reset\(\) to start over"):
+        for _ in range(3):
+            out = cdmp.step(angular_velocity=[1e300, 0.0, 0.0])
+            assert all(np.all(np.isfinite(a)) for a in out)
+    cdmp.reset()
+    assert all(np.all(np.isfinite(a)) for a in cdmp.step())

@@ -169,3 +169,9 @@ def test_one_axis_many_angles():
     q = dmpkit.quaternions_from_axis_angle([0.0, 0.0, 2.0], angles)
     assert q.shape == (9, 4)
     np.testing.assert_allclose(q, np.stack([np.cos(angles / 2), 0 * angles, 0 * angles, np.sin(angles / 2)], axis=1), atol=1e-16)
+
+
+def test_huge_quaternion_norms_are_normalised():
+    q = random_quaternions(5, seed=9)
+    np.testing.assert_allclose(dmpkit.matrices_from_quaternions(1e300 * q), dmpkit.matrices_from_quaternions(q), atol=1e-15)
+    np.testing.assert_allclose(dmpkit.rotation_vectors_from_quaternions(1e300 * q), dmpkit.rotation_vectors_from_quaternions(q), atol=1e-15)
