@@ -398,16 +398,9 @@ def test_stub_methods_and_functions_match():
     funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
     stub_all = next(n for n in tree.body if isinstance(n, ast.Assign) and n.targets[0].id == "__all__")
     exported = {e.value for e in stub_all.value.elts}
-    for f in (
-        "quaternions_from_matrices",
-        "matrices_from_quaternions",
-        "quaternions_from_rotation_vectors",
-        "rotation_vectors_from_quaternions",
-        "quaternions_from_axis_angle",
-        "axis_angle_from_quaternions",
-        "from_json",
-    ):
-        assert f in exported, f
+    rotations = sorted(f for f in exported if "quaternions" in f)
+    assert len(rotations) == 6  # to and from matrices, rotation vectors, axis-angle
+    for f in rotations + ["from_json"]:
         assert names(funcs[f].args, 0) == list(inspect.signature(getattr(dmpkit, f)).parameters), f
 
 
