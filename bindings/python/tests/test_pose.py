@@ -579,3 +579,20 @@ def test_a_step_that_overflows_is_an_error(cdmp):
             assert all(np.all(np.isfinite(a)) for a in out)
     cdmp.reset()
     assert all(np.all(np.isfinite(a)) for a in cdmp.step())
+
+
+def test_the_arrays_of_movement_primitives():
+    mp = pytest.importorskip("movement_primitives.dmp")
+    T, Y = demo_y()
+    ref = mp.CartesianDMP(execution_time=T[-1], dt=0.001, n_weights_per_dim=50)
+    ref.imitate(T, Y)
+    T_ref, Y_ref = ref.open_loop()
+    d = dmpkit.CartesianDMP(n_basis=50, dt=0.001)
+    d.imitate(T, Y)  # the same arrays in ...
+    T2, Y2 = d.open_loop()  # ... and the same arrays out: (P,), (P, 7) x, y, z, qw, qx, qy, qz
+    assert T2.shape == T_ref.shape and Y2.shape == Y_ref.shape
+    # both reproduce the demonstration: movement_primitives 0.9.1 to 1.4e-2 m and 3.8e-2 rad
+    # worst (measured), dmpkit to 1e-5 (test_reproduces_the_demonstrated_pose_path); a
+    # column in another order would be off by the whole movement (0.4 m, 1.7 rad)
+    assert np.abs(Y2[:, :3] - Y_ref[:, :3]).max() < 0.03
+    assert angle(Y2[:, 3:], Y_ref[:, 3:]).max() < 0.08
