@@ -1,12 +1,10 @@
 """Rotation conversions of quaternion arrays (scalar first, w, x, y, z), checked by round
-trips and against pytransform3d."""
+trips and against pytransform3d (when installed: the bench venv has it)."""
 
 import numpy as np
 import pytest
 
 import dmpkit
-
-pr = pytest.importorskip("pytransform3d.rotations")
 
 
 def random_quaternions(n, seed=3):
@@ -69,6 +67,7 @@ def test_axis_angle_round_trip():
 
 
 def test_agreement_with_pytransform3d():
+    pr = pytest.importorskip("pytransform3d.rotations")
     Q = random_quaternions(300, seed=6)
     R = dmpkit.matrices_from_quaternions(Q)
     V = dmpkit.rotation_vectors_from_quaternions(Q)
