@@ -10,7 +10,7 @@ use alloc::vec::Vec;
 use core::f64::consts::TAU as TWO_PI;
 use serde::{Deserialize, Serialize};
 
-use crate::integrate::Integrator;
+use crate::integrate::{euler_2, rk4_2, Integrator};
 
 /// A phase generator. All rates are returned multiplied by τ (the paper's `τ ẋ = …`
 /// form); the integrator divides by τ.
@@ -79,28 +79,13 @@ pub trait CanonicalSystem {
     ) -> [f64; 2] {
         let n = stage_steps(n, stride, x.len().min(g.len()));
         let mut s = s;
-        let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
         for e in 0..n {
-            let mut put = |q: usize, s: [f64; 2]| {
+            let put = |q: usize, s: [f64; 2]| {
                 if let (Some(x), Some(g)) = (x.get_mut(q * stride + e), g.get_mut(q * stride + e)) {
                     (*x, *g) = (self.phase(s), self.gate(s));
                 }
             };
-            put(0, s);
-            let k1 = self.rate(s, 0.0);
-            let sa = add(s, k1, 0.5 * h);
-            put(1, sa);
-            let k2 = self.rate(sa, 0.0);
-            let sb = add(s, k2, 0.5 * h);
-            put(2, sb);
-            let k3 = self.rate(sb, 0.0);
-            let sc = add(s, k3, h);
-            put(3, sc);
-            let k4 = self.rate(sc, 0.0);
-            s = [
-                s[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-                s[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            ];
+            s = rk4_2(s, h, |s| self.rate(s, 0.0), put);
             self.wrap(&mut s);
         }
         s
@@ -116,10 +101,7 @@ pub(crate) fn advance<C: CanonicalSystem + ?Sized>(
     integrator: Integrator,
 ) -> [f64; 2] {
     let mut out = match integrator {
-        Integrator::Euler => {
-            let r = c.rate(s, 0.0);
-            [s[0] + h * r[0], s[1] + h * r[1]]
-        }
+        Integrator::Euler => euler_2(s, h, c.rate(s, 0.0)),
         Integrator::Rk4 => rk4_step(c, s, h, 0.0),
         Integrator::Exponential => c.flow(s, h, 0.0),
     };
@@ -134,15 +116,7 @@ pub(crate) fn rk4_step<C: CanonicalSystem + ?Sized>(
     h: f64,
     cc: f64,
 ) -> [f64; 2] {
-    let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
-    let k1 = c.rate(s, cc);
-    let k2 = c.rate(add(s, k1, 0.5 * h), cc);
-    let k3 = c.rate(add(s, k2, 0.5 * h), cc);
-    let k4 = c.rate(add(s, k3, h), cc);
-    [
-        s[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-        s[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-    ]
+    rk4_2(s, h, |s| c.rate(s, cc), |_, _| {})
 }
 
 /// Eq. 2.2: `τ ẋ = −α_x x + C_c`, `x(0) = 1`; point attractive at `x = 0`.
@@ -352,14 +326,7 @@ impl SecondOrderDecay {
         let h = if n == 0 { 0.0 } else { s / n as f64 };
         let mut st = self.initial_state();
         for _ in 0..n {
-            let add = |a: [f64; 2], b: [f64; 2], k: f64| [a[0] + k * b[0], a[1] + k * b[1]];
-            let k1 = self.rate(st, 0.0);
-            let k2 = self.rate(add(st, k1, 0.5 * h), 0.0);
-            let k3 = self.rate(add(st, k2, 0.5 * h), 0.0);
-            let k4 = self.rate(add(st, k3, h), 0.0);
-            let incr = |a: f64, b: f64, c: f64, d: f64| h / 6.0 * (a + 2.0 * b + 2.0 * c + d);
-            st[0] += incr(k1[0], k2[0], k3[0], k4[0]);
-            st[1] += incr(k1[1], k2[1], k3[1], k4[1]);
+            st = rk4_2(st, h, |s| self.rate(s, 0.0), |_, _| {});
         }
         st[0]
     }

@@ -14,7 +14,7 @@ use crate::canonical::{
     CanonicalSystem, ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay,
 };
 use crate::error::{positive, Error, Result};
-use crate::integrate::{ExactStep, Integrator};
+use crate::integrate::{rk4_increment, ExactStep, Integrator, RK4_STAGES};
 use crate::kernels::{
     dot_window, row_lanes, Basis, FourierBasis, GaussianBasis, Scratch, VonMisesBasis,
 };
@@ -994,14 +994,16 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 let psi = &mut st.psi;
                 let s0 = st.phase;
                 let adv = |s: [f64; 2], r: [f64; 2], h: f64| [s[0] + h * r[0], s[1] + h * r[1]];
+                // the stages' offsets along the previous stage's rate
+                let [ha, hb, hc] = RK4_STAGES.map(|f| f * dt);
                 let s1 = self.rates_with(s0, (y, z), &view, c, &st.fk, (ky1, kz1));
                 for i in 0..d {
-                    yt[i] = y[i] + 0.5 * dt * ky1[i];
-                    zt[i] = z[i] + 0.5 * dt * kz1[i];
+                    yt[i] = y[i] + ha * ky1[i];
+                    zt[i] = z[i] + ha * kz1[i];
                 }
                 let fk = &mut st.ydd[..];
                 let s2 = self.rates(
-                    adv(s0, s1, 0.5 * dt),
+                    adv(s0, s1, ha),
                     (yt, zt),
                     &view,
                     c,
@@ -1010,11 +1012,11 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                     (ky2, kz2),
                 );
                 for i in 0..d {
-                    yt[i] = y[i] + 0.5 * dt * ky2[i];
-                    zt[i] = z[i] + 0.5 * dt * kz2[i];
+                    yt[i] = y[i] + hb * ky2[i];
+                    zt[i] = z[i] + hb * kz2[i];
                 }
                 let s3 = self.rates(
-                    adv(s0, s2, 0.5 * dt),
+                    adv(s0, s2, hb),
                     (yt, zt),
                     &view,
                     c,
@@ -1023,17 +1025,16 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                     (ky3, kz3),
                 );
                 for i in 0..d {
-                    yt[i] = y[i] + dt * ky3[i];
-                    zt[i] = z[i] + dt * kz3[i];
+                    yt[i] = y[i] + hc * ky3[i];
+                    zt[i] = z[i] + hc * kz3[i];
                 }
-                let s4 = self.rates(adv(s0, s3, dt), (yt, zt), &view, c, psi, fk, (ky4, kz4));
-                let h6 = dt / 6.0;
+                let s4 = self.rates(adv(s0, s3, hc), (yt, zt), &view, c, psi, fk, (ky4, kz4));
                 for i in 0..d {
-                    y[i] += h6 * (ky1[i] + 2.0 * ky2[i] + 2.0 * ky3[i] + ky4[i]);
-                    z[i] += h6 * (kz1[i] + 2.0 * kz2[i] + 2.0 * kz3[i] + kz4[i]);
+                    y[i] += rk4_increment(dt, ky1[i], ky2[i], ky3[i], ky4[i]);
+                    z[i] += rk4_increment(dt, kz1[i], kz2[i], kz3[i], kz4[i]);
                 }
                 for j in 0..2 {
-                    st.phase[j] += h6 * (s1[j] + 2.0 * s2[j] + 2.0 * s3[j] + s4[j]);
+                    st.phase[j] += rk4_increment(dt, s1[j], s2[j], s3[j], s4[j]);
                 }
                 filter(st.alpha_g, &mut st.goal, &st.goal_target);
                 filter(st.alpha_r, &mut st.amplitude, &st.amplitude_target);

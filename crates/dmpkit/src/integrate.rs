@@ -45,6 +45,52 @@ impl Integrator {
     }
 }
 
+/// The classical fourth-order Runge–Kutta combination of one coordinate: the increment
+/// `h/6 (k₁ + 2k₂ + 2k₃ + k₄)` from the rates at the four stages. Every RK4 step of the
+/// library (canonical systems, [`crate::Dmp::step`]) adds this; the stages sit at
+/// `0, h/2, h/2, h` along `k₁, k₂, k₃` ([`RK4_STAGES`]).
+#[inline(always)]
+pub(crate) fn rk4_increment(h: f64, k1: f64, k2: f64, k3: f64, k4: f64) -> f64 {
+    h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+}
+
+/// Where RK4's stages 2–4 sit, as fractions of the step, each along the previous stage's
+/// rate.
+pub(crate) const RK4_STAGES: [f64; 3] = [0.5, 0.5, 1.0];
+
+/// One classical RK4 step of `h` of the two-state system `ṡ = rate(s)` (a canonical
+/// system), calling `stage(q, s_q)` with the state at each stage `q = 0..4` first.
+#[inline]
+pub(crate) fn rk4_2(
+    s: [f64; 2],
+    h: f64,
+    rate: impl Fn([f64; 2]) -> [f64; 2],
+    mut stage: impl FnMut(usize, [f64; 2]),
+) -> [f64; 2] {
+    let along = |k: [f64; 2], f: f64| [s[0] + f * h * k[0], s[1] + f * h * k[1]];
+    stage(0, s);
+    let k1 = rate(s);
+    let sa = along(k1, RK4_STAGES[0]);
+    stage(1, sa);
+    let k2 = rate(sa);
+    let sb = along(k2, RK4_STAGES[1]);
+    stage(2, sb);
+    let k3 = rate(sb);
+    let sc = along(k3, RK4_STAGES[2]);
+    stage(3, sc);
+    let k4 = rate(sc);
+    [
+        s[0] + rk4_increment(h, k1[0], k2[0], k3[0], k4[0]),
+        s[1] + rk4_increment(h, k1[1], k2[1], k3[1], k4[1]),
+    ]
+}
+
+/// One explicit Euler step of `h` along the rate `r`.
+#[inline(always)]
+pub(crate) fn euler_2(s: [f64; 2], h: f64, r: [f64; 2]) -> [f64; 2] {
+    [s[0] + h * r[0], s[1] + h * r[1]]
+}
+
 /// One step of `θ = dt/τ` of the transformation system (eq. 2.1) in normalized time
 /// `σ = t/τ`, solved exactly:
 ///
