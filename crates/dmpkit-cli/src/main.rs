@@ -54,10 +54,10 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use dmpkit::coupling::{CouplingTerm, Obstacle, ObstacleAvoidance};
-use dmpkit::frame::LocalFrameDmp;
+use dmpkit::model::Kind;
 use dmpkit::{
-    DiscreteDmp, Error, ForcingScale, FourierDmp, HopfDmp, Integrator, LearnOptions, Model,
-    RhythmicDmp, RolloutOptions, SecondOrderDmp, Trajectory,
+    DiscreteDmp, Error, ForcingScale, Integrator, LearnOptions, Model, RhythmicDmp, RolloutOptions,
+    Trajectory,
 };
 use dmpkit_serve::api::HeldPlant;
 
@@ -622,25 +622,13 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
     if a.local_frame && a.scaling.is_some_and(|s| s != ScalingArg::Amplitude) {
         return Err("--local-frame uses amplitude scaling; drop --scaling".into());
     }
-    let model = match (a.kind, canonical) {
-        (KindArg::Discrete, CanonicalArg::Exponential) if a.local_frame => {
-            Model::LocalFrame(LocalFrameDmp::learn(&demos, &opts).map_err(named)?)
-        }
-        (KindArg::Discrete, CanonicalArg::Exponential) => {
-            Model::Discrete(DiscreteDmp::learn(&demos, &opts).map_err(named)?)
-        }
-        (KindArg::Discrete, CanonicalArg::SecondOrder) => {
-            Model::SecondOrder(SecondOrderDmp::learn(&demos, &opts).map_err(named)?)
-        }
-        (KindArg::Rhythmic, CanonicalArg::Phase) if a.fourier => {
-            Model::Fourier(FourierDmp::learn(&demos, &opts).map_err(named)?)
-        }
-        (KindArg::Rhythmic, CanonicalArg::Phase) => {
-            Model::Rhythmic(RhythmicDmp::learn(&demos, &opts).map_err(named)?)
-        }
-        (KindArg::Rhythmic, CanonicalArg::Hopf) => {
-            Model::Hopf(HopfDmp::learn(&demos, &opts).map_err(named)?)
-        }
+    let kind = match (a.kind, canonical) {
+        (KindArg::Discrete, CanonicalArg::Exponential) if a.local_frame => Kind::DiscreteLocalFrame,
+        (KindArg::Discrete, CanonicalArg::Exponential) => Kind::Discrete,
+        (KindArg::Discrete, CanonicalArg::SecondOrder) => Kind::DiscreteSecondOrder,
+        (KindArg::Rhythmic, CanonicalArg::Phase) if a.fourier => Kind::RhythmicFourier,
+        (KindArg::Rhythmic, CanonicalArg::Phase) => Kind::Rhythmic,
+        (KindArg::Rhythmic, CanonicalArg::Hopf) => Kind::RhythmicHopf,
         (kind, c) => {
             return Err(format!(
                 "--canonical {}: not a {} canonical system (discrete: exponential, second-order; rhythmic: phase, hopf)",
@@ -649,6 +637,7 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
             ))
         }
     };
+    let model = Model::learn(kind, &demos, &opts).map_err(named)?;
     let first = demos.first().ok_or("no demonstration given")?;
     let reference = reference_demo(first, &opts).map_err(named)?;
     let replay = model.rollout(&RolloutOptions::default()).map_err(|e| {
@@ -908,7 +897,7 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     } else {
         Some(ObstacleAvoidance::new(d, obstacles).map_err(|e| e.to_string())?)
     };
-    let start_y = opts.start.clone().unwrap_or_else(|| model_start(&model));
+    let start_y = opts.start.clone().unwrap_or_else(|| model.y0().to_vec());
     let mut plant = a.hold.map(|(t0, t1)| HeldPlant::new(&start_y, t0, t1));
     if plant.is_some() && matches!(model, Model::LocalFrame(_)) {
         return Err("--hold needs a model in world coordinates, not a local frame".into());
@@ -981,18 +970,6 @@ fn write_rollout(
     };
     let text = dmpkit_serve::api::held_csv(tr, p, names);
     std::fs::write(out, text).map_err(|e| format!("{}: cannot write: {e}", out.display()))
-}
-
-/// The learned start of any model.
-fn model_start(m: &Model) -> Vec<f64> {
-    match m {
-        Model::Discrete(d) => d.y0().to_vec(),
-        Model::Rhythmic(d) => d.y0().to_vec(),
-        Model::SecondOrder(d) => d.y0().to_vec(),
-        Model::Hopf(d) => d.y0().to_vec(),
-        Model::Fourier(d) => d.y0().to_vec(),
-        Model::LocalFrame(l) => l.local().y0().to_vec(),
-    }
 }
 
 fn fmt_num(v: f64) -> String {

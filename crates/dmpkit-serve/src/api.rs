@@ -8,9 +8,10 @@
 use std::fmt::Write as _;
 
 use dmpkit::coupling::{CouplingTerm, Holding, Obstacle, ObstacleAvoidance, PointMass};
+use dmpkit::model::Kind;
 use dmpkit::{
-    Basis, CanonicalSystem, DiscreteDmp, Dmp, Error, Integrator, LearnOptions, Model, RhythmicDmp,
-    RolloutOptions, State, Trajectory,
+    Basis, CanonicalSystem, Dmp, Error, Integrator, LearnOptions, Model, RolloutOptions, State,
+    Trajectory,
 };
 use serde::Deserialize;
 use serde_json::{json, Map, Value};
@@ -323,10 +324,11 @@ pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
         other => ApiError::bad(other.to_string()),
     };
     let demos = std::slice::from_ref(&demo);
-    let model = match kind {
-        LearnKind::Discrete => Model::Discrete(DiscreteDmp::learn(demos, &opts).map_err(named)?),
-        LearnKind::Rhythmic => Model::Rhythmic(RhythmicDmp::learn(demos, &opts).map_err(named)?),
+    let kind = match kind {
+        LearnKind::Discrete => Kind::Discrete,
+        LearnKind::Rhythmic => Kind::Rhythmic,
     };
+    let model = Model::learn(kind, demos, &opts).map_err(named)?;
     let replay = model.rollout(&RolloutOptions::default()).map_err(|e| {
         ApiError::bad(format!(
             "model.json: not written: the default rollout of the learned model fails: {e}"
@@ -336,7 +338,7 @@ pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
     let model_text = model.to_json() + "\n";
 
     let mut command = format!("dmp learn {} -o model.json", shell_word(&file));
-    if kind == LearnKind::Rhythmic {
+    if kind == Kind::Rhythmic {
         command.push_str(" --kind rhythmic");
     }
     let _ = write!(command, " --basis {basis}");
@@ -366,8 +368,8 @@ pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
         "tau": model.tau(),
         "period": model.period(),
         "dt": model.dt(),
-        "start": model_start(&model),
-        "goal": model_goal(&model),
+        "start": model.y0().to_vec(),
+        "goal": model.goal().to_vec(),
         "demo": columns_of(&demo),
         "demo_csv": dmpkit::io::to_csv(&demo),
         "command": command,
@@ -614,30 +616,6 @@ fn check_len(flag: &str, v: &Option<Vec<f64>>, names: &[String]) -> ApiResult<Op
     }
 }
 
-/// The learned start of any model.
-fn model_start(m: &Model) -> Vec<f64> {
-    match m {
-        Model::Discrete(d) => d.y0().to_vec(),
-        Model::Rhythmic(d) => d.y0().to_vec(),
-        Model::SecondOrder(d) => d.y0().to_vec(),
-        Model::Hopf(d) => d.y0().to_vec(),
-        Model::Fourier(d) => d.y0().to_vec(),
-        Model::LocalFrame(l) => l.local().y0().to_vec(),
-    }
-}
-
-/// The learned goal (anchor) of any model, in the coordinates the rollout is in.
-fn model_goal(m: &Model) -> Vec<f64> {
-    match m {
-        Model::Discrete(d) => d.goal().to_vec(),
-        Model::Rhythmic(d) => d.goal().to_vec(),
-        Model::SecondOrder(d) => d.goal().to_vec(),
-        Model::Hopf(d) => d.goal().to_vec(),
-        Model::Fourier(d) => d.goal().to_vec(),
-        Model::LocalFrame(l) => l.local().goal().to_vec(),
-    }
-}
-
 fn run_rollout(
     model: &Model,
     name: &str,
@@ -766,7 +744,7 @@ fn run_rollout(
     } else {
         Some(ObstacleAvoidance::new(d, obstacles).map_err(|e| ApiError::bad(e.to_string()))?)
     };
-    let start_y = opts.start.clone().unwrap_or_else(|| model_start(model));
+    let start_y = opts.start.clone().unwrap_or_else(|| model.y0().to_vec());
     let mut plant = a.hold.map(|[t0, t1]| HeldPlant::new(&start_y, t0, t1));
     if plant.is_some() && matches!(model, Model::LocalFrame(_)) {
         return Err(ApiError::bad(
@@ -784,7 +762,7 @@ fn run_rollout(
     // the size of the answer, before any work
     let full_duration = opts
         .duration
-        .unwrap_or_else(|| default_duration(model, &opts));
+        .unwrap_or_else(|| model.default_duration(opts.tau));
     let computed = match mode {
         Mode::Frame { until, .. } => until.min(full_duration),
         Mode::Full | Mode::Csv => full_duration,
@@ -902,7 +880,7 @@ fn run_rollout(
             put(
                 &mut out,
                 "goal",
-                json!(opts.goal.clone().unwrap_or_else(|| model_goal(model))),
+                json!(opts.goal.clone().unwrap_or_else(|| model.goal().to_vec())),
             );
             put(&mut out, "tau", json!(opts.tau.unwrap_or(model.tau())));
             put(&mut out, "command", json!(rollout_command(name, &a)));
@@ -924,22 +902,6 @@ fn run_rollout(
         json!(started.elapsed().as_secs_f64() * 1e3),
     );
     Ok(out)
-}
-
-/// The duration of a rollout when none is asked for (the core's default: τ for discrete
-/// models, two periods for rhythmic ones).
-fn default_duration(model: &Model, o: &RolloutOptions) -> f64 {
-    fn of<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>, o: &RolloutOptions) -> f64 {
-        dmp.canonical().default_duration(o.tau.unwrap_or(dmp.tau()))
-    }
-    match model {
-        Model::Discrete(d) => of(d, o),
-        Model::Rhythmic(d) => of(d, o),
-        Model::SecondOrder(d) => of(d, o),
-        Model::Hopf(d) => of(d, o),
-        Model::Fourier(d) => of(d, o),
-        Model::LocalFrame(l) => of(l.local(), o),
-    }
 }
 
 /// The `dmp rollout` command that writes the same CSV.

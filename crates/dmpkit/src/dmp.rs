@@ -1002,28 +1002,12 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                     zt[i] = z[i] + ha * kz1[i];
                 }
                 let fk = &mut st.ydd[..];
-                let s2 = self.rates(
-                    adv(s0, s1, ha),
-                    (yt, zt),
-                    &view,
-                    c,
-                    psi,
-                    fk,
-                    (ky2, kz2),
-                );
+                let s2 = self.rates(adv(s0, s1, ha), (yt, zt), &view, c, psi, fk, (ky2, kz2));
                 for i in 0..d {
                     yt[i] = y[i] + hb * ky2[i];
                     zt[i] = z[i] + hb * kz2[i];
                 }
-                let s3 = self.rates(
-                    adv(s0, s2, hb),
-                    (yt, zt),
-                    &view,
-                    c,
-                    psi,
-                    fk,
-                    (ky3, kz3),
-                );
+                let s3 = self.rates(adv(s0, s2, hb), (yt, zt), &view, c, psi, fk, (ky3, kz3));
                 for i in 0..d {
                     yt[i] = y[i] + hc * ky3[i];
                     zt[i] = z[i] + hc * kz3[i];

@@ -407,7 +407,7 @@ impl ModelFile {
         };
         if self.version != POSE_VERSION {
             return Err(Error::Model(alloc::format!(
-                "pose model file version {} is not supported (pose models are version                  {POSE_VERSION})",
+                "pose model file version {} is not supported (pose models are version {POSE_VERSION})",
                 self.version
             )));
         }
@@ -844,6 +844,56 @@ macro_rules! each {
             }
         }
     };
+}
+
+impl Model {
+    /// Learns a model of `kind` from demonstrations: the one place that maps a model-file
+    /// kind to its primitive type. Pose kinds are learned by [`PoseModel::learn`].
+    pub fn learn(kind: Kind, demos: &[crate::Trajectory], o: &crate::LearnOptions) -> Result<Self> {
+        Ok(match kind {
+            Kind::Discrete => Model::Discrete(DiscreteDmp::learn(demos, o)?),
+            Kind::Rhythmic => Model::Rhythmic(RhythmicDmp::learn(demos, o)?),
+            Kind::DiscreteSecondOrder => Model::SecondOrder(SecondOrderDmp::learn(demos, o)?),
+            Kind::RhythmicHopf => Model::Hopf(HopfDmp::learn(demos, o)?),
+            Kind::DiscreteLocalFrame => Model::LocalFrame(LocalFrameDmp::learn(demos, o)?),
+            Kind::RhythmicFourier => Model::Fourier(FourierDmp::learn(demos, o)?),
+            Kind::Cartesian | Kind::CartesianRhythmic => {
+                return Err(Error::Model(
+                    "a Cartesian pose model is learned with PoseModel::learn".into(),
+                ))
+            }
+        })
+    }
+    /// The learned start `y0` (of the local-frame movement for local-frame models).
+    pub fn y0(&self) -> &[f64] {
+        each!(self, d => d.y0())
+    }
+    /// The learned goal, or the anchor of rhythmic models (local-frame models: in the
+    /// local frame).
+    pub fn goal(&self) -> &[f64] {
+        each!(self, d => d.goal())
+    }
+    /// Duration of a rollout when none is given, at `tau` (default: the learned τ): τ
+    /// for discrete models, two periods for rhythmic ones.
+    pub fn default_duration(&self, tau: Option<f64>) -> f64 {
+        use crate::canonical::CanonicalSystem;
+        each!(self, d => d.canonical().default_duration(tau.unwrap_or(d.tau())))
+    }
+}
+
+impl PoseModel {
+    /// Learns a pose model (`periodic`: the rhythmic kind) from demonstrations.
+    pub fn learn(
+        periodic: bool,
+        demos: &[crate::Trajectory],
+        o: &crate::LearnOptions,
+    ) -> Result<Self> {
+        Ok(if periodic {
+            PoseModel::Rhythmic(RhythmicCartesianDmp::learn(demos, o)?)
+        } else {
+            PoseModel::Discrete(CartesianDmp::learn(demos, o)?)
+        })
+    }
 }
 
 impl Model {

@@ -182,44 +182,18 @@ pub fn least_squares(
     for v in a.iter_mut().step_by(m + 1) {
         *v += lambda;
     }
-    solve_spd(&mut a, &b, m)
+    solve_spd(&a, &b, m)
 }
 
 /// Solves `A w = b` for the symmetric positive definite `m × m` matrix `A` (row-major) by
-/// a dense Cholesky factorization; `None` when it is not positive definite.
-fn solve_spd(a: &mut [f64], b: &[f64], m: usize) -> Option<Vec<f64>> {
-    let at = |a: &[f64], i: usize, j: usize| a.get(i * m + j).copied().unwrap_or(0.0);
-    for i in 0..m {
-        for j in 0..=i {
-            let mut s = at(a, i, j);
-            for k in 0..j {
-                s -= at(a, i, k) * at(a, j, k);
-            }
-            let v = if i == j {
-                if s <= 0.0 || !s.is_finite() {
-                    return None;
-                }
-                libm::sqrt(s)
-            } else {
-                s / at(a, j, j)
-            };
-            *a.get_mut(i * m + j)? = v;
-        }
+/// nalgebra's dense Cholesky factorization; `None` when it is not positive definite.
+fn solve_spd(a: &[f64], b: &[f64], m: usize) -> Option<Vec<f64>> {
+    if a.len() != m * m || b.len() != m || !a.iter().all(|v| v.is_finite()) {
+        return None;
     }
-    let mut w = vec![0.0; m];
-    for i in 0..m {
-        let s = b.get(i).copied().unwrap_or(0.0)
-            - (0..i)
-                .map(|k| at(a, i, k) * w.get(k).copied().unwrap_or(0.0))
-                .sum::<f64>();
-        *w.get_mut(i)? = s / at(a, i, i);
-    }
-    for i in (0..m).rev() {
-        let s = w.get(i).copied().unwrap_or(0.0)
-            - (i + 1..m)
-                .map(|k| at(a, k, i) * w.get(k).copied().unwrap_or(0.0))
-                .sum::<f64>();
-        *w.get_mut(i)? = s / at(a, i, i);
-    }
-    Some(w)
+    let chol = nalgebra::DMatrix::from_row_slice(m, m, a).cholesky()?;
+    let w = chol.solve(&nalgebra::DVector::from_column_slice(b));
+    w.iter()
+        .all(|v| v.is_finite())
+        .then(|| w.as_slice().to_vec())
 }

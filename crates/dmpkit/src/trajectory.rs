@@ -859,35 +859,28 @@ fn harmonic_rss(y: &[f64], f: f64, dt: f64, harmonics: usize) -> f64 {
 }
 
 /// `bᵀ A⁻¹ b` for the symmetric positive semi-definite leading `nb × nb` block of `A`
-/// (lower triangle given), by a ridged Cholesky solve: `|L⁻¹ b|²`.
+/// (lower triangle given), by nalgebra's Cholesky factorization `A + εI = L Lᵀ`
+/// (`ε = 10⁻¹² tr A`): `|L⁻¹ b|²`; 0 when even the ridged block is not positive definite.
 // in bounds: every index is below `nb`, clamped to `MAXB` (the arrays' size) on entry
 #[allow(clippy::indexing_slicing)]
 fn cholesky_btab(a: &[[f64; MAXB]; MAXB], b: &[f64; MAXB], nb: usize) -> f64 {
     let nb = nb.min(MAXB);
     let ridge = 1e-12 * (0..nb).map(|i| a[i][i]).sum::<f64>();
-    let mut l = [[0.0f64; MAXB]; MAXB];
-    for i in 0..nb {
-        for j in 0..=i {
-            let mut sum = a[i][j] + if i == j { ridge } else { 0.0 };
-            for k in 0..j {
-                sum -= l[i][k] * l[j][k];
-            }
-            if i == j {
-                l[i][i] = libm::sqrt(sum.max(1e-300));
-            } else {
-                l[i][j] = sum / l[j][j];
-            }
+    let m = nalgebra::DMatrix::from_fn(nb, nb, |i, j| {
+        if i == j {
+            a[i][i] + ridge
+        } else {
+            a[i.max(j)][i.min(j)]
         }
+    });
+    let Some(chol) = m.cholesky() else {
+        return 0.0;
+    };
+    let mut z = nalgebra::DVector::from_column_slice(&b[..nb]);
+    if !chol.l_dirty().solve_lower_triangular_mut(&mut z) {
+        return 0.0;
     }
-    let mut z = [0.0f64; MAXB];
-    for i in 0..nb {
-        let mut sum = b[i];
-        for k in 0..i {
-            sum -= l[i][k] * z[k];
-        }
-        z[i] = sum / l[i][i];
-    }
-    z[..nb].iter().map(|v| v * v).sum::<f64>()
+    z.norm_squared()
 }
 
 fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
