@@ -961,7 +961,7 @@ where
     let bad = [Some(&tr.y), derived[0], derived[1]]
         .into_iter()
         .flatten()
-        .filter(|v| !dmpkit_core::all_finite(v))
+        .filter(|v| !dmpkit_core::simd::all_finite(v))
         .filter_map(|v| v.iter().position(|x| !x.is_finite()))
         .min();
     if let Some(k) = bad {

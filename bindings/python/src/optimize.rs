@@ -465,9 +465,9 @@ fn roll_many(
             )));
         }
         let (v, vd, vdd) = (tr.y, tr.yd.unwrap_or_default(), tr.ydd.unwrap_or_default());
-        if !(dmpkit_core::all_finite(&v)
-            && dmpkit_core::all_finite(&vd)
-            && dmpkit_core::all_finite(&vdd))
+        if !(dmpkit_core::simd::all_finite(&v)
+            && dmpkit_core::simd::all_finite(&vd)
+            && dmpkit_core::simd::all_finite(&vdd))
         {
             return Err(PyValueError::new_err(format!(
                 "rollout {k} overflows double precision: its weights or goal are too large"

@@ -82,7 +82,7 @@ pub mod reference;
 pub mod report;
 pub mod rls;
 pub mod sequence;
-mod simd;
+pub mod simd;
 mod target;
 pub mod trajectory;
 pub mod transformation;
@@ -110,6 +110,5 @@ pub use pose::{CartesianDmp, Pose, PoseDmp, PoseState, PoseTrajectory, RhythmicC
 pub use quaternion::Quaternion;
 pub use rls::Rls;
 pub use sequence::Sequence;
-pub use simd::all_finite;
 pub use trajectory::Trajectory;
 pub use transformation::Transformation;

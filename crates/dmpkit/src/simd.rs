@@ -1,9 +1,12 @@
 //! Vector instructions for the batched loops (rollouts and learning): a run-time choice of
 //! the widest vector unit, and reductions written so that they vectorize.
 //!
-//! The loops themselves are plain Rust; [`with_simd`] compiles a closure once more for
+//! The loops themselves are plain Rust; `with_simd` compiles a closure once more for
 //! AVX-512F and for AVX2 and picks one by what the CPU reports (x86-64 with `std`), so one
 //! binary runs everywhere and uses what it finds. Elsewhere the closure runs as compiled.
+//!
+//! An implementation detail of the fast paths; its one public item is [`all_finite`], the
+//! vectorized finiteness check that the bindings use on whole rollouts.
 // No indexing that could panic on user data (unit tests may index); `sum_of` says beside
 // its `allow` why every index is in bounds.
 #![cfg_attr(not(test), deny(clippy::indexing_slicing))]
@@ -156,8 +159,8 @@ impl<F: Fn(f64, f64) -> bool> VectorLoop for AllSteps<'_, F> {
 /// for the offending value to name it.
 ///
 /// ```
-/// assert!(dmpkit::all_finite(&[1.0, -1e308, 0.0]));
-/// assert!(!dmpkit::all_finite(&[1.0, f64::NAN]));
+/// assert!(dmpkit::simd::all_finite(&[1.0, -1e308, 0.0]));
+/// assert!(!dmpkit::simd::all_finite(&[1.0, f64::NAN]));
 /// ```
 #[inline]
 pub fn all_finite(v: &[f64]) -> bool {
