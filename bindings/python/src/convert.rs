@@ -112,7 +112,7 @@ pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Arr> {
 
 /// `ValueError` naming the first non-finite entry, e.g. `Y[12, 0] is nan`.
 pub fn finite(a: &Arr, name: &str) -> PyResult<()> {
-    if dmpkit_core::all_finite(&a.data) {
+    if dmpkit_core::simd::all_finite(&a.data) {
         return Ok(());
     }
     if let Some((k, bad)) = a.data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
