@@ -8,16 +8,24 @@
 //! - W3: discrete fit / rollout, 7 DOF, 10 s (10001 samples), 100 kernels
 //! - W4: rhythmic fit / rollout, 1 DOF, 2 s (2001 samples, two periods), 20 kernels
 //! - W5: one `step` of the W2 model (Euler, RK4 and exponential), cycling over the whole movement
+//! - W6: one `step` of a discrete pose DMP (`CartesianDmp`, 50 kernels, 1 s demo), with a
+//!   plain 6-DOF `DiscreteDmp` of 50 kernels as the anchor, and one `step` of a rhythmic pose
+//!   DMP (`RhythmicCartesianDmp`, 50 kernels, two periods of 1 s)
 //!
 //! Discrete demo: minimum jerk 0 → 1 plus a Gaussian dip `−0.3·exp(−(s−0.5)²/(2·0.08²))`
 //! in normalized time `s = t / T`; DOF i of D is scaled by `linspace(0.5, 2.0, D)[i]`.
 //! Rhythmic demo: `sin(2πt) + 0.25 cos(4πt + 0.77) + 0.1 sin(6πt + 3)`.
+//! Pose demo (W6): the position is the minimum-jerk reach of three DOFs scaled 0.3, 0.2,
+//! −0.4; the orientation `R0 ∗ exp(r(s)/2)` with the non-planar rotation vector
+//! `r = (0.9 m + 0.25 b, −0.5 m + 0.3 b, 1.3 m − 0.1 b)`, `m` minimum jerk, `b = sin(π s)`.
+//! Wipe demo: a circle of radius 0.1 and a periodic rotation vector of 0.1–0.3 rad.
 
 use std::f64::consts::PI;
 
 use divan::{black_box, Bencher};
 use dmpkit::{
-    Coupling, DiscreteDmp, Integrator, LearnOptions, RhythmicDmp, RolloutOptions, Trajectory,
+    CartesianDmp, Coupling, DiscreteDmp, Integrator, LearnOptions, PoseState, Quaternion,
+    RhythmicCartesianDmp, RhythmicDmp, RolloutOptions, Trajectory,
 };
 
 fn main() {
@@ -280,5 +288,135 @@ mod step {
                 limits.reset();
             }
         });
+    }
+}
+
+/// W6: one step of a pose DMP (50 kernels) and, as the anchor in the same run, of a plain
+/// 6-DOF discrete DMP (50 kernels); both put back to the start once `t > τ` (rhythmic: after
+/// two periods), so the iterations sweep the whole movement.
+mod pose {
+    use super::*;
+    use dmpkit::CanonicalSystem;
+
+    /// Minimum jerk over `s ∈ [0, 1]`.
+    fn mj(s: f64) -> f64 {
+        s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+    }
+
+    fn pose_names(tr: &mut Trajectory) {
+        tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
+            .map(String::from)
+            .to_vec();
+    }
+
+    /// The discrete pose demonstration (1 s at 1 kHz).
+    fn pose_demo() -> Trajectory {
+        let r0 = Quaternion::from_axis_angle([0.2, 1.0, -0.3], 0.7).expect("axis");
+        let mut tr = Trajectory::from_fn(7, DT, 1.0, |t, y| {
+            let (m, b) = (mj(t), (PI * t).sin());
+            for (v, k) in y.iter_mut().zip([0.3, 0.2, -0.4]) {
+                *v = k * m;
+            }
+            let r = [0.9 * m + 0.25 * b, -0.5 * m + 0.3 * b, 1.3 * m - 0.1 * b];
+            let q = (r0 * Quaternion::from_rotation_vector(r)).to_array();
+            y[3..7].copy_from_slice(&q);
+        })
+        .expect("valid pose demo");
+        pose_names(&mut tr);
+        tr
+    }
+
+    /// The rhythmic pose demonstration (two periods of 1 s at 1 kHz).
+    fn wipe_demo() -> Trajectory {
+        let w = 2.0 * PI;
+        let r0 = Quaternion::from_axis_angle([0.0, 1.0, 0.0], 0.4).expect("axis");
+        let mut tr = Trajectory::from_fn(7, DT, 2.0, |t, y| {
+            y[0] = 0.5 + 0.1 * (w * t).cos();
+            y[1] = 0.1 * (w * t).sin() + 0.02 * (2.0 * w * t).sin();
+            y[2] = 0.2;
+            let r = [
+                0.3 * (w * t).sin(),
+                0.2 * (w * t + 0.5).cos(),
+                0.1 * (2.0 * w * t).sin(),
+            ];
+            let q = (r0 * Quaternion::from_rotation_vector(r)).to_array();
+            y[3..7].copy_from_slice(&q);
+        })
+        .expect("valid wipe demo");
+        pose_names(&mut tr);
+        tr
+    }
+
+    fn bench_pose_step<C, B>(bencher: Bencher, dmp: &dmpkit::PoseDmp<C, B>, until: f64)
+    where
+        C: CanonicalSystem,
+        B: dmpkit::Basis,
+    {
+        let start: PoseState = dmp.start();
+        let mut st = dmp.start();
+        bencher.bench_local(|| {
+            dmp.step(black_box(&mut st), black_box(DT)).expect("step");
+            if st.state.t > until {
+                st.clone_from(&start);
+            }
+        });
+    }
+
+    #[divan::bench(sample_count = 200, sample_size = 1000)]
+    fn w6_pose_50k(bencher: Bencher) {
+        let dmp = CartesianDmp::learn(&[pose_demo()], &options(50)).expect("fit");
+        let until = dmp.dmp().canonical().default_duration(dmp.tau());
+        bench_pose_step(bencher, &dmp, until);
+    }
+
+    /// Anchor: a plain 6-DOF discrete DMP of 50 kernels (the W2 demo's first six DOFs).
+    #[divan::bench(sample_count = 200, sample_size = 1000)]
+    fn w6_anchor_6dof_50k(bencher: Bencher) {
+        let dmp = DiscreteDmp::learn(&[discrete_demo(6, 1.0)], &options(50)).expect("fit");
+        let start = dmp.start();
+        let mut st = dmp.start();
+        let tau = dmp.tau();
+        let c = Coupling::default();
+        bencher.bench_local(|| {
+            dmp.step(black_box(&mut st), black_box(DT), &c)
+                .expect("step");
+            if st.t > tau {
+                st.clone_from(&start);
+            }
+        });
+    }
+
+    /// Anchor of the rhythmic one: a plain 6-DOF rhythmic DMP of 50 kernels (the rhythmic
+    /// demo on six DOFs, scaled as the discrete ones).
+    #[divan::bench(sample_count = 200, sample_size = 1000)]
+    fn w6_anchor_rhythmic_6dof_50k(bencher: Bencher) {
+        let demo = Trajectory::from_fn(6, DT, 2.0, |t, y| {
+            let r = (2.0 * PI * t).sin()
+                + 0.25 * (4.0 * PI * t + 0.77).cos()
+                + 0.1 * (6.0 * PI * t + 3.0).sin();
+            for (i, v) in y.iter_mut().enumerate() {
+                *v = dof_scale(i, 6) * r;
+            }
+        })
+        .expect("valid rhythmic demo");
+        let dmp = RhythmicDmp::learn(&[demo], &options(50)).expect("fit");
+        let start = dmp.start();
+        let mut st = dmp.start();
+        let until = dmp.canonical().default_duration(dmp.tau());
+        let c = Coupling::default();
+        bencher.bench_local(|| {
+            dmp.step(black_box(&mut st), black_box(DT), &c)
+                .expect("step");
+            if st.t > until {
+                st.clone_from(&start);
+            }
+        });
+    }
+
+    #[divan::bench(sample_count = 200, sample_size = 1000)]
+    fn w6_rhythmic_pose_50k(bencher: Bencher) {
+        let dmp = RhythmicCartesianDmp::learn(&[wipe_demo()], &options(50)).expect("fit");
+        let until = dmp.dmp().canonical().default_duration(dmp.tau());
+        bench_pose_step(bencher, &dmp, until);
     }
 }

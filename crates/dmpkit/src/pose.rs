@@ -106,7 +106,7 @@ fn what_dims(what: &'static str) -> &'static str {
 // ---------------------------------------------------------------------------------------
 // the exponential map's Jacobian
 
-/// Terms of the series of [`jacobian_coeffs`] (10 of each; the 10th is below 10⁻³⁹ at
+/// Terms of the series of [`jacobian_coeffs`] (10 of each; the 10th is below 10⁻¹⁸ at
 /// θ = 1): `a = Σ A_k θ^{2k}`, `b = Σ B_k θ^{2k}`, `a'/θ = Σ DA_k θ^{2k}`, `b'/θ = Σ DB_k θ^{2k}`,
 /// from `a = Σ_{k≥1} (−1)^{k+1} θ^{2k−2}/(2k)!`, `b = Σ_{k≥1} (−1)^{k+1} θ^{2k−2}/(2k+1)!`.
 #[allow(clippy::indexing_slicing)] // constant evaluation: an index out of range does not compile
@@ -137,21 +137,42 @@ const SERIES: [[f64; 10]; 4] = {
 /// `a'(θ)/θ`, `b'(θ)/θ`; by their series (Horner in θ², no division) below θ = 1, where
 /// the closed forms cancel.
 fn jacobian_coeffs(t: f64) -> (f64, f64, f64, f64) {
-    let t2 = t * t;
     if t < 1.0 {
-        let horner = |c: &[f64; 10]| c.iter().rev().fold(0.0, |acc, &v| acc * t2 + v);
-        let [a, b, da, db] = &SERIES;
-        (horner(a), horner(b), horner(da), horner(db))
+        series_coeffs(t)
     } else {
-        let (s, c) = (libm::sin(t), libm::cos(t));
-        let t3 = t2 * t;
-        (
-            (1.0 - c) / t2,
-            (t - s) / t3,
-            (t * s - 2.0 * (1.0 - c)) / (t2 * t2),
-            (3.0 * s - t * c - 2.0 * t) / (t3 * t2),
-        )
+        let c = libm::cos(t);
+        closed_coeffs(t, libm::sin(t), c, 1.0 - c)
     }
+}
+
+/// The series of [`jacobian_coeffs`] (θ < 1), by Estrin's scheme in `x = θ²` (short
+/// dependency chains: the step's latency).
+#[inline]
+fn series_coeffs(t: f64) -> (f64, f64, f64, f64) {
+    let x = t * t;
+    let (x2, x4) = (x * x, x * x * x * x);
+    let x8 = x4 * x4;
+    let estrin = |c: &[f64; 10]| {
+        let [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9] = *c;
+        let low = (c0 + c1 * x) + x2 * (c2 + c3 * x);
+        let mid = (c4 + c5 * x) + x2 * (c6 + c7 * x);
+        low + x4 * mid + x8 * (c8 + c9 * x)
+    };
+    let [a, b, da, db] = &SERIES;
+    (estrin(a), estrin(b), estrin(da), estrin(db))
+}
+
+/// The closed forms of [`jacobian_coeffs`] (θ ≥ 1) from `sin θ`, `cos θ` and `1 − cos θ`.
+#[inline]
+fn closed_coeffs(t: f64, s: f64, c: f64, omc: f64) -> (f64, f64, f64, f64) {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    (
+        omc / t2,
+        (t - s) / t3,
+        (t * s - 2.0 * omc) / (t2 * t2),
+        (3.0 * s - t * c - 2.0 * t) / (t3 * t2),
+    )
 }
 
 /// `J_l(v) w`: the angular velocity (in the fixed frame) of `exp(v/2)` when its rotation
@@ -354,14 +375,24 @@ impl Orientation {
                 )
             }
         };
+        let pm = m.to_matrix().map(|row| scale3(s, row));
         Frame {
             goal: g,
             start: q0,
             s,
             m,
             e0,
+            pm,
+            gm: g.to_matrix(),
         }
     }
+}
+
+/// `m v` for a row-major 3 × 3 matrix.
+#[inline]
+fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    let [r0, r1, r2] = m;
+    [dot(*r0, v), dot(*r1, v), dot(*r2, v)]
 }
 
 /// The map from the orientation coordinates `u` to the error `ε = s M u` and the frame it
@@ -373,35 +404,57 @@ struct Frame {
     s: f64,
     m: Quaternion,
     e0: [f64; 3],
+    /// `P = s M` as a matrix (row-major): `ε = P u`.
+    pm: [[f64; 3]; 3],
+    /// `R(g)`, the goal's rotation matrix.
+    gm: [[f64; 3]; 3],
 }
 
 impl Frame {
     fn error_of(&self, u: [f64; 3]) -> [f64; 3] {
-        scale3(self.s, self.m.rotate(u))
+        mat_vec(&self.pm, u)
     }
     fn coords_of(&self, e: [f64; 3]) -> [f64; 3] {
         scale3(1.0 / self.s, self.m.conj().rotate(e))
     }
+    #[inline]
     fn same(&self, goal: Quaternion, start: Quaternion) -> bool {
         let bits = |q: Quaternion| q.to_array().map(f64::to_bits);
         bits(self.goal) == bits(goal) && bits(self.start) == bits(start)
     }
-    /// Orientation, angular velocity and acceleration from `u`, `u̇`, `ü`.
+    /// Orientation, angular velocity and acceleration from `u`, `u̇`, `ü`: `ε = P u`,
+    /// `q = g ∗ exp(ε/2)`, `ω = R(g) J_l(ε) ε̇`, `ω̇ = R(g) d/dt (J_l(ε) ε̇)`. One `sincos`
+    /// of θ/2 gives the exponential and (θ ≥ 1) the Jacobian's coefficients, by
+    /// `sin θ = 2 sin(θ/2) cos(θ/2)`, `1 − cos θ = 2 sin²(θ/2)`; `P` and `R(g)` are
+    /// matrices of the frame. The product of the two unit quaternions is unit to rounding
+    /// and is not renormalised.
     fn outputs(&self, u: [f64; 3], ud: [f64; 3], udd: [f64; 3]) -> ([f64; 4], [f64; 3], [f64; 3]) {
         let e = self.error_of(u);
         let ed = self.error_of(ud);
         let edd = self.error_of(udd);
-        let q = (self.goal * Quaternion::exp(scale3(0.5, e))).normalized();
-        // one evaluation of the coefficients for ω and ω̇
-        let k = jacobian_coeffs(norm3(e));
+        let t = norm3(e);
+        let (sh, ch) = libm::sincos(0.5 * t);
+        // exp(ε/2) = (cos(θ/2), (sin(θ/2)/θ) ε); below 2·10⁻⁴ the series of `sinc`
+        let k = if t < 2e-4 {
+            0.5 * (1.0 - t * t / 24.0)
+        } else {
+            sh / t
+        };
+        let q = self.goal * Quaternion::new(ch, k * e[0], k * e[1], k * e[2]);
+        let kc = if t < 1.0 {
+            series_coeffs(t)
+        } else {
+            let omc = 2.0 * sh * sh;
+            closed_coeffs(t, 2.0 * sh * ch, 1.0 - omc, omc)
+        };
         let (c1, c2) = (cross(e, ed), cross(e, cross(e, ed)));
         let jw = [
-            ed[0] + k.0 * c1[0] + k.1 * c2[0],
-            ed[1] + k.0 * c1[1] + k.1 * c2[1],
-            ed[2] + k.0 * c1[2] + k.1 * c2[2],
+            ed[0] + kc.0 * c1[0] + kc.1 * c2[0],
+            ed[1] + kc.0 * c1[1] + kc.1 * c2[1],
+            ed[2] + kc.0 * c1[2] + kc.1 * c2[2],
         ];
-        let w = self.goal.rotate(jw);
-        let wd = self.goal.rotate(jacobian_rate_with(k, e, ed, edd));
+        let w = mat_vec(&self.gm, jw);
+        let wd = mat_vec(&self.gm, jacobian_rate_with(kc, e, ed, edd));
         (q.to_array(), w, wd)
     }
 }
@@ -1478,6 +1531,64 @@ mod tests {
         let (a, b, da, db) = jacobian_coeffs(0.0);
         assert!((a - 0.5).abs() < 1e-16 && (b - 1.0 / 6.0).abs() < 1e-16);
         assert!((da + 1.0 / 12.0).abs() < 1e-16 && (db + 1.0 / 60.0).abs() < 1e-16);
+    }
+
+    /// The readable form of [`Frame::outputs`]: quaternion rotations, the exponential and
+    /// `jacobian_coeffs` each on their own, the product renormalised.
+    fn outputs_reference(
+        f: &Frame,
+        u: [f64; 3],
+        ud: [f64; 3],
+        udd: [f64; 3],
+    ) -> ([f64; 4], [f64; 3], [f64; 3]) {
+        let err = |v: [f64; 3]| scale3(f.s, f.m.rotate(v));
+        let (e, ed, edd) = (err(u), err(ud), err(udd));
+        let q = (f.goal * Quaternion::exp(scale3(0.5, e))).normalized();
+        let w = f.goal.rotate(left_jacobian(e, ed));
+        let wd = f.goal.rotate(left_jacobian_rate(e, ed, edd));
+        (q.to_array(), w, wd)
+    }
+
+    /// The fused outputs agree with the readable form to 4·10⁻¹⁵ (quaternion components)
+    /// and 10⁻¹³ relative (ω, ω̇), at angles on both sides of the series' switch (θ = 1),
+    /// the `sinc` switch (2·10⁻⁴), 0 and near 2π, for scaled and unscaled frames.
+    #[test]
+    fn fused_outputs_match_the_readable_form() {
+        let g = Quaternion::from_axis_angle([0.3, -1.0, 0.4], 1.1).unwrap();
+        let q0 = Quaternion::from_axis_angle([1.0, 0.2, 0.0], -0.6).unwrap() * g;
+        let mut frames = Vec::new();
+        for scaled in [false, true] {
+            let o = Orientation::new(q0, g, (g.conj() * q0).to_rotation_vector(), scaled).unwrap();
+            frames.push(o.frame(q0, g));
+            let g2 = Quaternion::from_axis_angle([0.0, 0.0, 1.0], 2.5).unwrap();
+            frames.push(o.frame(q0, g2));
+        }
+        let dir = unit3([0.4, -0.7, 0.55]).unwrap();
+        let (ud, udd) = ([0.8, -1.3, 0.2], [-4.0, 2.5, 7.0]);
+        let mut checked = 0;
+        for f in &frames {
+            for theta in [
+                0.0, 1e-9, 1e-4, 1.999e-4, 2.001e-4, 0.3, 0.999_999, 1.0, 1.000_001, 2.0, 3.1, 5.0,
+                6.2,
+            ] {
+                // u with |P u| = θ
+                let u = scale3(theta / f.s, f.m.conj().rotate(dir));
+                let (q, w, wd) = f.outputs(u, ud, udd);
+                let (qr, wr, wdr) = outputs_reference(f, u, ud, udd);
+                for (a, b) in q.iter().zip(&qr) {
+                    assert!((a - b).abs() < 4e-15, "θ = {theta}: q {q:?} vs {qr:?}");
+                }
+                for (v, r) in [(w, wr), (wd, wdr)] {
+                    let scale = 1.0 + norm3(r);
+                    for (a, b) in v.iter().zip(&r) {
+                        assert!((a - b).abs() < 1e-13 * scale, "θ = {theta}: {v:?} vs {r:?}");
+                    }
+                }
+                assert!((Quaternion::from_array(q).norm() - 1.0).abs() < 1e-15);
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 4 * 13);
     }
 
     #[test]
