@@ -11,7 +11,7 @@
 //!   (columns `qw … qz`, `wx … wz`, three positions) gets the pose figure instead:
 //!   position, orientation and angular velocity over time, and the path in two planes
 //!   with the orientation frames along it (`dmpkit_plot::pose_plot`).
-//! * `figures` re-runs the paper's Figures 1, 2, 3, 4, 5, 8, 10, 11, 13 and 14 (and 15, 16 beyond it), writes
+//! * `figures` re-runs the paper's Figures 1, 2, 3, 4, 5, 8, 10, 11, 13 and 14 (and 15, 16, 17 beyond it), writes
 //!   each as PNG and SVG, prints a table of their numeric checks (the thresholds of the
 //!   library's tests) and fails when a check fails. Figure 13 uses the LASA data in
 //!   `data/lasa` when it is there (`scripts/fetch-lasa`), the synthetic strokes otherwise.

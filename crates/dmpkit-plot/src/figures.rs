@@ -14,12 +14,13 @@ use dmpkit::coupling::{
     wrap_pi, AdaptiveFrequency, BeatTracker, Holding, Obstacle, ObstacleAvoidance, PointMass,
 };
 use dmpkit::frame::LocalFrameDmp;
+use dmpkit::pose::PoseRolloutOptions;
 use dmpkit::recognize::{
     evaluate, is_multi_pattern, Dataset, DtwOptions, Evaluation, Feature, Method, Transform,
 };
 use dmpkit::{
-    Basis, Coupling, DiscreteDmp, ForcingScale, Integrator, LearnOptions, RhythmicDmp,
-    RolloutOptions, Trajectory,
+    Basis, CartesianDmp, Coupling, DiscreteDmp, ForcingScale, Integrator, LearnOptions, Pose,
+    Quaternion, RhythmicDmp, RolloutOptions, Trajectory,
 };
 
 use crate::chart::{self, color, Disc, Figure, Heatmap, Legend, Line, Panel, Row, GREY};
@@ -30,8 +31,8 @@ mod motion;
 use crate::Format;
 
 /// The figures this module draws, in order.
-pub const FIGURES: [&str; 12] = [
-    "1", "2", "3", "4", "5", "8", "10", "11", "13", "14", "15", "16",
+pub const FIGURES: [&str; 13] = [
+    "1", "2", "3", "4", "5", "8", "10", "11", "13", "14", "15", "16", "17",
 ];
 
 /// One numeric check of a figure.
@@ -145,6 +146,7 @@ pub fn generate(id: &str, o: &FiguresOptions) -> Result<FigureReport, String> {
         "14" => fig14().map_err(e)?,
         "15" => motion::fig15().map_err(e)?,
         "16" => motion::fig16().map_err(e)?,
+        "17" => fig17().map_err(e)?,
         _ => return Err(format!("no figure '{id}'")),
     };
     let mut files = Vec::new();
@@ -1789,6 +1791,198 @@ fn fig14() -> Res<Made> {
         rows: vec![Row::new(vec![a, b, c])],
     };
     Ok(("fig14_frames", fig, checks))
+}
+
+// ---------------------------------------------------------------------------------------
+// Figure 17 (beyond the paper): a pose DMP replayed to new goal orientations
+
+/// A pose demonstration: the 1 s reach of `crates/dmpkit/tests/pose.rs` with its bump
+/// `b = sin²(π t)` (at rest at both ends) and a 1.7 rad turn about a moving axis, at 1 kHz.
+fn pose_demo() -> Res<Trajectory> {
+    let r0 = Quaternion::from_axis_angle([0.2, 1.0, -0.3], 0.7)?;
+    let mut tr = Trajectory::from_fn(7, 0.001, 1.0, |t, y| {
+        let s = min_jerk(t);
+        let b = (PI * t).sin().powi(2);
+        y[0] = 0.3 + 0.4 * s;
+        y[1] = -0.2 + 0.1 * s + 0.15 * b;
+        y[2] = 0.5 - 0.3 * s;
+        let r = [0.9 * s + 0.25 * b, -0.5 * s + 0.3 * b, 1.3 * s - 0.1 * b];
+        let q = (r0 * Quaternion::from_rotation_vector(r)).to_array();
+        y[3..7].copy_from_slice(&q);
+    })?;
+    tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
+        .map(String::from)
+        .to_vec();
+    Ok(tr)
+}
+
+/// Figure 17: one demonstrated pose movement (50 kernels) replayed to the learned goal and
+/// three goal orientations turned by 80° about z, 70° about x and 120° about (1, 1, 0)
+/// (the paths shifted apart, start and goal positions alike); the checks are the bounds of
+/// `crates/dmpkit/tests/pose.rs` (its reproduction bounds hold this smoother demo too).
+fn fig17() -> Res<Made> {
+    let demo = pose_demo()?;
+    let dmp = CartesianDmp::learn(std::slice::from_ref(&demo), &LearnOptions::with_basis(50))?;
+    let err = dmp.reproduction_error(&demo)?;
+    let (s, g) = (dmp.start_pose(), dmp.goal_pose());
+    let turns: [(&str, [f64; 3], f64); 4] = [
+        ("learned goal", [0.0, 0.0, 1.0], 0.0),
+        ("goal turned 80° about z", [0.0, 0.0, 1.0], 80.0),
+        ("goal turned 70° about x", [1.0, 0.0, 0.0], -70.0),
+        ("goal turned 120° about (1, 1, 0)", [1.0, 1.0, 0.0], 120.0),
+    ];
+    let shifted = |p: Pose, (dx, dy): (f64, f64)| Pose {
+        position: [p.position[0] + dx, p.position[1] + dy, p.position[2]],
+        ..p
+    };
+    let mut runs = Vec::new();
+    let mut worst_norm: f64 = 0.0;
+    let mut checks = vec![
+        below(
+            "reproduction: position RMSE (m; range 0.4)",
+            err.position,
+            1e-5,
+        ),
+        below(
+            "reproduction: orientation RMSE (rad; a 1.7 rad turn)",
+            err.orientation,
+            2e-5,
+        ),
+        below(
+            "reproduction: largest orientation error (rad)",
+            err.orientation_max,
+            1e-4,
+        ),
+    ];
+    for (i, (label, axis, deg)) in turns.iter().enumerate() {
+        let goal_q = Quaternion::from_axis_angle(*axis, deg.to_radians())? * g.orientation;
+        let dy = (0.6 * (i % 2) as f64, -0.45 * (i / 2) as f64);
+        let o = PoseRolloutOptions {
+            start: Some(shifted(s, dy)),
+            goal: Some(Pose {
+                orientation: goal_q,
+                ..shifted(g, dy)
+            }),
+            dt: Some(0.002),
+            duration: Some(1.5),
+            ..Default::default()
+        };
+        let r = dmp.rollout(&o)?;
+        // 4τ after the forcing term has faded: the proptest's bound
+        let long = dmp.rollout(&PoseRolloutOptions {
+            duration: Some(5.0),
+            ..o.clone()
+        })?;
+        for tr in [&r, &long] {
+            for k in 0..tr.len() {
+                worst_norm = worst_norm.max((tr.quaternion(k).norm() - 1.0).abs());
+            }
+        }
+        if i > 0 {
+            let end = long.quaternion(long.len() - 1).angle_to(goal_q);
+            checks.push(below(
+                format!("{label}: angle to it at 5τ (rad)"),
+                end,
+                1e-6,
+            ));
+        }
+        runs.push((*label, goal_q, r));
+    }
+    checks.push(below(
+        "largest abs(norm(q) − 1) over all rollouts",
+        worst_norm,
+        1e-12,
+    ));
+    // rotation equivariance: start and goal turned together by R turn the path by R
+    let rot = Quaternion::from_axis_angle([0.0, 0.0, 1.0], 80f64.to_radians())?;
+    let base = dmp.rollout(&PoseRolloutOptions::default())?;
+    let turned = dmp.rollout(&PoseRolloutOptions {
+        start: Some(Pose {
+            orientation: rot * s.orientation,
+            ..s
+        }),
+        goal: Some(Pose {
+            orientation: rot * g.orientation,
+            ..g
+        }),
+        ..Default::default()
+    })?;
+    let equi = (0..base.len())
+        .map(|k| (rot * base.quaternion(k)).angle_to(turned.quaternion(k)))
+        .fold(0.0, f64::max);
+    checks.push(below(
+        "start and goal turned by R: largest angle to R ∗ path (rad)",
+        equi,
+        1e-12,
+    ));
+
+    let mut path = Panel::new(
+        "(a) paths (shifted apart), tool frames x/y/z in red/green/blue",
+        "x (m)",
+        "y (m)",
+    )
+    .equal();
+    let mut angle =
+        Panel::new("(b) angle to the goal", "t (s)", "angle (rad)").legend(Legend::UpperRight);
+    let mut speed = Panel::new("(c) angular speed", "t (s)", "|ω| (rad/s)");
+    let demo_qs = dmpkit::pose::continuous_quaternions(&demo, 0)?;
+    let demo_angle: Vec<(f64, f64)> = demo
+        .t
+        .iter()
+        .zip(&demo_qs)
+        .map(|(&t, q)| (t, q.angle_to(g.orientation)))
+        .collect();
+    angle = angle.line(Line::new(demo_angle, GREY).width(4).label("demonstration"));
+    // path colours apart from the frames' red, green and blue
+    let colors = [
+        chart::PALETTE[4],
+        chart::PALETTE[1],
+        chart::PALETTE[5],
+        chart::PALETTE[9],
+    ];
+    for ((label, goal_q, r), &c) in runs.iter().zip(&colors) {
+        let xy: Vec<(f64, f64)> = r.position.chunks_exact(3).map(|p| (p[0], p[1])).collect();
+        let n = r.len();
+        let picks: Vec<usize> = (0..8).map(|k| k * (n - 1) / 7).collect();
+        let at: Vec<(f64, f64)> = picks.iter().filter_map(|&k| xy.get(k).copied()).collect();
+        let qs: Vec<Quaternion> = picks.iter().map(|&k| r.quaternion(k)).collect();
+        path = path.line(Line::new(xy, c).width(3));
+        for l in crate::pose_plot::frame_lines(&at, &qs, (0, 1), 0.06) {
+            path = path.line(l);
+        }
+        let over = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+            r.t.iter().enumerate().map(|(k, &t)| (t, f(k))).collect()
+        };
+        angle = angle.line(
+            Line::new(over(&|k| r.quaternion(k).angle_to(*goal_q)), c)
+                .width(2)
+                .label(*label),
+        );
+        speed = speed.line(
+            Line::new(
+                over(&|k| {
+                    let w = r
+                        .angular_velocity
+                        .get(3 * k..3 * k + 3)
+                        .unwrap_or(&[0.0; 3]);
+                    w.iter().map(|v| v * v).sum::<f64>().sqrt()
+                }),
+                c,
+            )
+            .width(2),
+        );
+    }
+    let mut row = Row::new(vec![path, angle, speed]);
+    row.weights = vec![1.3, 1.0, 1.0];
+    let fig = Figure {
+        caption: "Fig. 17 — one pose demonstration (50 kernels; docs/MODEL.md §14, beyond \
+                  the paper) replayed to three new goal orientations: each is reached"
+            .into(),
+        width: 1400,
+        height: 540,
+        rows: vec![row],
+    };
+    Ok(("fig17_pose", fig, checks))
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 //!   and for 2-D / 3-D data the path in the plane / in two projections (`dmp plot`);
 //! * [`pose_plot::plot_pose`]: a Cartesian pose rollout — position, orientation and
 //!   angular velocity over time, the path with orientation frames along it;
-//! * [`figures::generate_all`]: the paper's Figures 1, 2, 3, 4, 5, 8, 10, 11, 13 and 14 (and 15, 16 beyond it)
+//! * [`figures::generate_all`]: the paper's Figures 1, 2, 3, 4, 5, 8, 10, 11, 13 and 14 (and 15, 16, 17 beyond it)
 //!   (Ijspeert et al. 2013) re-run with dmpkit, each with its numeric check against the
 //!   threshold the library's tests use (`dmp figures`).
 //!

@@ -78,8 +78,6 @@ pub fn plot_pose(tr: &Trajectory, caption: &str) -> Result<Figure, String> {
         extent = extent.max(hi - lo);
     }
     let len = 0.08 * extent.max(1e-9);
-    let axis_colors = [Rgb(214, 39, 40), Rgb(44, 160, 44), Rgb(31, 119, 180)];
-    let unit_axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let mut panels = Vec::new();
     // (column, component of a rotated axis) of the plane's two axes
     for ((ja, ca), (jb, cb)) in [((pos[0], 0), (pos[1], 1)), ((pos[0], 0), (pos[2], 2))] {
@@ -97,6 +95,8 @@ pub fn plot_pose(tr: &Trajectory, caption: &str) -> Result<Figure, String> {
         .legend(Legend::UpperLeft)
         .line(Line::new(path, color(0)).label("path"));
         let n = rows.len();
+        let mut at = Vec::new();
+        let mut qs = Vec::new();
         for k in 0..FRAMES {
             let Some(r) = rows.get(k * n.saturating_sub(1) / (FRAMES - 1)) else {
                 continue;
@@ -105,13 +105,11 @@ pub fn plot_pose(tr: &Trajectory, caption: &str) -> Result<Figure, String> {
             let Ok(q) = Quaternion::new(w, x, y, z).unit("orientation") else {
                 continue;
             };
-            let o = (get(r, ja), get(r, jb));
-            for (e, c) in unit_axes.into_iter().zip(axis_colors) {
-                let v = q.rotate(e);
-                let at = |i: usize| v.get(i).copied().unwrap_or(0.0);
-                let tip = (o.0 + len * at(ca), o.1 + len * at(cb));
-                p = p.line(Line::new(vec![o, tip], c).width(2));
-            }
+            at.push((get(r, ja), get(r, jb)));
+            qs.push(q);
+        }
+        for l in frame_lines(&at, &qs, (ca, cb), len) {
+            p = p.line(l);
         }
         panels.push(p);
     }
@@ -123,4 +121,28 @@ pub fn plot_pose(tr: &Trajectory, caption: &str) -> Result<Figure, String> {
         height: (34.0 + 260.0 * 2.7f64).round() as u32,
         rows: vec![top, bottom],
     })
+}
+
+/// Colours of a frame's x, y, z axes.
+pub(crate) const AXIS_COLORS: [Rgb; 3] = [Rgb(214, 39, 40), Rgb(44, 160, 44), Rgb(31, 119, 180)];
+
+/// The x (red), y (green), z (blue) axes of orientation `qs[k]` drawn from point `at[k]`,
+/// `len` long, projected on the components `(ca, cb)` of the plane.
+pub(crate) fn frame_lines(
+    at: &[(f64, f64)],
+    qs: &[Quaternion],
+    (ca, cb): (usize, usize),
+    len: f64,
+) -> Vec<Line> {
+    let unit_axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut out = Vec::with_capacity(3 * at.len());
+    for (&o, q) in at.iter().zip(qs) {
+        for (e, c) in unit_axes.into_iter().zip(AXIS_COLORS) {
+            let v = q.rotate(e);
+            let comp = |i: usize| v.get(i).copied().unwrap_or(0.0);
+            let tip = (o.0 + len * comp(ca), o.1 + len * comp(cb));
+            out.push(Line::new(vec![o, tip], c).width(2));
+        }
+    }
+    out
 }
