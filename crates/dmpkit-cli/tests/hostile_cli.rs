@@ -197,6 +197,47 @@ fn model_corpus_through_rollout() {
     let _ = fs::remove_dir_all(&dir);
 }
 
+/// The Cartesian pose corpus (docs/MODEL.md §14, the third column of its rows):
+/// demonstrations through `dmp learn --kind cartesian` and `dmp rollout`, models through
+/// `dmp rollout`.
+#[test]
+fn pose_corpus_through_cli() {
+    let dir = scratch("pose");
+    for (kind, file, want) in expectations() {
+        let sub = match kind.as_str() {
+            "pose" => "pose",
+            "pose_model" => "pose_models",
+            _ => continue,
+        };
+        let path = corpus().join(sub).join(&file);
+        let p = path.to_str().unwrap();
+        let _ = fs::remove_file(dir.join("m.json"));
+        let _ = fs::remove_file(dir.join("r.csv"));
+        let args: Vec<&str> = if kind == "pose" {
+            vec!["learn", "--kind", "cartesian", p, "-o", "m.json"]
+        } else {
+            vec!["rollout", p, "-o", "r.csv"]
+        };
+        match want[2].strip_prefix("err:") {
+            Some(msg) => {
+                let err = fails(&dir, &args, msg);
+                assert!(err.contains(&file), "{file}: {err}");
+                assert!(!dir.join("m.json").exists(), "{file}: a model was written");
+                assert!(!dir.join("r.csv").exists(), "{file}: a rollout was written");
+            }
+            None => {
+                assert_eq!(want[2], "ok", "{file}: expected.tsv");
+                ok(&dir, &args);
+                if kind == "pose" {
+                    ok(&dir, &["rollout", "m.json", "-o", "r.csv"]);
+                }
+                assert!(finite_csv(&dir.join("r.csv")) > 2);
+            }
+        }
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
+
 fn reach_csv(dir: &Path) -> String {
     let mut s = String::from("t,x,y\n");
     for k in 0..=1000 {

@@ -128,7 +128,12 @@ fn check<T>(what: &str, r: &Result<T>, want: &str) -> bool {
 #[test]
 fn every_corpus_file_has_an_expectation() {
     let exp = expectations();
-    for (kind, dir) in [("csv", "csv"), ("model", "models")] {
+    for (kind, dir) in [
+        ("csv", "csv"),
+        ("model", "models"),
+        ("pose", "pose"),
+        ("pose_model", "pose_models"),
+    ] {
         let mut files: Vec<String> = std::fs::read_dir(corpus_dir().join(dir))
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -206,6 +211,91 @@ fn model_corpus() {
             assert_eq!(back, m, "{what}: round trip");
         } else {
             assert_eq!(want[1], "-", "{what}: expected.tsv");
+        }
+    }
+}
+
+/// A pose rollout that succeeded: finite, unit quaternions, and (discrete) at the goal
+/// orientation at its end within the reproduction's error (10⁻³ rad at 20 kernels).
+fn valid_pose_rollout(what: &str, r: &pose::PoseTrajectory, goal: Option<Quaternion>) {
+    assert!(r.len() > 2, "{what}: {} samples", r.len());
+    let all = [
+        &r.position,
+        &r.velocity,
+        &r.acceleration,
+        &r.orientation,
+        &r.angular_velocity,
+        &r.angular_acceleration,
+    ];
+    assert!(
+        all.iter().all(|v| v.iter().all(|x| x.is_finite())),
+        "{what}: non-finite output"
+    );
+    for k in 0..r.len() {
+        let n = r.quaternion(k).norm();
+        assert!((n - 1.0).abs() < 1e-12, "{what}: |q| = {n} at sample {k}");
+    }
+    if let Some(g) = goal {
+        let end = r.quaternion(r.len() - 1).angle_to(g);
+        assert!(
+            end < 1e-3,
+            "{what}: ends {end} rad from the goal orientation"
+        );
+    }
+}
+
+/// The Cartesian pose corpus (docs/MODEL.md §14): demonstrations through `io::read_csv`
+/// and `CartesianDmp::learn` + rollout, models through `PoseModel::from_json` and its
+/// rollout (the rhythmic learner too, which must not panic).
+#[test]
+fn pose_corpus() {
+    let o = LearnOptions::default();
+    for (kind, file, want) in expectations() {
+        let what = format!("{kind}/{file}");
+        if kind == "pose" {
+            let path = corpus_dir().join("pose").join(&file);
+            let parsed = no_panic(&what, || io::read_csv(&path));
+            if !check(&format!("{what}: read_csv"), &parsed, &want[0]) {
+                assert_eq!(want[1], "-", "{what}: expected.tsv");
+                continue;
+            }
+            let demo = parsed.unwrap();
+            let learned = no_panic(&what, || {
+                CartesianDmp::learn(std::slice::from_ref(&demo), &o).and_then(|d| {
+                    let goal = d.goal_pose().orientation;
+                    d.rollout(&pose::PoseRolloutOptions::default())
+                        .map(|r| (r, goal))
+                })
+            });
+            if check(&format!("{what}: learn"), &learned, &want[1]) {
+                let (r, goal) = learned.unwrap();
+                valid_pose_rollout(&what, &r, Some(goal));
+            }
+            let r = no_panic(&what, || {
+                RhythmicCartesianDmp::learn(std::slice::from_ref(&demo), &o)
+                    .and_then(|d| d.rollout(&pose::PoseRolloutOptions::default()))
+            });
+            match r {
+                Ok(tr) => valid_pose_rollout(&what, &tr, None),
+                Err(e) => drop(readable(&what, &e)),
+            }
+        } else if kind == "pose_model" {
+            let path = corpus_dir().join("pose_models").join(&file);
+            let text = String::from_utf8_lossy(&std::fs::read(&path).unwrap()).into_owned();
+            let model = no_panic(&what, || model::PoseModel::from_json(&text));
+            if !check(&format!("{what}: from_json"), &model, &want[0]) {
+                assert_eq!(want[1], "-", "{what}: expected.tsv");
+                continue;
+            }
+            let m = model.unwrap();
+            let r = no_panic(&what, || m.rollout(&pose::PoseRolloutOptions::default()));
+            if check(&format!("{what}: rollout"), &r, &want[1]) {
+                let goal = m.poses().1.orientation;
+                let discrete = matches!(m, model::PoseModel::Discrete(_));
+                valid_pose_rollout(&what, &r.unwrap(), discrete.then_some(goal));
+            }
+            let back = model::PoseModel::from_json(&m.to_json()).unwrap();
+            assert_eq!(back, m, "{what}: round trip");
         }
     }
 }
