@@ -1215,9 +1215,11 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
             crate::error::finite_all("alpha_g", &[alpha])?;
         }
         let mut ct = core::mem::take(&mut st.ct);
-        ct.iter_mut().for_each(|v| *v = 0.0);
         let (mut cc, mut factor) = (0.0, 1.0);
-        {
+        // without terms the coupling is zero: the 6-DOF step runs uncoupled
+        let coupled = !terms.is_empty();
+        if coupled {
+            ct.iter_mut().for_each(|v| *v = 0.0);
             let s = &st.state;
             let (Some(y), Some(yd), Some(ydd), Some(goal)) =
                 (s.y.get(..3), s.yd.get(..3), s.ydd.get(..3), s.goal.get(..3))
@@ -1246,9 +1248,11 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
         }
         let tau0 = st.state.tau;
         st.state.tau = tau0 * factor;
-        let r = self
-            .dmp
-            .step_with(&mut st.state, dt, &Coupling { ct: &ct, cc }, integrator);
+        let c = Coupling {
+            ct: if coupled { &ct } else { &[] },
+            cc,
+        };
+        let r = self.dmp.step_with(&mut st.state, dt, &c, integrator);
         let tau_step = st.state.tau;
         st.state.tau = tau0;
         st.ct = ct;
