@@ -369,21 +369,29 @@ mod pose {
         bench_pose_step(bencher, &dmp, until);
     }
 
-    /// Anchor: a plain 6-DOF discrete DMP of 50 kernels (the W2 demo's first six DOFs).
-    #[divan::bench(sample_count = 200, sample_size = 1000)]
-    fn w6_anchor_6dof_50k(bencher: Bencher) {
-        let dmp = DiscreteDmp::learn(&[discrete_demo(6, 1.0)], &options(50)).expect("fit");
+    /// One uncoupled `Dmp::step` per iteration, back to the start after `until` seconds.
+    fn bench_dmp_step<C, B>(bencher: Bencher, dmp: &dmpkit::Dmp<C, B>, until: f64)
+    where
+        C: CanonicalSystem,
+        B: dmpkit::Basis,
+    {
         let start = dmp.start();
         let mut st = dmp.start();
-        let tau = dmp.tau();
         let c = Coupling::default();
         bencher.bench_local(|| {
             dmp.step(black_box(&mut st), black_box(DT), &c)
                 .expect("step");
-            if st.t > tau {
+            if st.t > until {
                 st.clone_from(&start);
             }
         });
+    }
+
+    /// Anchor: a plain 6-DOF discrete DMP of 50 kernels (the W2 demo's first six DOFs).
+    #[divan::bench(sample_count = 200, sample_size = 1000)]
+    fn w6_anchor_6dof_50k(bencher: Bencher) {
+        let dmp = DiscreteDmp::learn(&[discrete_demo(6, 1.0)], &options(50)).expect("fit");
+        bench_dmp_step(bencher, &dmp, dmp.tau());
     }
 
     /// Anchor of the rhythmic one: a plain 6-DOF rhythmic DMP of 50 kernels (the rhythmic
@@ -400,17 +408,7 @@ mod pose {
         })
         .expect("valid rhythmic demo");
         let dmp = RhythmicDmp::learn(&[demo], &options(50)).expect("fit");
-        let start = dmp.start();
-        let mut st = dmp.start();
-        let until = dmp.canonical().default_duration(dmp.tau());
-        let c = Coupling::default();
-        bencher.bench_local(|| {
-            dmp.step(black_box(&mut st), black_box(DT), &c)
-                .expect("step");
-            if st.t > until {
-                st.clone_from(&start);
-            }
-        });
+        bench_dmp_step(bencher, &dmp, dmp.canonical().default_duration(dmp.tau()));
     }
 
     #[divan::bench(sample_count = 200, sample_size = 1000)]
