@@ -1454,10 +1454,10 @@ fn fig13(lasa: Option<&Path>) -> Res<Made> {
             )
         }
         None => (
-            crate::synthetic::synthetic(5, 7),
+            dmpkit::recognize::synthetic::strokes(5, 7),
             format!(
                 "synthetic strokes, {} classes × 5",
-                crate::synthetic::CLASSES
+                dmpkit::recognize::synthetic::CLASSES
             ),
             DtwOptions::default(),
             false,

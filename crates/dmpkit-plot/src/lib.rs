@@ -29,7 +29,6 @@ pub mod chart;
 pub mod figures;
 pub mod plot;
 pub mod pose_plot;
-mod synthetic;
 
 use std::path::Path;
 use std::sync::OnceLock;

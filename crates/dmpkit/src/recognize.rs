@@ -71,6 +71,8 @@ use crate::kernels::Basis;
 use crate::learn::LearnOptions;
 use crate::trajectory::Trajectory;
 
+pub mod synthetic;
+
 // ---------------------------------------------------------------------------------------
 // Data sets
 

@@ -5,89 +5,13 @@
 
 use std::path::{Path, PathBuf};
 
+use dmpkit::recognize::synthetic::{stroke, strokes as synthetic, CLASSES};
 use dmpkit::recognize::{
     correlation, dmp_feature, dtw, dtw_matrix, evaluate, features, fit, is_multi_pattern,
     leave_one_out, recognition_options, scale_axes, similarity_matrix, time_stretch, Dataset,
     DtwOptions, Feature, Matrix, Method, Transform,
 };
 use dmpkit::{DiscreteDmp, LearnOptions, Trajectory};
-
-/// xorshift64*: a tiny deterministic generator, so the synthetic set is always the same.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in `[lo, hi)`.
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
-
-const CLASSES: usize = 6;
-
-/// Shape `c` at path parameter `s ∈ [0, 1]`. Start and goal differ on both axes except
-/// for class 4, whose y ends where it starts (it exercises the amplitude fallback).
-fn shape(c: usize, s: f64) -> [f64; 2] {
-    use std::f64::consts::PI;
-    match c {
-        0 => [s, s + 0.4 * (PI * s).sin()],
-        1 => [(PI * s).cos(), (PI * s).sin() + 0.5 * s],
-        2 => [s, s + 0.5 * (2.0 * PI * s).sin()],
-        3 => [
-            s + 0.3 * (2.0 * PI * s).sin(),
-            0.4 * (1.0 - (2.0 * PI * s).cos()) + 0.5 * s,
-        ],
-        4 => [
-            (1.0 - s) * (3.0 * PI * s).cos(),
-            (1.0 - s) * (3.0 * PI * s).sin(),
-        ],
-        _ => [s, 0.25 * (4.0 * PI * s).sin() + 0.8 * s],
-    }
-}
-
-/// One perturbed instance of class `c`: random per-axis gain and offset, a smooth random
-/// wobble, a random monotone time warp and duration, sampled every 5 ms.
-fn instance(c: usize, rng: &mut Rng) -> Trajectory {
-    use std::f64::consts::PI;
-    let gain = [rng.range(0.9, 1.1), rng.range(0.9, 1.1)];
-    let offset = [rng.range(-0.05, 0.05), rng.range(-0.05, 0.05)];
-    let (wa, wf, wp) = (
-        rng.range(0.0, 0.03),
-        rng.range(1.0, 3.0),
-        rng.range(0.0, 6.3),
-    );
-    let warp = rng.range(-0.4, 0.4); // |warp| < 1 keeps the time warp monotone
-    let duration = rng.range(0.8, 1.6);
-    Trajectory::from_fn(2, 0.005, duration, |t, y| {
-        let u = t / duration;
-        let s = u - warp / (2.0 * PI) * (2.0 * PI * u).sin();
-        let p = shape(c, s);
-        let wobble = wa * (wf * PI * s + wp).sin() * (PI * s).sin();
-        y[0] = offset[0] + gain[0] * (p[0] + wobble);
-        y[1] = offset[1] + gain[1] * (p[1] - wobble);
-    })
-    .unwrap()
-}
-
-/// `per` instances of each of the synthetic classes.
-fn synthetic(per: usize, seed: u64) -> Dataset {
-    let mut rng = Rng(seed);
-    let mut ds = Dataset::default();
-    for c in 0..CLASSES {
-        for k in 0..per {
-            ds.push(
-                &format!("shape{c}"),
-                format!("shape{c}/{k}"),
-                instance(c, &mut rng),
-            );
-        }
-    }
-    ds
-}
 
 #[test]
 fn synthetic_pipeline_recognizes_shapes() {
@@ -159,7 +83,7 @@ fn recognition_feature_is_invariant_to_scale_and_speed() {
 #[test]
 fn paper_weights_are_invariant_to_scale_per_axis() {
     // docs/MODEL.md §5: weights are unchanged when g − y0 is scaled (here: the whole DOF is).
-    let demo = instance(2, &mut Rng(3));
+    let demo = stroke(2, 3);
     let o = LearnOptions::default();
     let a = fit(&demo, &o).unwrap();
     let b = fit(&scale_axes(&demo, &[1.75, 0.5]), &o).unwrap();
@@ -170,7 +94,7 @@ fn paper_weights_are_invariant_to_scale_per_axis() {
 
 #[test]
 fn dtw_is_not_scale_invariant() {
-    let demo = instance(0, &mut Rng(5));
+    let demo = stroke(0, 5);
     let big = scale_axes(&demo, &[2.0, 2.0]);
     let o = DtwOptions::default();
     let m = dtw_matrix(&[demo.clone(), big, demo], &o).unwrap();
@@ -179,7 +103,7 @@ fn dtw_is_not_scale_invariant() {
     assert_eq!(m.get(0, 1), m.get(1, 0));
     // The matrix holds the pairwise distances (stride 1: all samples), at every position.
     let demos: Vec<Trajectory> = (0..7)
-        .map(|c| instance(c % CLASSES, &mut Rng(c as u64 + 1)))
+        .map(|c| stroke(c % CLASSES, c as u64 + 1))
         .collect();
     let all = DtwOptions {
         stride: 1,
@@ -311,7 +235,7 @@ fn fit_falls_back_to_the_amplitude_when_start_equals_goal() {
     assert_eq!(f.len(), 2 * (n - 1));
     assert!(f.iter().all(|v| v.is_finite()));
     // A demonstration that learn accepts is fitted by learn itself.
-    let ok = instance(0, &mut Rng(9));
+    let ok = stroke(0, 9);
     let a = fit(&ok, &o).unwrap();
     let b = DiscreteDmp::learn(std::slice::from_ref(&ok), &o).unwrap();
     assert_eq!(a.weights_flat(), b.weights_flat());
@@ -319,7 +243,7 @@ fn fit_falls_back_to_the_amplitude_when_start_equals_goal() {
 
 #[test]
 fn feature_sizes_and_names() {
-    let demo = instance(1, &mut Rng(1));
+    let demo = stroke(1, 1);
     let dmp = fit(&demo, &LearnOptions::with_basis(12)).unwrap();
     assert_eq!(dmp_feature(&dmp, &demo, Feature::Weights).len(), 24);
     assert_eq!(dmp_feature(&dmp, &demo, Feature::Gated).len(), 24);
@@ -336,7 +260,7 @@ fn feature_sizes_and_names() {
 
 #[test]
 fn transforms_do_what_they_say() {
-    let demo = instance(3, &mut Rng(2));
+    let demo = stroke(3, 2);
     // Paper rescaling: instance k of a class by 1.0, 1.25, …, 2.0 (cycling).
     let r = Transform::Rescale.apply(&demo, 6).unwrap();
     assert_eq!(r.y[0], 1.25 * demo.y[0]);
@@ -360,8 +284,8 @@ fn transforms_do_what_they_say() {
 #[test]
 fn data_set_selection() {
     let mut ds = synthetic(3, 1);
-    ds.push("Multi_Models_1", "m/1", instance(0, &mut Rng(4)));
-    ds.push("Multi_Models_1", "m/2", instance(0, &mut Rng(8)));
+    ds.push("Multi_Models_1", "m/1", stroke(0, 4));
+    ds.push("Multi_Models_1", "m/2", stroke(0, 8));
     assert!(is_multi_pattern("Multi_Models_3") && !is_multi_pattern("Sine"));
     let single = ds.filter_classes(|c| !is_multi_pattern(c));
     assert_eq!((single.len(), single.classes.len()), (18, 6));
