@@ -63,8 +63,10 @@ fn instance(c: usize, rng: &mut Rng) -> Trajectory {
         let s = u - warp / (2.0 * PI) * (2.0 * PI * u).sin();
         let p = shape(c, s);
         let wobble = wa * (wf * PI * s + wp).sin() * (PI * s).sin();
-        y[0] = offset[0] + gain[0] * (p[0] + wobble);
-        y[1] = offset[1] + gain[1] * (p[1] - wobble);
+        if let [x, z] = y {
+            *x = offset[0] + gain[0] * (p[0] + wobble);
+            *z = offset[1] + gain[1] * (p[1] - wobble);
+        }
     })
     .unwrap_or_default()
 }
