@@ -316,8 +316,9 @@ fn fastest(mut f: impl FnMut()) -> f64 {
 
 /// Huge lines are rejected with the right message, in time linear in their size: each
 /// case at 1 MB and at 10 MB, the larger one at most 30× slower (a quadratic scan is 100×)
-/// or under a second (caches make small inputs disproportionately fast), a bound that a
-/// shared machine does not move the way it moves absolute times.
+/// or under 5 s (caches make small inputs disproportionately fast; a loaded 2-core machine
+/// has taken 1.3 s; a quadratic scan of 10 MB takes hours), a bound that a shared machine
+/// does not move the way it moves absolute times.
 #[test]
 fn ten_megabyte_lines() {
     let cases = |mb: usize| {
@@ -354,7 +355,7 @@ fn ten_megabyte_lines() {
         };
         let (t1, t10) = (time(&small.0), time(&large.0));
         assert!(
-            t10 < (30.0 * t1).max(1.0),
+            t10 < (30.0 * t1).max(5.0),
             "{want}: 10 MB took {t10} s, 1 MB {t1} s (not linear)"
         );
     }
