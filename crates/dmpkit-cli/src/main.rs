@@ -5,7 +5,7 @@
 //! dmp learn DEMO.csv... -o MODEL.json [--kind discrete|rhythmic|cartesian|cartesian-rhythmic]
 //!           [--basis N] [--dt S]
 //!           [--trim] [--regression least-squares|lwr] [--ridge R] [--overlap O]
-//!           [--integrator exponential|euler|rk4] [--paper] [--no-rest-kernel]
+//!           [--integrator exponential|euler|rk4] [--paper] [--no-rest-kernel] [--final-velocity]
 //! dmp rollout MODEL.json -o OUT.csv [--start v,...] [--goal v,...] [--tau S] [--dt S]
 //!           [--duration S] [--amplitude v,...] [--start-velocity v,...]
 //!           [--integrator exponential|euler|rk4]
@@ -283,6 +283,10 @@ struct LearnArgs {
     /// Rhythmic: two-dimensional Fourier input ξ = [sin φ, cos φ] with vector weights (2.21–2.22).
     #[arg(long)]
     fourier: bool,
+    /// Discrete: keep the demonstrations' final velocity ġ (their mean) in the model; its
+    /// rollout passes the goal at t = τ with ġ (moving goal, eq. 12.1, docs/MODEL.md §12).
+    #[arg(long)]
+    final_velocity: bool,
 }
 
 #[derive(Args, Debug)]
@@ -622,6 +626,12 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
     if a.local_frame && a.scaling.is_some_and(|s| s != ScalingArg::Amplitude) {
         return Err("--local-frame uses amplitude scaling; drop --scaling".into());
     }
+    if a.final_velocity {
+        if a.kind != KindArg::Discrete || canonical != CanonicalArg::Exponential || a.local_frame {
+            return Err("--final-velocity applies to discrete models with the exponential canonical system in world coordinates".into());
+        }
+        return motion::learn_final_velocity(a, &demos, &opts, &cleaning);
+    }
     let model = match (a.kind, canonical) {
         (KindArg::Discrete, CanonicalArg::Exponential) if a.local_frame => {
             Model::LocalFrame(LocalFrameDmp::learn(&demos, &opts).map_err(named)?)
@@ -842,6 +852,9 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     let text = read_model_text(&a.model)?;
     if dmpkit::model::is_pose_file(&text) {
         return pose::rollout(a, &text);
+    }
+    if dmpkit::model::is_final_velocity_file(&text) {
+        return motion::rollout_final_velocity(a, &text);
     }
     let model = Model::from_json(&text).map_err(|e| model_error(&a.model, e))?;
     let names = model.names().to_vec();

@@ -5,7 +5,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use dmpkit::{Limits, Model, RolloutOptions, Sequence, Trajectory};
+use dmpkit::{FinalVelocityDmp, Limits, Model, RolloutOptions, Sequence, Trajectory};
 
 use super::{check_len, fmt_num, load_model, parse_positive, parse_values, CliResult, Values};
 
@@ -112,6 +112,105 @@ pub fn rollout(model: &Model, opts: &RolloutOptions, f: &MotionFlags, out: &Path
         ),
         &run.trajectory,
         out,
+    );
+    Ok(())
+}
+
+/// `dmp learn --final-velocity`: a [`FinalVelocityDmp`] (docs/MODEL.md §12) and its summary
+/// with the stored final velocity.
+pub(crate) fn learn_final_velocity(
+    a: &super::LearnArgs,
+    demos: &[Trajectory],
+    opts: &dmpkit::LearnOptions,
+    cleaning: &[String],
+) -> CliResult<()> {
+    let fv = FinalVelocityDmp::learn(demos, opts).map_err(|e| e.to_string())?;
+    let replay = fv.rollout(&RolloutOptions::default(), None).map_err(|e| {
+        format!(
+            "{}: not written: the default rollout of the learned model fails: {e}",
+            a.out.display()
+        )
+    })?;
+    let first = demos.first().ok_or("no demonstration given")?;
+    let err = super::rmse_common(first, &replay);
+    let report = dmpkit::report::FitReport::of_learning(first, &replay, opts).ok();
+    std::fs::write(&a.out, fv.to_json() + "\n")
+        .map_err(|e| format!("{}: cannot write: {e}", a.out.display()))?;
+    for c in cleaning {
+        let _ = writeln!(std::io::stdout().lock(), "{c}");
+    }
+    let line = super::summary(
+        &Model::Discrete(fv.dmp().clone()),
+        err,
+        report.as_ref(),
+        &a.out,
+    );
+    let gd: Vec<String> = fv.goal_velocity().iter().map(|v| fmt_num(*v)).collect();
+    let line = line.replacen(
+        " model:",
+        &format!(" model, final velocity ġ = [{}] (eq. 12.1):", gd.join(", ")),
+        1,
+    );
+    let _ = writeln!(std::io::stdout().lock(), "{line}");
+    Ok(())
+}
+
+/// `dmp rollout` of a model with a final velocity: it passes its goal at `t = τ` with the
+/// stored `ġ`, or with `--goal-velocity` (zeros: at rest, where the limits apply too).
+pub(crate) fn rollout_final_velocity(a: &super::RolloutArgs, text: &str) -> CliResult<()> {
+    let fv = FinalVelocityDmp::from_json(text).map_err(|e| super::model_error(&a.model, e))?;
+    if !a.obstacle.is_empty() || !a.goal_at.is_empty() || a.hold.is_some() {
+        return Err(
+            "a model with a final velocity takes no --obstacle, --goal-at or --hold".into(),
+        );
+    }
+    if a.amplitude.is_some() {
+        return Err("--amplitude applies to amplitude-scaled models".into());
+    }
+    let names = fv.dmp().names().to_vec();
+    let opts = RolloutOptions {
+        dt: a.dt,
+        duration: a.duration,
+        start: check_len("--start", &a.start, &names)?,
+        goal: check_len("--goal", &a.goal, &names)?,
+        tau: a.tau,
+        amplitude: None,
+        integrator: a.integrator.map(Into::into),
+        start_velocity: check_len("--start-velocity", &a.start_velocity, &names)?,
+    };
+    let f = &a.motion;
+    let gd = check_len("--goal-velocity", &f.goal_velocity, &names)?
+        .unwrap_or_else(|| fv.goal_velocity().to_vec());
+    if f.max_velocity.is_some() || f.max_acceleration.is_some() {
+        if gd.iter().any(|v| *v != 0.0) {
+            return Err(
+                "--max-velocity/--max-acceleration with a final velocity: the model \
+                        keeps one, pass --goal-velocity 0,... to end at rest under the limits"
+                    .into(),
+            );
+        }
+        let model = Model::Discrete(fv.dmp().clone());
+        return rollout(
+            &model,
+            &fv.options(&opts),
+            &MotionFlags {
+                goal_velocity: None,
+                max_velocity: f.max_velocity.clone(),
+                max_acceleration: f.max_acceleration.clone(),
+            },
+            &a.out,
+        );
+    }
+    let tr = fv.rollout(&opts, Some(&gd)).map_err(|e| e.to_string())?;
+    write_csv(&a.out, &tr)?;
+    let shown: Vec<String> = gd.iter().map(|v| fmt_num(*v)).collect();
+    said(
+        &format!(
+            "discrete rollout ending in motion (ġ = [{}])",
+            shown.join(", ")
+        ),
+        &tr,
+        &a.out,
     );
     Ok(())
 }

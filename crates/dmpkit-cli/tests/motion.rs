@@ -217,3 +217,140 @@ fn hostile_motion_flags_are_one_line_errors() {
         "segment index",
     );
 }
+
+/// A 2-D reach that ends in motion: minimum jerk plus `v t³/3` (final velocity `v`).
+fn write_moving_demo(dir: &Path, name: &str, v: [f64; 2]) {
+    let mut s = String::from("t,x,y\n");
+    for k in 0..=500 {
+        let t = k as f64 / 500.0;
+        let m = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let c = t * t * t / 3.0;
+        s += &format!("{t},{},{}\n", 0.5 * m + v[0] * c, 0.4 * m + v[1] * c);
+    }
+    fs::write(dir.join(name), s).unwrap();
+}
+
+#[test]
+fn learned_final_velocity_is_kept_and_overridden() {
+    let d = Dir::new("final-velocity");
+    let dir = d.0.as_path();
+    write_moving_demo(dir, "m.csv", [0.6, -0.3]);
+    // default learning is unchanged bit for bit: no goal_velocity field
+    ok(dir, &["learn", "m.csv", "-o", "plain.json"]);
+    let plain = fs::read_to_string(dir.join("plain.json")).unwrap();
+    assert!(!plain.contains("goal_velocity"));
+    let o = run(
+        dir,
+        &["learn", "m.csv", "-o", "fv.json", "--final-velocity"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("final velocity ġ = [0.5999"), "{out}");
+    let text = fs::read_to_string(dir.join("fv.json")).unwrap();
+    assert!(text.contains("\"goal_velocity\""));
+    // the stored ġ by default: the last velocity within 2 % of it (the backward
+    // difference of the demonstration and the fit's error)
+    ok(dir, &["rollout", "fv.json", "-o", "r.csv"]);
+    let rows = read(dir, "r.csv");
+    let end = rows.last().unwrap();
+    assert!(
+        (end[3] - 0.6).abs() < 0.02 && (end[4] + 0.3).abs() < 0.02,
+        "{end:?}"
+    );
+    assert!(
+        (end[1] - 0.7).abs() < 0.01 && (end[2] - 0.3).abs() < 0.01,
+        "{end:?}"
+    );
+    // --goal-velocity overrides it; zeros stop at rest, also under limits
+    ok(
+        dir,
+        &[
+            "rollout",
+            "fv.json",
+            "-o",
+            "r0.csv",
+            "--goal-velocity",
+            "0,0",
+            "--duration",
+            "1.5",
+        ],
+    );
+    let end = read(dir, "r0.csv").last().unwrap().clone();
+    assert!(end[3].abs() < 0.01 && end[4].abs() < 0.01, "{end:?}");
+    ok(
+        dir,
+        &[
+            "rollout",
+            "fv.json",
+            "-o",
+            "r1.csv",
+            "--goal-velocity",
+            "1,0",
+        ],
+    );
+    let end = read(dir, "r1.csv").last().unwrap().clone();
+    assert!(
+        (end[3] - 1.0).abs() < 0.03 && end[4].abs() < 0.03,
+        "{end:?}"
+    );
+    ok(
+        dir,
+        &[
+            "rollout",
+            "fv.json",
+            "-o",
+            "rl.csv",
+            "--goal-velocity",
+            "0,0",
+            "--max-velocity",
+            "0.5,0.5",
+        ],
+    );
+    let peak = read(dir, "rl.csv")
+        .iter()
+        .map(|r| r[3].abs().max(r[4].abs()))
+        .fold(0.0, f64::max);
+    assert!(peak <= 0.5 * 1.01, "{peak}");
+    fails(
+        dir,
+        &[
+            "rollout",
+            "fv.json",
+            "-o",
+            "x.csv",
+            "--max-velocity",
+            "0.5,0.5",
+        ],
+        "--goal-velocity 0",
+    );
+    fails(
+        dir,
+        &["rollout", "fv.json", "-o", "x.csv", "--obstacle", "0.3,0.2"],
+        "final velocity",
+    );
+    fails(
+        dir,
+        &[
+            "learn",
+            "m.csv",
+            "-o",
+            "x.json",
+            "--final-velocity",
+            "--kind",
+            "rhythmic",
+        ],
+        "--final-velocity",
+    );
+    fails(
+        dir,
+        &[
+            "learn",
+            "m.csv",
+            "-o",
+            "x.json",
+            "--final-velocity",
+            "--trim",
+        ],
+        "trim",
+    );
+}

@@ -15,10 +15,11 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::canonical::CanonicalSystem;
-use crate::dmp::{Dmp, RolloutOptions};
+use crate::dmp::{Dmp, RolloutOptions, State};
 use crate::error::{Error, Result};
 use crate::kernels::Basis;
 use crate::learn::LearnOptions;
+use crate::model::{Kind, Model, ModelFile};
 use crate::trajectory::Trajectory;
 use crate::DiscreteDmp;
 
@@ -132,11 +133,10 @@ impl FinalVelocityDmp {
         let parts = self.dmp.start_velocity().iter().zip(&self.goal_velocity);
         parts.map(|(a, v)| a + v).collect()
     }
-    /// Rollout towards `o.goal` (default: the learned `g`) reached at `t = τ` with velocity
-    /// `goal_velocity` (default: the learned `ġ`). The start velocity defaults to the
-    /// learned one scaled like the movement (`(g − y0)` over the learned `g − y0`).
-    pub fn rollout(&self, o: &RolloutOptions, goal_velocity: Option<&[f64]>) -> Result<Trajectory> {
-        let gd = goal_velocity.unwrap_or(&self.goal_velocity);
+    /// The options of a rollout of this model: `o` with the goal (default: the learned `g`)
+    /// and the start velocity (default: the learned one scaled like the movement, `(g − y0)`
+    /// over the learned `g − y0`) filled in.
+    pub fn options(&self, o: &RolloutOptions) -> RolloutOptions {
         let d = self.dmp.dims();
         let learned_goal = self.goal();
         let goal = o.goal.clone().unwrap_or_else(|| learned_goal.clone());
@@ -155,45 +155,162 @@ impl FinalVelocityDmp {
                     .collect()
             }
         };
-        let o = RolloutOptions {
+        RolloutOptions {
             goal: Some(goal),
             start: Some(start),
             start_velocity: Some(start_velocity),
             ..o.clone()
-        };
-        self.dmp.rollout_moving_goal(&o, gd)
+        }
+    }
+    /// Rollout towards `o.goal` (default: the learned `g`) reached at `t = τ` with velocity
+    /// `goal_velocity` (default: the learned `ġ`), from the options of
+    /// [`FinalVelocityDmp::options`].
+    pub fn rollout(&self, o: &RolloutOptions, goal_velocity: Option<&[f64]>) -> Result<Trajectory> {
+        let gd = goal_velocity.unwrap_or(&self.goal_velocity);
+        self.dmp.rollout_moving_goal(&self.options(o), gd)
+    }
+    /// The state at the start of a movement as [`FinalVelocityDmp::rollout`] runs it, for
+    /// [`FinalVelocityDmp::step`].
+    pub fn start(
+        &self,
+        o: &RolloutOptions,
+        goal_velocity: Option<&[f64]>,
+    ) -> Result<MovingGoalState> {
+        let gd = goal_velocity.unwrap_or(&self.goal_velocity);
+        self.dmp.start_moving_goal(&self.options(o), gd)
+    }
+    /// One step of `dt` seconds towards the goal passed with `goal_velocity`
+    /// ([`Dmp::step_moving_goal`]): allocation-free, never panics.
+    pub fn step(&self, st: &mut MovingGoalState, dt: f64, goal_velocity: &[f64]) -> Result<()> {
+        self.dmp.step_moving_goal(st, dt, goal_velocity)
     }
 }
 
+impl From<&FinalVelocityDmp> for ModelFile {
+    /// The drift-free DMP's file with the `goal_velocity` field (docs/MODEL.md §12).
+    fn from(m: &FinalVelocityDmp) -> Self {
+        let mut f = ModelFile::from(&m.dmp);
+        f.goal_velocity = Some(m.goal_velocity.clone());
+        f
+    }
+}
+
+impl FinalVelocityDmp {
+    /// The on-disk form: a `discrete` model file (version 2) of the drift-free DMP with the
+    /// `goal_velocity` field.
+    pub fn to_file(&self) -> ModelFile {
+        ModelFile::from(self)
+    }
+    /// Builds and validates the model of a `discrete` file; a file without `goal_velocity`
+    /// (any version) is the ordinary DMP with `ġ = 0`.
+    pub fn from_file(mut f: ModelFile) -> Result<Self> {
+        let gd = f.goal_velocity.take();
+        if gd.is_some() && (f.kind != Kind::Discrete || f.version < 2) {
+            return Err(Error::Model(
+                "goal_velocity belongs to discrete models (kind discrete, version 2)".into(),
+            ));
+        }
+        match f.into_model()? {
+            Model::Discrete(dmp) => {
+                let gd = gd.unwrap_or_else(|| vec![0.0; dmp.dims()]);
+                Self::from_dmp(dmp, gd)
+            }
+            other => Err(Error::Model(alloc::format!(
+                "a final velocity needs a discrete model, not {}",
+                other.kind_name()
+            ))),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl FinalVelocityDmp {
+    /// Pretty JSON of the model file.
+    pub fn to_json(&self) -> alloc::string::String {
+        serde_json::to_string_pretty(&self.to_file()).unwrap_or_default()
+    }
+    /// Parses and validates a model file ([`FinalVelocityDmp::from_file`]).
+    pub fn from_json(text: &str) -> Result<Self> {
+        Self::from_file(ModelFile::parse(text)?)
+    }
+}
+
+/// The running state of a discrete DMP with a moving goal (eq. 12.1), for
+/// [`Dmp::step_moving_goal`]: the ordinary DMP's state of the drift-free movement
+/// `ỹ = y − ġ t` (its goal `g − ġ τ`) and the movement itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MovingGoalState {
+    /// The ordinary DMP's state of `ỹ = y − ġ t`.
+    pub inner: State,
+    goal_velocity: Vec<f64>,
+    /// Position `y = ỹ + ġ t` per DOF.
+    pub y: Vec<f64>,
+    /// Velocity `ẏ = dỹ/dt + ġ` per DOF.
+    pub yd: Vec<f64>,
+    /// Acceleration `ÿ` per DOF (that of `ỹ`).
+    pub ydd: Vec<f64>,
+}
+
+impl MovingGoalState {
+    /// The final velocity `ġ` the state runs with.
+    pub fn goal_velocity(&self) -> &[f64] {
+        &self.goal_velocity
+    }
+    /// Time since the start, s.
+    pub fn t(&self) -> f64 {
+        self.inner.t
+    }
+    /// The goal reached at `t = τ`: the inner goal plus `ġ τ`.
+    pub fn goal(&self) -> impl Iterator<Item = f64> + '_ {
+        let tau = self.inner.tau;
+        let parts = self.inner.goal.iter().zip(&self.goal_velocity);
+        parts.map(move |(g, v)| g + v * tau)
+    }
+    /// `y`, `yd`, `ydd` from the inner state.
+    fn sync(&mut self) {
+        let t = self.inner.t;
+        let gd = &self.goal_velocity;
+        for ((y, &a), &v) in self.y.iter_mut().zip(&self.inner.y).zip(gd) {
+            *y = a + v * t;
+        }
+        for ((yd, &a), &v) in self.yd.iter_mut().zip(&self.inner.yd).zip(gd) {
+            *yd = a + v;
+        }
+        for (ydd, &a) in self.ydd.iter_mut().zip(&self.inner.ydd) {
+            *ydd = a;
+        }
+    }
+}
+
+/// Checks a goal velocity: one finite value per DOF.
+fn check_goal_velocity(goal_velocity: &[f64], d: usize) -> Result<()> {
+    if goal_velocity.len() != d {
+        return Err(Error::dim(
+            "goal velocity (one per DOF)",
+            d,
+            goal_velocity.len(),
+        ));
+    }
+    crate::error::finite_all("goal velocity", goal_velocity)
+}
+
 impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
-    /// Rollout with a moving goal (eq. 12.1) that reaches `o.goal` (default: the learned
-    /// goal) at `t = τ` with velocity `goal_velocity` per DOF, with this model's forcing
-    /// term; `o.start_velocity` is the movement's (default: the learned start velocity, not
-    /// rescaled). All zeros: exactly [`Dmp::rollout`].
-    pub fn rollout_moving_goal(
+    /// The options of the drift-free movement `ỹ = y − ġ t` (eq. 12.1 as eq. 2.1): the goal
+    /// `g − ġ τ`, the start velocity `ẏ0 − ġ`.
+    fn drift_free_options(
         &self,
         o: &RolloutOptions,
         goal_velocity: &[f64],
-    ) -> Result<Trajectory> {
+    ) -> Result<RolloutOptions> {
         let d = self.dims();
-        if goal_velocity.len() != d {
-            return Err(Error::dim(
-                "goal velocity (one per DOF)",
-                d,
-                goal_velocity.len(),
-            ));
-        }
-        crate::error::finite_all("goal velocity", goal_velocity)?;
-        if goal_velocity.iter().all(|v| *v == 0.0) {
-            return self.rollout(o);
-        }
+        check_goal_velocity(goal_velocity, d)?;
         let tau = o.tau.unwrap_or(self.tau);
         crate::error::positive("tau", tau)?;
         let goal = o.goal.clone().unwrap_or_else(|| self.goal.clone());
         if goal.len() != d {
             return Err(Error::dim("goal (one value per DOF)", d, goal.len()));
         }
-        let inner = RolloutOptions {
+        Ok(RolloutOptions {
             goal: Some(
                 goal.iter()
                     .zip(goal_velocity)
@@ -210,8 +327,24 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                     .collect(),
             ),
             ..o.clone()
-        };
-        let mut tr = self.rollout(&inner)?;
+        })
+    }
+
+    /// Rollout with a moving goal (eq. 12.1) that reaches `o.goal` (default: the learned
+    /// goal) at `t = τ` with velocity `goal_velocity` per DOF, with this model's forcing
+    /// term; `o.start_velocity` is the movement's (default: the learned start velocity, not
+    /// rescaled). All zeros: exactly [`Dmp::rollout`].
+    pub fn rollout_moving_goal(
+        &self,
+        o: &RolloutOptions,
+        goal_velocity: &[f64],
+    ) -> Result<Trajectory> {
+        let d = self.dims();
+        check_goal_velocity(goal_velocity, d)?;
+        if goal_velocity.iter().all(|v| *v == 0.0) {
+            return self.rollout(o);
+        }
+        let mut tr = self.rollout(&self.drift_free_options(o, goal_velocity)?)?;
         let t0 = tr.t.first().copied().unwrap_or(0.0);
         for (row, &t) in tr.y.chunks_exact_mut(d).zip(&tr.t) {
             for (y, &v) in row.iter_mut().zip(goal_velocity) {
@@ -226,5 +359,115 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             }
         }
         Ok(tr)
+    }
+
+    /// The state at the start of [`Dmp::rollout_moving_goal`]`(o, goal_velocity)`, for
+    /// [`Dmp::step_moving_goal`] (the only allocation of a run).
+    pub fn start_moving_goal(
+        &self,
+        o: &RolloutOptions,
+        goal_velocity: &[f64],
+    ) -> Result<MovingGoalState> {
+        let mut st = MovingGoalState {
+            inner: self.start(),
+            goal_velocity: goal_velocity.to_vec(),
+            y: Vec::new(),
+            yd: Vec::new(),
+            ydd: Vec::new(),
+        };
+        self.restart_moving_goal(&mut st, o, goal_velocity)?;
+        Ok(st)
+    }
+
+    /// [`Dmp::start_moving_goal`] into an existing state (its memory reused when it has
+    /// this model's sizes). On error `st` is unchanged.
+    pub fn restart_moving_goal(
+        &self,
+        st: &mut MovingGoalState,
+        o: &RolloutOptions,
+        goal_velocity: &[f64],
+    ) -> Result<()> {
+        let inner = self.drift_free_options(o, goal_velocity)?;
+        self.start_at(&mut st.inner, &inner)?;
+        let d = self.dims();
+        for v in [&mut st.goal_velocity, &mut st.y, &mut st.yd, &mut st.ydd] {
+            v.resize(d, 0.0);
+        }
+        st.goal_velocity.copy_from_slice(goal_velocity);
+        st.sync();
+        Ok(())
+    }
+
+    /// Puts a state made by [`Dmp::start_moving_goal`] (not yet stepped) at position `y`
+    /// with velocity `yd`, as `o.start` and `o.start_velocity` would (the handover of a
+    /// [`crate::Sequence`], docs/MODEL.md §13). Allocation-free.
+    pub(crate) fn hand_over(&self, st: &mut MovingGoalState, y: &[f64], yd: &[f64]) -> Result<()> {
+        let none = crate::dmp::Coupling::default();
+        self.evaluate(&mut st.inner, &none)?;
+        let inner = &mut st.inner;
+        let tau = inner.tau;
+        let rows = inner.y.iter_mut().zip(&mut inner.start).zip(&mut inner.z);
+        for (((a, s), z), ((&p, &v), &g)) in rows.zip(y.iter().zip(yd).zip(&st.goal_velocity)) {
+            (*a, *s) = (p, p);
+            *z = (v - g) * tau;
+        }
+        self.evaluate(&mut st.inner, &none)?;
+        st.sync();
+        Ok(())
+    }
+
+    /// Advances a moving-goal state by `dt` seconds (eq. 12.1): the ordinary
+    /// [`Dmp::step`] of `ỹ = y − ġ t`, then `y = ỹ + ġ t`. A `goal_velocity` other than the
+    /// state's takes effect from this step on with `y` and `ẏ` continuous: the drift-free
+    /// state is re-anchored at `ỹ = y − ġ' t`, `ż`-state `τ (ẏ − ġ')`, goal `g − ġ' τ`.
+    /// Allocates nothing and never panics; on error the state is unchanged.
+    pub fn step_moving_goal(
+        &self,
+        st: &mut MovingGoalState,
+        dt: f64,
+        goal_velocity: &[f64],
+    ) -> Result<()> {
+        let d = self.dims();
+        check_goal_velocity(goal_velocity, d)?;
+        crate::error::positive("dt", dt)?;
+        let fits = [&st.goal_velocity, &st.y, &st.yd, &st.ydd]
+            .iter()
+            .all(|v| v.len() == d);
+        if !fits {
+            return Err(Error::Model(
+                "state was created by another model (use Dmp::start_moving_goal)".into(),
+            ));
+        }
+        let none = crate::dmp::Coupling::default();
+        if st.goal_velocity.as_slice() != goal_velocity {
+            // a state of this model (else an error before any change)
+            self.evaluate(&mut st.inner, &none)?;
+            let inner = &mut st.inner;
+            let (t, tau) = (inner.t, inner.tau);
+            let shift = st.goal_velocity.iter().zip(goal_velocity);
+            for ((g, gt), (old, new)) in
+                inner.goal.iter_mut().zip(&mut inner.goal_target).zip(shift)
+            {
+                *g += (old - new) * tau;
+                *gt += (old - new) * tau;
+            }
+            let rows = inner.y.iter_mut().zip(&mut inner.yd).zip(&mut inner.z);
+            let now = st.y.iter().zip(&st.yd).zip(goal_velocity);
+            for (((y, yd), z), ((&p, &v), &new)) in rows.zip(now) {
+                *y = p - new * t;
+                *yd = v - new;
+                *z = *yd * tau;
+            }
+            st.goal_velocity.copy_from_slice(goal_velocity);
+            self.evaluate(&mut st.inner, &none)?;
+        }
+        self.step_own_goal_velocity(st, dt)
+    }
+
+    /// [`Dmp::step_moving_goal`] with the state's own goal velocity.
+    pub(crate) fn step_own_goal_velocity(&self, st: &mut MovingGoalState, dt: f64) -> Result<()> {
+        self.step(&mut st.inner, dt, &crate::dmp::Coupling::default())?;
+        st.sync();
+        Ok(())
     }
 }

@@ -100,7 +100,7 @@ pub use dmp::{
     SecondOrderDmp, State,
 };
 pub use error::{Error, Result};
-pub use final_velocity::FinalVelocityDmp;
+pub use final_velocity::{FinalVelocityDmp, MovingGoalState};
 pub use integrate::Integrator;
 pub use kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis};
 pub use learn::{DiscreteLearner, FitStats, LearnOptions, Regression};
@@ -109,7 +109,7 @@ pub use model::{Kind, Model, ModelFile};
 pub use pose::{CartesianDmp, Pose, PoseDmp, PoseState, PoseTrajectory, RhythmicCartesianDmp};
 pub use quaternion::Quaternion;
 pub use rls::Rls;
-pub use sequence::Sequence;
+pub use sequence::{Sequence, SequenceState};
 pub use simd::all_finite;
 pub use trajectory::Trajectory;
 pub use transformation::Transformation;

@@ -14,7 +14,7 @@ use alloc::vec::Vec;
 
 use crate::canonical::CanonicalSystem;
 use crate::coupling::{Context, CouplingTerm};
-use crate::dmp::{Dmp, RolloutOptions, MAX_ROLLOUT_VALUES};
+use crate::dmp::{Dmp, RolloutOptions, State, MAX_ROLLOUT_VALUES};
 use crate::error::{positive, Error, Result};
 use crate::kernels::Basis;
 use crate::trajectory::Trajectory;
@@ -56,6 +56,8 @@ pub struct Limits {
     /// Largest `r` per nominal-time sample of step `profile_dt` ([`Limits::plan`]).
     profile: Vec<f64>,
     profile_dt: f64,
+    /// Nominal time at which the movement ends ([`Dmp::start_limited`]; ∞ before).
+    end: f64,
 }
 
 /// Checks one list of limits: finite and > 0 each, one per DOF (or empty: none).
@@ -93,6 +95,7 @@ impl Limits {
             p: 0.0,
             profile: Vec::new(),
             profile_dt: dt,
+            end: f64::INFINITY,
         })
     }
     /// The velocity limits (empty: none).
@@ -110,6 +113,11 @@ impl Limits {
     /// The nominal time `p` reached (where the unlimited movement would be), s.
     pub fn nominal_time(&self) -> f64 {
         self.p
+    }
+    /// Whether the nominal time has reached the end of the movement planned by
+    /// [`Dmp::start_limited`] (never without that plan).
+    pub fn finished(&self) -> bool {
+        self.p >= self.end - 1e-9 * self.dt
     }
     /// Back to nominal speed at nominal time 0, for a new movement (the plan stays).
     pub fn reset(&mut self) {
@@ -321,16 +329,25 @@ pub struct LimitedRollout {
 }
 
 impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
-    /// Rollout under velocity and acceleration limits (docs/MODEL.md §11) and any other
-    /// coupling terms: runs until the nominal time reaches `o.duration` (default: as
-    /// [`Dmp::rollout`]), however long that takes in real time. An error when the limits are
-    /// so low that the movement cannot finish within a rollout's sample limit.
-    pub fn rollout_limited(
+    /// The state at the start of a movement under velocity and acceleration limits
+    /// (docs/MODEL.md §11), for stepping: runs the unlimited movement once (`o`, nominal
+    /// duration `o.duration`, default as [`Dmp::rollout`], step `o.dt`), makes the plan of
+    /// [`Limits::plan`] from it and starts at the planned speed ratio. Then
+    /// `step_coupled(&mut st, dt, &mut [&mut limits, …])` with the same `dt` advances it
+    /// allocation-free, exactly as [`Dmp::rollout_limited`] does, until
+    /// [`Limits::finished`]. An error when the limits are so low that the movement cannot
+    /// finish within a rollout's sample limit.
+    pub fn start_limited(&self, o: &RolloutOptions, limits: &mut Limits) -> Result<State> {
+        Ok(self.limited_setup(o, limits)?.0)
+    }
+
+    /// [`Dmp::start_limited`] with the step, the nominal duration and the time the path
+    /// needs at `ṙ = 0`, s.
+    fn limited_setup(
         &self,
         o: &RolloutOptions,
         limits: &mut Limits,
-        others: &mut [&mut dyn CouplingTerm],
-    ) -> Result<LimitedRollout> {
+    ) -> Result<(State, f64, f64, f64)> {
         let d = self.dims();
         check_limits("max velocity (one per DOF)", &limits.max_velocity, d)?;
         check_limits(
@@ -386,11 +403,28 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         limits.reset();
         limits.dt = dt;
         limits.plan(&free)?;
+        limits.end = nominal;
         // a start in motion starts at the planned speed ratio: ẏ = q̇ r, ÿ = q̈ r²
         let r0 = limits.planned(0.0).clamp(MIN_RATIO, 1.0);
         (limits.r, limits.started) = (r0, true);
         st.yd.iter_mut().for_each(|v| *v *= r0);
         st.ydd.iter_mut().for_each(|v| *v *= r0 * r0);
+        Ok((st, dt, nominal, need))
+    }
+
+    /// Rollout under velocity and acceleration limits (docs/MODEL.md §11) and any other
+    /// coupling terms: runs until the nominal time reaches `o.duration` (default: as
+    /// [`Dmp::rollout`]), however long that takes in real time. An error when the limits are
+    /// so low that the movement cannot finish within a rollout's sample limit.
+    pub fn rollout_limited(
+        &self,
+        o: &RolloutOptions,
+        limits: &mut Limits,
+        others: &mut [&mut dyn CouplingTerm],
+    ) -> Result<LimitedRollout> {
+        let d = self.dims();
+        let (mut st, dt, nominal, need) = self.limited_setup(o, limits)?;
+        let max_rows = MAX_ROLLOUT_VALUES / d.max(1);
         let (mut t, mut y, mut yd, mut p) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut now = 0.0;
         let mut k = 0usize;

@@ -134,6 +134,12 @@ pub struct ModelFile {
     /// `rot_x`, `rot_y`, `rot_z` (docs/MODEL.md §14).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orientation: Option<OrientationFile>,
+    /// Final velocity `ġ` per DOF of a discrete DMP that ends in motion (kind `discrete`;
+    /// eq. 12.1, docs/MODEL.md §12; [`crate::FinalVelocityDmp`]). The other fields are those
+    /// of the drift-free movement `y − ġ t`: the goal reached at `t = τ` is `goal + ġ τ`, the
+    /// start velocity `start_velocity + ġ`. Absent: the ordinary DMP.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_velocity: Option<Vec<f64>>,
 }
 
 /// The orientation part of a pose model file: quaternions `[w, x, y, z]`.
@@ -200,6 +206,7 @@ fn to_file<C, B: Basis>(dmp: &Dmp<C, B>, kind: Kind, constants: Constants) -> Mo
         start_velocity: dmp.yd0.iter().any(|&v| v != 0.0).then(|| dmp.yd0.clone()),
         rest_kernel: dmp.rest > 0,
         orientation: None,
+        goal_velocity: None,
     }
 }
 
@@ -411,6 +418,11 @@ impl ModelFile {
                 self.version
             )));
         }
+        if self.goal_velocity.is_some() {
+            return Err(Error::Model(
+                "goal_velocity belongs to discrete models only".into(),
+            ));
+        }
         let o = self
             .orientation
             .ok_or_else(|| Error::Model("a pose model file needs the orientation field".into()))?;
@@ -473,6 +485,13 @@ impl ModelFile {
         if self.orientation.is_some() {
             return Err(Error::Model(
                 "orientation belongs to Cartesian pose models only".into(),
+            ));
+        }
+        if self.goal_velocity.is_some() {
+            return Err(Error::Model(
+                "the file holds a discrete DMP that ends in motion (goal_velocity, \
+                 docs/MODEL.md §12): load it with FinalVelocityDmp::from_json"
+                    .into(),
             ));
         }
         if self.format != FORMAT {
@@ -995,6 +1014,14 @@ impl Model {
 
     /// Parses and validates a model file. Errors name the JSON line/column or the field.
     pub fn from_json(text: &str) -> Result<Self> {
+        ModelFile::parse(text)?.into_model()
+    }
+}
+
+#[cfg(feature = "std")]
+impl ModelFile {
+    /// Parses a (non-pose) model file of a supported version, not yet validated.
+    pub(crate) fn parse(text: &str) -> Result<Self> {
         let head = Header::read(text)?;
         if head.is_pose() {
             return Err(Error::Model(
@@ -1011,9 +1038,7 @@ impl Model {
             }
             None => return Err(Error::Model("missing or non-integer \"version\"".into())),
         }
-        let file: ModelFile =
-            serde_json::from_str(text).map_err(|e| Error::Model(json_error(&e)))?;
-        file.into_model()
+        serde_json::from_str(text).map_err(|e| Error::Model(json_error(&e)))
     }
 }
 
@@ -1024,6 +1049,7 @@ struct Header {
     format: Option<String>,
     version: Option<serde_json::Value>,
     kind: Option<serde_json::Value>,
+    goal_velocity: Option<serde_json::Value>,
 }
 
 #[cfg(feature = "std")]
@@ -1046,6 +1072,13 @@ impl Header {
             Some("cartesian" | "cartesian_rhythmic")
         )
     }
+}
+
+/// Whether `text` is a model file with a final velocity (the `goal_velocity` field,
+/// [`crate::FinalVelocityDmp`]; read from its header only, `false` for anything else).
+#[cfg(feature = "std")]
+pub fn is_final_velocity_file(text: &str) -> bool {
+    serde_json::from_str::<Header>(text).is_ok_and(|h| h.goal_velocity.is_some())
 }
 
 /// Whether `text` is a model file of a Cartesian pose kind (read from its header only;

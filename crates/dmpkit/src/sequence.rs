@@ -13,6 +13,7 @@ use alloc::vec::Vec;
 
 use crate::dmp::RolloutOptions;
 use crate::error::{positive, Error, Result};
+use crate::final_velocity::MovingGoalState;
 use crate::trajectory::Trajectory;
 use crate::DiscreteDmp;
 
@@ -119,6 +120,112 @@ impl Sequence {
         self.run(start, dt, false)
     }
 
+    /// The state at the start of [`Sequence::rollout`] for [`Sequence::step`] (the only
+    /// allocation of a run: one moving-goal state per segment).
+    pub fn start(&self, start: Option<&[f64]>, dt: Option<f64>) -> Result<SequenceState> {
+        self.start_state(start, dt, true)
+    }
+
+    /// The state at the start of [`Sequence::rollout_with_stops`] for [`Sequence::step`].
+    pub fn start_with_stops(
+        &self,
+        start: Option<&[f64]>,
+        dt: Option<f64>,
+    ) -> Result<SequenceState> {
+        self.start_state(start, dt, false)
+    }
+
+    fn start_state(
+        &self,
+        start: Option<&[f64]>,
+        dt: Option<f64>,
+        flow: bool,
+    ) -> Result<SequenceState> {
+        let d = self.dims();
+        let first = self
+            .dmps
+            .first()
+            .ok_or_else(|| Error::Model("a sequence needs at least one primitive".into()))?;
+        let dt = positive("dt", dt.unwrap_or(first.dt()))?;
+        let y = start.map_or_else(|| first.y0().to_vec(), <[f64]>::to_vec);
+        if y.len() != d {
+            return Err(Error::dim("sequence start (one value per DOF)", d, y.len()));
+        }
+        crate::error::finite_all("sequence start", &y)?;
+        let via = if flow {
+            self.via_velocities(&y)
+        } else {
+            vec![vec![0.0; d]; self.len()]
+        };
+        let n = self.len();
+        let mut segments = Vec::with_capacity(n);
+        let mut steps = Vec::with_capacity(n);
+        for (i, ((p, goal), gd)) in self.dmps.iter().zip(&self.goals).zip(&via).enumerate() {
+            let k = segment_steps(p.tau(), dt, i + 1 == n || !flow);
+            let o = RolloutOptions {
+                dt: Some(dt),
+                duration: Some(k as f64 * dt),
+                start: Some(y.clone()),
+                goal: Some(goal.clone()),
+                start_velocity: Some(vec![0.0; d]),
+                ..Default::default()
+            };
+            segments.push(p.start_moving_goal(&o, gd)?);
+            steps.push(k);
+        }
+        Ok(SequenceState {
+            left: steps.first().copied().unwrap_or(0),
+            segments,
+            steps,
+            index: 0,
+            dt,
+            t0: 0.0,
+            flow,
+            buf: vec![0.0; 2 * d],
+        })
+    }
+
+    /// Advances the sequence by one step of its `dt`: the current segment's
+    /// [`crate::Dmp::step_moving_goal`] with its via velocity; when the segment has run its
+    /// steps, the next one takes over its position and velocity (at rest with stops), as
+    /// [`Sequence::rollout`] does. After the last segment's steps the last primitive keeps
+    /// running at its goal. Allocates nothing and never panics.
+    pub fn step(&self, st: &mut SequenceState) -> Result<()> {
+        let n = self.len().min(st.segments.len());
+        let (Some(p), Some(seg)) = (self.dmps.get(st.index), st.segments.get_mut(st.index)) else {
+            return Err(Error::Model(
+                "sequence state was made by another sequence (use Sequence::start)".into(),
+            ));
+        };
+        p.step_own_goal_velocity(seg, st.dt)?;
+        st.left = st.left.saturating_sub(1);
+        if st.left > 0 || st.index + 1 >= n {
+            return Ok(());
+        }
+        // handover to the next segment
+        let d = self.dims();
+        if st.buf.len() != 2 * d || seg.y.len() != d {
+            return Err(Error::Model(
+                "sequence state was made by another sequence (use Sequence::start)".into(),
+            ));
+        }
+        let (by, byd) = st.buf.split_at_mut(d);
+        by.copy_from_slice(&seg.y);
+        if st.flow {
+            byd.copy_from_slice(&seg.yd);
+        } else {
+            byd.iter_mut().for_each(|v| *v = 0.0);
+        }
+        st.t0 += st.steps.get(st.index).copied().unwrap_or(0) as f64 * st.dt;
+        st.index += 1;
+        st.left = st.steps.get(st.index).copied().unwrap_or(0);
+        let (Some(p), Some(next)) = (self.dmps.get(st.index), st.segments.get_mut(st.index)) else {
+            return Err(Error::Model("sequence state out of step".into()));
+        };
+        let (by, byd) = st.buf.split_at(d);
+        p.hand_over(next, by, byd)
+    }
+
     fn run(&self, start: Option<&[f64]>, dt: Option<f64>, flow: bool) -> Result<Trajectory> {
         let d = self.dims();
         let first = self
@@ -149,8 +256,7 @@ impl Sequence {
         for (i, ((p, goal), gd)) in self.dmps.iter().zip(&self.goals).zip(&via).enumerate() {
             let last = i + 1 == n;
             let tau = p.tau();
-            // whole steps: the junction falls on the time grid
-            let steps = libm::round(if last || !flow { SETTLE * tau } else { tau } / dt).max(1.0);
+            let steps = segment_steps(tau, dt, last || !flow) as f64;
             let o = RolloutOptions {
                 dt: Some(dt),
                 duration: Some(steps * dt),
@@ -165,13 +271,15 @@ impl Sequence {
                 return Err(Error::Data("a segment's rollout has no derivatives".into()));
             };
             // the first sample of a later segment is the last of the one before (its
-            // acceleration: the new segment's)
+            // velocity and acceleration: the new segment's; with stops, at rest)
             if i > 0 {
-                if let (Some(a), Some(b)) = (
-                    out.ydd.as_mut().and_then(|v| v.rchunks_exact_mut(d).next()),
-                    sydd.get(..d),
-                ) {
-                    a.copy_from_slice(b);
+                for (out, seg) in [(out.yd.as_mut(), syd), (out.ydd.as_mut(), sydd)] {
+                    if let (Some(a), Some(b)) = (
+                        out.and_then(|v| v.rchunks_exact_mut(d).next()),
+                        seg.get(..d),
+                    ) {
+                        a.copy_from_slice(b);
+                    }
                 }
             }
             out.t.extend(seg.t.iter().skip(skip).map(|t| t0 + t));
@@ -196,5 +304,63 @@ impl Sequence {
             ));
         }
         Ok(out)
+    }
+}
+
+/// The number of steps a segment runs: its `τ` ([`SETTLE`]`·τ` when it comes to rest) in
+/// whole steps of `dt`, so that the junction falls on the time grid.
+fn segment_steps(tau: f64, dt: f64, settle: bool) -> usize {
+    libm::round(if settle { SETTLE * tau } else { tau } / dt).max(1.0) as usize
+}
+
+/// The running state of a [`Sequence`] for [`Sequence::step`]: the current segment's
+/// index and each segment's moving-goal state (docs/MODEL.md §13).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequenceState {
+    segments: Vec<MovingGoalState>,
+    steps: Vec<usize>,
+    index: usize,
+    /// Steps left in the current segment.
+    left: usize,
+    dt: f64,
+    /// Time at the start of the current segment, s.
+    t0: f64,
+    flow: bool,
+    /// Position and velocity handed over at a junction.
+    buf: Vec<f64>,
+}
+
+impl SequenceState {
+    /// The index of the segment running.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+    /// The step, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// Time since the start of the sequence, s.
+    pub fn t(&self) -> f64 {
+        self.t0 + self.current().map_or(0.0, MovingGoalState::t)
+    }
+    /// The running segment's state.
+    pub fn current(&self) -> Option<&MovingGoalState> {
+        self.segments.get(self.index)
+    }
+    /// Position per DOF.
+    pub fn y(&self) -> &[f64] {
+        self.current().map_or(&[], |s| &s.y)
+    }
+    /// Velocity per DOF.
+    pub fn yd(&self) -> &[f64] {
+        self.current().map_or(&[], |s| &s.yd)
+    }
+    /// Acceleration per DOF.
+    pub fn ydd(&self) -> &[f64] {
+        self.current().map_or(&[], |s| &s.ydd)
+    }
+    /// Whether the last segment has run its steps (as many as [`Sequence::rollout`] has).
+    pub fn finished(&self) -> bool {
+        self.index + 1 >= self.segments.len() && self.left == 0
     }
 }

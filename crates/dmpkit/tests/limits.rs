@@ -273,3 +273,68 @@ fn hostile_limits_are_errors() {
         assert!(e.to_string().contains("too low"), "{e}");
     }
 }
+
+/// Stepping from [`dmpkit::Dmp::start_limited`] with `step_coupled` reproduces
+/// `rollout_limited` bit for bit (discrete, with an obstacle, rhythmic), so the limits
+/// hold on `step` to the same tolerances.
+#[test]
+fn stepping_is_the_limited_rollout() {
+    fn stepped<C: dmpkit::CanonicalSystem, B: dmpkit::Basis>(
+        dmp: &dmpkit::Dmp<C, B>,
+        o: &RolloutOptions,
+        lim: &mut Limits,
+        avoid: Option<&mut ObstacleAvoidance>,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let mut st = dmp.start_limited(o, lim).unwrap();
+        let (mut y, mut yd) = (st.y.clone(), st.yd.clone());
+        let mut avoid = avoid;
+        while !lim.finished() {
+            match avoid.as_deref_mut() {
+                Some(a) => dmp.step_coupled(&mut st, DT, &mut [&mut *lim, a]),
+                None => dmp.step_coupled(&mut st, DT, &mut [&mut *lim]),
+            }
+            .unwrap();
+            y.extend_from_slice(&st.y);
+            yd.extend_from_slice(&st.yd);
+        }
+        (y, yd)
+    }
+    let dmp = learn(&demo([1.0, -1.0], [0.3, 0.3], 0.5));
+    let o = opts(1.5);
+    let free = dmp.rollout(&o).unwrap();
+    let (v, a) = limits_for(&free, [0.5, 0.5], [0.5, 0.5]);
+    let mut lim = Limits::new(2, v.clone(), a.clone(), DT).unwrap();
+    let run = dmp.rollout_limited(&o, &mut lim, &mut []).unwrap();
+    let (y, yd) = stepped(&dmp, &o, &mut lim, None);
+    assert_eq!(y, run.trajectory.y, "bit for bit");
+    assert_eq!(&yd, run.trajectory.yd.as_ref().unwrap());
+    let mut tr = run.trajectory.clone();
+    tr.yd = Some(yd);
+    let (wv, wa) = worst_ratios(&tr, &v, &a);
+    assert!(wv <= 1.0 + VEL_TOL && wa <= 1.0 + ACC_TOL, "{wv} {wa}");
+
+    let obstacle = Obstacle {
+        center: [0.5, -0.45, 0.0],
+        radius: 0.0,
+    };
+    let mut avoid = ObstacleAvoidance::new(2, vec![obstacle]).unwrap();
+    let run = dmp
+        .rollout_limited(&o, &mut lim, &mut [&mut avoid])
+        .unwrap();
+    let mut avoid = ObstacleAvoidance::new(2, vec![obstacle]).unwrap();
+    let (y, _) = stepped(&dmp, &o, &mut lim, Some(&mut avoid));
+    assert_eq!(y, run.trajectory.y, "with an obstacle, bit for bit");
+
+    let r =
+        RhythmicDmp::learn(&[common::fig3_demo(DT, 2.0)], &LearnOptions::with_basis(30)).unwrap();
+    let o = RolloutOptions {
+        dt: Some(DT),
+        ..Default::default()
+    };
+    let free = r.rollout(&o).unwrap();
+    let pv = peaks(free.yd.as_ref().unwrap(), 1)[0];
+    let mut lim = Limits::new(1, vec![0.5 * pv], vec![], DT).unwrap();
+    let run = r.rollout_limited(&o, &mut lim, &mut []).unwrap();
+    let (y, _) = stepped(&r, &o, &mut lim, None);
+    assert_eq!(y, run.trajectory.y, "rhythmic, bit for bit");
+}

@@ -159,3 +159,69 @@ fn a_segment_runs_for_the_tau_set_on_its_primitive() {
     // 2 s for the first segment, 1.5 × 1 s for the last
     assert!((tr.duration() - 3.5).abs() < 1e-9, "{}", tr.duration());
 }
+
+/// Largest |a − b| over two equally long lists.
+fn worst_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// `Sequence::step` from `Sequence::start` reproduces `Sequence::rollout` (and the one with
+/// stops): the same samples, the same handover at each junction, to 1e-12 (`rollout` is
+/// batched, `step` one sample at a time: equal to rounding).
+#[test]
+fn stepping_is_the_rollout() {
+    let mut seq = reach_pass_place();
+    seq.set_goal(1, &[1.0, 0.7]).unwrap();
+    for stops in [false, true] {
+        let tr = if stops {
+            seq.rollout_with_stops(Some(&[0.0, 0.0]), Some(DT))
+        } else {
+            seq.rollout(Some(&[0.0, 0.0]), Some(DT))
+        }
+        .unwrap();
+        let mut st = if stops {
+            seq.start_with_stops(Some(&[0.0, 0.0]), Some(DT))
+        } else {
+            seq.start(Some(&[0.0, 0.0]), Some(DT))
+        }
+        .unwrap();
+        let (mut t, mut y, mut yd, mut ydd) = (
+            vec![st.t()],
+            st.y().to_vec(),
+            st.yd().to_vec(),
+            st.ydd().to_vec(),
+        );
+        let mut segments = vec![st.index()];
+        while !st.finished() {
+            seq.step(&mut st).unwrap();
+            t.push(st.t());
+            y.extend_from_slice(st.y());
+            yd.extend_from_slice(st.yd());
+            ydd.extend_from_slice(st.ydd());
+            segments.push(st.index());
+        }
+        assert_eq!(t.len(), tr.len(), "stops {stops}: as many samples");
+        let dy = worst_diff(&y, &tr.y);
+        let dv = worst_diff(&yd, tr.yd.as_ref().unwrap());
+        let da = worst_diff(&ydd, tr.ydd.as_ref().unwrap());
+        let dt = worst_diff(&t, &tr.t);
+        eprintln!("stops {stops}: |Δy| {dy:.1e} |Δẏ| {dv:.1e} |Δÿ| {da:.1e} |Δt| {dt:.1e}");
+        assert!(dy < 1e-12 && dv < 1e-12 && da < 1e-10 && dt < 1e-12);
+        assert_eq!(*segments.last().unwrap(), 2);
+        // stepping past the end keeps the last primitive at its goal
+        for _ in 0..100 {
+            seq.step(&mut st).unwrap();
+        }
+        assert!(worst_diff(st.y(), seq.goal(2).unwrap()) < 1e-3);
+    }
+    // a state of a sequence with other DOFs is an error, not a panic
+    let demo = Trajectory::from_fn(1, DT, 1.0, |t, y| y[0] = t * t).unwrap();
+    let one = DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(20)).unwrap();
+    let other = Sequence::new(vec![one]).unwrap();
+    let mut st = other.start(None, Some(DT)).unwrap();
+    assert!(seq.step(&mut st).is_err());
+}
