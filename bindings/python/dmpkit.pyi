@@ -92,6 +92,8 @@ class DiscreteDMP:
         goal_filter: _Gain = None,
         start_yd: Optional[_ArrayLike] = None,
         goal_yd: Optional[_ArrayLike] = None,
+        max_velocity: Optional[_ArrayLike] = None,
+        max_acceleration: Optional[_ArrayLike] = None,
     ) -> None:
         """Set start y0, goal g (one value per DOF) and tau (duration, s).
 
@@ -113,8 +115,19 @@ class DiscreteDMP:
         goal_yd: the final velocity per DOF with which open_loop() passes the goal at
         t = tau (moving goal, eq. 12.1, docs/MODEL.md §12; afterwards it keeps moving
         with goal_yd); None or zeros = the ordinary DMP (bit for bit); not given =
-        unchanged. open_loop() only: step() runs the ordinary DMP, and open_loop()
-        refuses goal_yd with obstacles or limits. imitate() resets it.
+        unchanged. step() honours it too (equal to open_loop() to 1e-12); a goal_yd
+        changed while step() runs takes effect from the next step with position and
+        velocity continuous. open_loop() and step() refuse goal_yd with obstacles or
+        limits (step(): also with coupling inputs, holding or a measured y/yd).
+        imitate() resets it.
+
+        max_velocity, max_acceleration: per-DOF limits of step() and open_loop() (either
+        or both; None = off; not given = unchanged; open_loop()'s own arguments take
+        precedence). reset() plans the whole movement at the model's dt (docs/MODEL.md
+        §11) and step() runs the limited movement, equal to open_loop() sample for sample
+        at that dt. They take effect at reset() (step() resets a movement that has not
+        started, and refuses one that runs). step() under limits takes no coupling
+        inputs, obstacles, holding or measured y/yd. imitate() resets them.
         """
     def reset(self) -> None:
         """Back to rest at start_y, phase x = 1, t = 0."""
@@ -299,6 +312,8 @@ class RhythmicDMP:
         goal_filter: _Gain = None,
         amplitude_filter: _Gain = None,
         start_yd: Optional[_ArrayLike] = None,
+        max_velocity: Optional[_ArrayLike] = None,
+        max_acceleration: Optional[_ArrayLike] = None,
     ) -> None:
         """Set start position, anchor, amplitude r per DOF, and tau or period (2 pi tau).
 
@@ -308,6 +323,8 @@ class RhythmicDMP:
         step() runs (t > 0) is the target and current_amplitude (current_goal_y) follows
         it smoothly. They act on step() only. start_yd: as DiscreteDMP.configure (the
         default starts on the learned cycle, at the demonstration's first velocity).
+        max_velocity, max_acceleration: as DiscreteDMP.configure (the plan covers
+        open_loop()'s default duration, two periods; later steps keep its last ratio).
         """
     def reset(self) -> None: ...
     def step(
@@ -518,8 +535,9 @@ class Sequence:
     n_dims; each segment copies its learned model with its configured goal_y and tau; the
     sequence starts at rest at the first one's configured start_y (other start_y, and
     amplitude, start_yd and goal_yd, do not apply). goals: None or one entry per segment,
-    each None (the configured goal) or one value per DOF. A rollout only (the core's
-    sequence has no stepping): open_loop(), no step(). Not picklable.
+    each None (the configured goal) or one value per DOF. open_loop() runs the whole
+    sequence; reset() and step() run it one step at a time (equal to open_loop() to
+    1e-12). Not picklable.
     """
 
     def __new__(
@@ -546,6 +564,24 @@ class Sequence:
         derivatives: Literal[True],
         stops: bool = False,
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]: ...
+    def reset(self, dt: Optional[float] = None, *, stops: bool = False) -> None:
+        """Put step()'s state at the start (as open_loop() with the same dt and stops):
+        segment 0, at rest at start_y, t = 0."""
+    def step(self) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """One step of reset()'s dt (reset() first if never called): y, yd, ydd
+        (n_dims,) after it. A segment that has run its steps hands its position and
+        velocity over to the next, as open_loop() does; after the last segment's steps
+        (finished) the last primitive keeps running at its goal."""
+    @property
+    def t(self) -> float:
+        """Time of step()'s state since the start, s."""
+    @property
+    def segment(self) -> int:
+        """Index of the segment step() runs."""
+    @property
+    def finished(self) -> bool:
+        """Whether step() has run as many steps as open_loop() has samples after the
+        first."""
     @property
     def n_segments(self) -> int: ...
     @property

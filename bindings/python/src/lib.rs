@@ -318,6 +318,15 @@ struct Live<C, B> {
     goal_yd: Option<Vec<f64>>,
     /// The arrays the model was learned from (`T`, `Y`, trimmed), for `fit_report`.
     demo: Option<(Py<PyAny>, Option<Py<PyAny>>, bool)>,
+    /// step()'s moving-goal state while `goal_yd` applies (docs/MODEL.md §12); `st` mirrors
+    /// its movement (y, z, yd, ydd, t, phase, goal) after each step.
+    moving: Option<dmpkit_core::MovingGoalState>,
+    /// Configured velocity and acceleration limits of step() and open_loop() (§11), and
+    /// whether `st` was started under their plan (`Dmp::start_limited`).
+    limits: Option<dmpkit_core::Limits>,
+    limits_ready: bool,
+    /// The goal velocity step() runs with (zeros when `goal_yd` is None).
+    gd_buf: Vec<f64>,
 }
 
 impl<C: CanonicalSystem, B: Basis> Live<C, B> {
@@ -331,6 +340,10 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
             start_yd: None,
             goal_yd: None,
             demo: None,
+            moving: None,
+            limits: None,
+            limits_ready: false,
+            gd_buf: vec![0.0; dmp.dims()],
             st,
             dmp,
         }
@@ -358,6 +371,9 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         self.tau = dmp.tau();
         self.start_yd = None;
         self.goal_yd = None;
+        self.moving = None;
+        self.limits = None;
+        self.limits_ready = false;
         self.set_goal_filter(alpha_g);
     }
 
@@ -372,6 +388,86 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         let o = self.rollout_options(None, None);
         self.dmp.start_at(&mut self.st, &o).map_err(lib_err)?;
         (self.st.alpha_g, self.st.alpha_r) = (ag, ar);
+        self.moving = None;
+        self.limits_ready = false;
+        if let Some(l) = self.limits.as_mut() {
+            // the plan of docs/MODEL.md §11 over the configured movement at the model's dt
+            let o = RolloutOptions {
+                dt: Some(self.dmp.dt()),
+                ..o
+            };
+            self.st = self.dmp.start_limited(&o, l).map_err(lib_err)?;
+            (self.st.alpha_g, self.st.alpha_r) = (ag, ar);
+            self.limits_ready = true;
+        }
+        Ok(())
+    }
+
+    /// step() under a goal velocity or limits (`None`: neither is configured, the ordinary
+    /// step applies). `others`: whether coupling inputs, terms or a measured state were
+    /// given, which these steps do not take.
+    fn step_motion(&mut self, dt: f64, others: bool) -> Option<PyResult<()>> {
+        let moving = self.goal_yd.is_some() || self.moving.is_some();
+        if !moving && self.limits.is_none() {
+            return None;
+        }
+        Some(self.step_motion_inner(dt, others, moving))
+    }
+
+    fn step_motion_inner(&mut self, dt: f64, others: bool, moving: bool) -> PyResult<()> {
+        if others {
+            return Err(PyValueError::new_err(
+                "step(): goal_yd, max_velocity and max_acceleration do not combine with \
+                 coupling_t, coupling_c, obstacles, holding or a measured y/yd: \
+                 configure(goal_yd=None, max_velocity=None, max_acceleration=None) first",
+            ));
+        }
+        if moving && self.limits.is_some() {
+            return Err(sequence::goal_velocity_conflict());
+        }
+        if let Some(l) = self.limits.as_mut() {
+            if !self.limits_ready {
+                if self.st.t != 0.0 {
+                    return Err(PyValueError::new_err(
+                        "max_velocity/max_acceleration were configured while the movement \
+                         runs: call reset() (the limits plan the whole movement)",
+                    ));
+                }
+                let _ = l;
+                self.reset()?;
+            }
+            let Some(l) = self.limits.as_mut() else {
+                return Ok(());
+            };
+            return self
+                .dmp
+                .step_coupled(&mut self.st, dt, &mut [l])
+                .map_err(lib_err);
+        }
+        // a moving goal (eq. 12.1): from the running state, re-anchored at ġ (the only
+        // allocation: the first such step after reset())
+        let gd = &mut self.gd_buf;
+        match &self.goal_yd {
+            Some(v) if v.len() == gd.len() => gd.copy_from_slice(v),
+            _ => gd.iter_mut().for_each(|v| *v = 0.0),
+        }
+        let st = &mut self.st;
+        let m = self
+            .moving
+            .get_or_insert_with(|| dmpkit_core::MovingGoalState::from_state(st.clone()));
+        // the configured goal and tau reach the drift-free state (goal g − ġ τ)
+        let (inner, old) = m.parts_mut();
+        inner.tau = st.tau;
+        for ((g, t), ((&sg, &stg), &v)) in (inner.goal.iter_mut().zip(&mut inner.goal_target))
+            .zip(st.goal.iter().zip(&st.goal_target).zip(old))
+        {
+            *t = stg - v * st.tau;
+            if st.alpha_g.is_none() {
+                *g = sg - v * st.tau;
+            }
+        }
+        self.dmp.step_moving_goal(m, dt, gd).map_err(lib_err)?;
+        m.mirror_into(st);
         Ok(())
     }
 
@@ -780,7 +876,7 @@ fn overflow(what: &str, t: f64, hint: &str) -> PyErr {
     ))
 }
 
-type StepOut<'py> = (
+pub(crate) type StepOut<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -856,6 +952,24 @@ fn apply_measured(
         }
     }
     st.set_measured(yb, ydb).map_err(lib_err)
+}
+
+/// step()'s arrays after a moving-goal or limited step (an error when not finite).
+fn motion_out<'py>(py: Python<'py>, st: &State) -> PyResult<StepOut<'py>> {
+    if !st
+        .y
+        .iter()
+        .chain(&st.yd)
+        .chain(&st.ydd)
+        .all(|v| v.is_finite())
+    {
+        return Err(overflow("step", st.t, " (reset() to start over)"));
+    }
+    Ok((
+        PyArray1::from_slice(py, &st.y),
+        PyArray1::from_slice(py, &st.yd),
+        PyArray1::from_slice(py, &st.ydd),
+    ))
 }
 
 fn step_live<'py, C: CanonicalSystem, B: Basis>(
@@ -1001,13 +1115,52 @@ fn limits_arg<C: CanonicalSystem, B: Basis>(
     let d = live.dims();
     let v = vec_arg(max_velocity, "max_velocity", d)?;
     let a = vec_arg(max_acceleration, "max_acceleration", d)?;
-    if v.is_none() && a.is_none() {
-        return Ok(None);
-    }
+    let (v, a) = match (v, a, &live.limits) {
+        // none given: the configured ones
+        (None, None, Some(l)) => (
+            Some(l.max_velocity().to_vec()),
+            Some(l.max_acceleration().to_vec()),
+        ),
+        (None, None, None) => return Ok(None),
+        (v, a, _) => (v, a),
+    };
     let dt = dt.unwrap_or(live.dmp.dt());
     dmpkit_core::limits::Limits::new(d, v.unwrap_or_default(), a.unwrap_or_default(), dt)
         .map(Some)
         .map_err(lib_err)
+}
+
+/// configure()'s `max_velocity` and `max_acceleration`: not given = unchanged, None = off.
+fn limits_config<C: CanonicalSystem, B: Basis>(
+    live: &mut Live<C, B>,
+    max_velocity: FilterArg<'_, '_>,
+    max_acceleration: FilterArg<'_, '_>,
+) -> PyResult<()> {
+    let d = live.dims();
+    let now = |arg: FilterArg<'_, '_>, name: &str, had: Option<&[f64]>| -> PyResult<Vec<f64>> {
+        match arg {
+            Some(None) => Ok(had.map(<[f64]>::to_vec).unwrap_or_default()),
+            None => Ok(Vec::new()),
+            Some(Some(v)) => setting(v, name, d),
+        }
+    };
+    let l = live.limits.as_ref();
+    let v = now(max_velocity, "max_velocity", l.map(|l| l.max_velocity()))?;
+    let a = now(
+        max_acceleration,
+        "max_acceleration",
+        l.map(|l| l.max_acceleration()),
+    )?;
+    if l.is_some_and(|l| l.max_velocity() == v && l.max_acceleration() == a) {
+        return Ok(());
+    }
+    live.limits = if v.is_empty() && a.is_empty() {
+        None
+    } else {
+        Some(dmpkit_core::limits::Limits::new(d, v, a, live.dmp.dt()).map_err(lib_err)?)
+    };
+    live.limits_ready = false;
+    Ok(())
 }
 
 fn vec_arg(obj: Option<&Bound<'_, PyAny>>, name: &str, d: usize) -> PyResult<Option<Vec<f64>>> {
@@ -1406,11 +1559,20 @@ impl PyDiscrete {
     /// goal_yd: the final velocity per DOF with which open_loop() passes the goal at
     /// t = tau (moving goal, eq. 12.1, docs/MODEL.md §12; afterwards it keeps moving with
     /// goal_yd); None or zeros = the ordinary DMP (bit for bit); not given = unchanged.
-    /// open_loop() only: step() runs the ordinary DMP (the core steps no moving goal), and
-    /// open_loop() refuses goal_yd together with obstacles or limits. imitate() resets it.
-    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=Some(None), start_yd=Some(None), goal_yd=Some(None)))]
+    /// step() honours it too (equal to open_loop() to 1e-12); a goal_yd changed while
+    /// step() runs takes effect from the next step with position and velocity continuous.
+    /// open_loop() and step() refuse goal_yd together with obstacles or limits (step():
+    /// also with coupling inputs, holding or a measured y/yd). imitate() resets it.
+    ///
+    /// max_velocity, max_acceleration: per-DOF limits of step() and open_loop() (either or
+    /// both; None = off; not given = unchanged), as open_loop(max_velocity=...): reset()
+    /// plans the whole movement at the model's dt (docs/MODEL.md §11) and step() then
+    /// runs the limited movement, equal to open_loop() sample for sample at that dt.
+    /// They take effect at reset() (step() resets a movement that has not started).
+    /// imitate() resets them.
+    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=Some(None), start_yd=Some(None), goal_yd=Some(None), max_velocity=Some(None), max_acceleration=Some(None)))]
     #[pyo3(
-        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=None, start_yd=None, goal_yd=None)"
+        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=None, start_yd=None, goal_yd=None, max_velocity=None, max_acceleration=None)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn configure(
@@ -1422,11 +1584,14 @@ impl PyDiscrete {
         goal_filter: FilterArg<'_, '_>,
         start_yd: FilterArg<'_, '_>,
         goal_yd: FilterArg<'_, '_>,
+        max_velocity: FilterArg<'_, '_>,
+        max_acceleration: FilterArg<'_, '_>,
     ) -> PyResult<()> {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
         let d = live.dims();
         start_velocity_arg(live, start_yd, d)?;
+        limits_config(live, max_velocity, max_acceleration)?;
         sequence::goal_velocity_arg(live, goal_yd, d)?;
         let start = vec_arg(start_y, "start_y", d)?;
         let goal = vec_arg(goal_y, "goal_y", d)?;
@@ -1486,13 +1651,23 @@ impl PyDiscrete {
             ..
         } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))?;
-        let (yb, ydb) = meas_buf;
-        apply_measured(&mut live.st, y, yd, (yb, ydb))?;
         let ct = coupling_t.filter(|o| !o.is_none());
         let avoid = match obstacles.as_mut() {
             Some(o) => Some(o.for_step(live.dims())?),
             None => None,
         };
+        let others = ct.is_some()
+            || coupling_c != 0.0
+            || avoid.is_some()
+            || holding.is_some()
+            || y.is_some_and(|o| !o.is_none())
+            || yd.is_some_and(|o| !o.is_none());
+        if let Some(r) = live.step_motion(dt, others) {
+            r?;
+            return motion_out(py, &live.st);
+        }
+        let (yb, ydb) = meas_buf;
+        apply_measured(&mut live.st, y, yd, (yb, ydb))?;
         let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
         let terms = holding::Terms {
             avoid,
@@ -1981,10 +2156,15 @@ impl PyRhythmic {
     /// current_goal_y show them. The filters act on step() only: open_loop() runs with
     /// constant settings, which they would not change. Switching a filter off sets the
     /// configured value at once.
+    ///
+    /// max_velocity, max_acceleration: per-DOF limits of step() and open_loop(), as
+    /// DiscreteDMP.configure (the plan covers open_loop()'s default duration, two periods;
+    /// later steps keep the plan's last ratio).
     #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, period=None,
-                        goal_filter=Some(None), amplitude_filter=Some(None), start_yd=Some(None)))]
+                        goal_filter=Some(None), amplitude_filter=Some(None), start_yd=Some(None),
+                        max_velocity=Some(None), max_acceleration=Some(None)))]
     #[pyo3(
-        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, period=None, goal_filter=None, amplitude_filter=None, start_yd=None)"
+        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, period=None, goal_filter=None, amplitude_filter=None, start_yd=None, max_velocity=None, max_acceleration=None)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn configure(
@@ -1997,11 +2177,14 @@ impl PyRhythmic {
         goal_filter: FilterArg<'_, '_>,
         amplitude_filter: FilterArg<'_, '_>,
         start_yd: FilterArg<'_, '_>,
+        max_velocity: FilterArg<'_, '_>,
+        max_acceleration: FilterArg<'_, '_>,
     ) -> PyResult<()> {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
         let d = live.dims();
         start_velocity_arg(live, start_yd, d)?;
+        limits_config(live, max_velocity, max_acceleration)?;
         let start = vec_arg(start_y, "start_y", d)?;
         let goal = vec_arg(goal_y, "goal_y", d)?;
         let amplitude = vec_arg(amplitude, "amplitude", d)?;
@@ -2064,9 +2247,19 @@ impl PyRhythmic {
             ..
         } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
+        let ct = coupling_t.filter(|o| !o.is_none());
+        let others = ct.is_some()
+            || coupling_c != 0.0
+            || holding.is_some()
+            || frequency.is_some()
+            || y.is_some_and(|o| !o.is_none())
+            || yd.is_some_and(|o| !o.is_none());
+        if let Some(r) = live.step_motion(dt, others) {
+            r?;
+            return motion_out(py, &live.st);
+        }
         let (yb, ydb) = meas_buf;
         apply_measured(&mut live.st, y, yd, (yb, ydb))?;
-        let ct = coupling_t.filter(|o| !o.is_none());
         let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
         let tau = live.st.tau;
         let lock = frequency.as_deref_mut().map(|f| f.for_step(tau));

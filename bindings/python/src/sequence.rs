@@ -74,12 +74,14 @@ pub(crate) fn rollout_moving_goal<C: CanonicalSystem, B: Basis>(
 /// predecessor reached, and its final velocity is the via velocity). goals: None, or one
 /// entry per segment, each None (that segment's configured goal) or one value per DOF.
 ///
-/// The core's sequence is a rollout only: open_loop() runs it; there is no step() (drive
-/// the segments' DiscreteDMP objects with step() for a closed loop).
+/// open_loop() runs the whole sequence; reset() and step() run it one step at a time
+/// (equal to open_loop() to 1e-12).
 #[pyclass(module = "dmpkit", name = "Sequence")]
 pub struct PySequence {
     seq: dmpkit_core::Sequence,
     start: Vec<f64>,
+    /// The running state of step() (made by reset()).
+    state: Option<dmpkit_core::SequenceState>,
 }
 
 #[pymethods]
@@ -156,7 +158,11 @@ impl PySequence {
             };
             seq.set_goal(i, &goal).map_err(lib_err)?;
         }
-        Ok(PySequence { seq, start })
+        Ok(PySequence {
+            seq,
+            start,
+            state: None,
+        })
     }
 
     /// open_loop(dt=None, derivatives=False, *, stops=False) -> (T, Y) or (T, Y, YD, YDD)
@@ -189,6 +195,71 @@ impl PySequence {
             })
             .map_err(lib_err)?;
         crate::trajectory_tuple(py, tr, derivatives)
+    }
+
+    /// reset(dt=None, *, stops=False)
+    ///
+    /// Puts the running state of step() at the start of the sequence (as open_loop()
+    /// with the same dt and stops starts): segment 0, at rest at start_y, t = 0.
+    #[pyo3(signature = (dt=None, *, stops=false))]
+    fn reset(&mut self, dt: Option<f64>, stops: bool) -> PyResult<()> {
+        if let Some(v) = dt {
+            positive("dt", v)?;
+        }
+        let st = if stops {
+            self.seq.start_with_stops(Some(&self.start), dt)
+        } else {
+            self.seq.start(Some(&self.start), dt)
+        };
+        self.state = Some(st.map_err(lib_err)?);
+        Ok(())
+    }
+
+    /// step() -> (y, yd, ydd)
+    ///
+    /// Advances the running state by one step of reset()'s dt (reset() first if it was
+    /// never called): the current segment steps, and when it has run its steps the next
+    /// one takes over its position and velocity, as open_loop() does. After the last
+    /// segment's steps (finished) the last primitive keeps running at its goal. Returns
+    /// position, velocity and acceleration after the step, shape (n_dims,).
+    fn step<'py>(&mut self, py: Python<'py>) -> PyResult<crate::StepOut<'py>> {
+        if self.state.is_none() {
+            self.reset(None, false)?;
+        }
+        let st = self
+            .state
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("no running state: call reset()"))?;
+        self.seq.step(st).map_err(lib_err)?;
+        Ok((
+            PyArray1::from_slice(py, st.y()),
+            PyArray1::from_slice(py, st.yd()),
+            PyArray1::from_slice(py, st.ydd()),
+        ))
+    }
+
+    /// The time of the running state since the start of the sequence, s (0 before reset()).
+    #[getter]
+    fn t(&self) -> f64 {
+        self.state
+            .as_ref()
+            .map_or(0.0, dmpkit_core::SequenceState::t)
+    }
+
+    /// The index of the segment step() runs (0 before reset()).
+    #[getter]
+    fn segment(&self) -> usize {
+        self.state
+            .as_ref()
+            .map_or(0, dmpkit_core::SequenceState::index)
+    }
+
+    /// Whether step() has run as many steps as open_loop() has samples after the first.
+    #[getter]
+    fn finished(&self) -> bool {
+        self.state
+            .as_ref()
+            .is_some_and(dmpkit_core::SequenceState::finished)
     }
 
     /// Number of segments.

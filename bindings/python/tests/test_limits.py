@@ -77,3 +77,45 @@ def test_limits_with_an_obstacle():
     T, Y, V, _ = d.open_loop(derivatives=True, obstacles=obstacle, max_velocity=vmax)
     assert np.all(np.isfinite(Y)) and np.all(np.abs(V) <= 1.01 * vmax)
     assert T[-1] > T0[-1]
+
+
+def test_step_under_configured_limits_equals_open_loop():
+    d = reach()
+    _, _, V0, A0 = d.open_loop(duration=1.5, derivatives=True)
+    vmax = 0.5 * np.abs(V0).max(axis=0)
+    amax = 0.5 * np.abs(A0).max(axis=0)
+    T, Y, V, _ = d.open_loop(duration=1.5, derivatives=True, max_velocity=vmax, max_acceleration=amax)
+    d.configure(max_velocity=vmax, max_acceleration=amax)
+    # open_loop takes the configured limits when given none
+    np.testing.assert_array_equal(d.open_loop(duration=1.5)[1], Y)
+    d.reset()
+    rows = [d.step() for _ in range(len(T) - 1)]
+    y = np.array([r[0] for r in rows])
+    yd = np.array([r[1] for r in rows])
+    # the plan of reset() covers the model's default duration (tau), open_loop's above
+    # 1.5 s: equal where both run, bit for bit from the same plan
+    T2, Y2, V2, _ = d.open_loop(derivatives=True)
+    n = min(len(T2), len(T)) - 1
+    np.testing.assert_array_equal(y[: n], Y2[1 : n + 1])
+    np.testing.assert_array_equal(yd[: n], V2[1 : n + 1])
+    assert np.all(np.abs(yd) <= 1.01 * vmax)
+    acc = np.abs(np.diff(np.vstack([V2[:1], yd]), axis=0)) / d.dt
+    assert np.all(acc <= 1.05 * amax)
+    # limits configured while the movement runs: reset() first
+    d.configure(max_velocity=0.5 * vmax)
+    with pytest.raises(ValueError, match="reset"):
+        d.step()
+    with pytest.raises(ValueError, match="do not combine"):
+        d.reset()
+        d.step(coupling_t=[0.1, 0.0])
+    d.configure(max_velocity=None, max_acceleration=None)
+    d.reset()
+    d.step()  # the ordinary step again
+    r = dmpkit.RhythmicDMP(1)
+    t = np.linspace(0.0, 2.0, 2001)
+    r.imitate(t, np.sin(2 * np.pi * t))
+    Tr, Yr, Vr, _ = r.open_loop(derivatives=True, max_velocity=[3.0])
+    r.configure(max_velocity=[3.0])
+    r.reset()
+    rows = [r.step() for _ in range(len(Tr) - 1)]
+    np.testing.assert_array_equal(np.array([x[0] for x in rows]), Yr[1:])

@@ -201,20 +201,66 @@ def test_goal_yd_is_reached_at_tau():
     np.testing.assert_allclose(YDl[-1], gd, atol=1e-3)
 
 
-def test_goal_yd_stays_out_of_step_and_is_kept_by_pickle():
+def stepped(d, n):
+    """Positions and velocities of reset() then n steps, the start included."""
+    d.reset()
+    y, yd = [d.current_y.copy()], [d.current_yd.copy()]
+    for _ in range(n):
+        a, b, _ = d.step()
+        y.append(a.copy())
+        yd.append(b.copy())
+    return np.array(y), np.array(yd)
+
+
+def test_step_honours_goal_yd_and_pickle_keeps_it():
     d = primitive([0.0, 0.0], [1.0, 0.5], 0.2)
+    d.configure(goal_yd=[0.5, -0.2], goal_y=[1.2, 0.4])
+    T, Y, YD, _ = d.open_loop(derivatives=True)
+    y, yd = stepped(d, len(T) - 1)
+    np.testing.assert_allclose(y, Y, rtol=0, atol=1e-12)  # stepping = open_loop
+    np.testing.assert_allclose(yd, YD, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(yd[-1], [0.5, -0.2], atol=2e-2)
+    # goal_yd changed while step() runs: position and velocity stay continuous
     d.reset()
-    plain = [d.step()[0].copy() for _ in range(50)]
+    for _ in range(250):
+        d.step()
+    before = (d.current_y.copy(), d.current_yd.copy())
+    d.configure(goal_yd=[0.0, 0.0])
+    a, b, _ = d.step()
+    assert np.abs(a - before[0]).max() < 5 * DT and np.abs(b - before[1]).max() < 0.05
+    for _ in range(len(T) - 251):
+        a, b, _ = d.step()
+    np.testing.assert_allclose(b, [0.0, 0.0], atol=5e-2)
+    e = pickle.loads(pickle.dumps(d))
+    np.testing.assert_array_equal(e.goal_yd, [0.0, 0.0])
     d.configure(goal_yd=[0.5, 0.5])
-    d.reset()
-    moving = [d.step()[0].copy() for _ in range(50)]
-    np.testing.assert_array_equal(moving, plain)  # step() runs the ordinary DMP
     e = pickle.loads(pickle.dumps(d))
     np.testing.assert_array_equal(e.goal_yd, [0.5, 0.5])
     for a, b in zip(e.open_loop(derivatives=True), d.open_loop(derivatives=True)):
         np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="goal_yd, max_velocity and max_acceleration do not combine"):
+        d.step(coupling_t=[0.1, 0.0])
     d.imitate(*d.open_loop())  # imitate resets the configuration
     np.testing.assert_array_equal(d.goal_yd, [0.0, 0.0])
+
+
+def test_sequence_step_equals_open_loop():
+    seq = dmpkit.Sequence(reach_pass_place())
+    for stops in [False, True]:
+        T, Y, YD, YDD = seq.open_loop(derivatives=True, stops=stops)
+        seq.reset(stops=stops)
+        assert seq.t == 0.0 and seq.segment == 0 and not seq.finished
+        rows = [seq.step() for _ in range(len(T) - 1)]
+        assert seq.finished and seq.segment == 2
+        np.testing.assert_allclose(seq.t, T[-1], atol=1e-12)
+        y = np.array([r[0] for r in rows])
+        yd = np.array([r[1] for r in rows])
+        ydd = np.array([r[2] for r in rows])
+        np.testing.assert_allclose(y, Y[1:], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(yd, YD[1:], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ydd, YDD[1:], rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="dt"):
+        seq.reset(dt=-1.0)
 
 
 def test_goal_yd_errors():

@@ -266,6 +266,52 @@ impl MovingGoalState {
         let parts = self.inner.goal.iter().zip(&self.goal_velocity);
         parts.map(move |(g, v)| g + v * tau)
     }
+    /// An ordinary running state as a moving-goal state with `ġ = 0` (stepping it with
+    /// another goal velocity re-anchors it there, [`Dmp::step_moving_goal`]).
+    pub fn from_state(inner: State) -> Self {
+        let d = inner.y.len();
+        let mut st = MovingGoalState {
+            goal_velocity: vec![0.0; d],
+            y: vec![0.0; d],
+            yd: vec![0.0; d],
+            ydd: vec![0.0; d],
+            inner,
+        };
+        st.sync();
+        st
+    }
+    /// The inner state (to change its goal or `τ` between steps) and the goal velocity.
+    pub fn parts_mut(&mut self) -> (&mut State, &[f64]) {
+        (&mut self.inner, &self.goal_velocity)
+    }
+    /// Writes the movement into an ordinary state: `y`, `ẏ`, `ÿ`, `z = τ ẏ`, the time, the
+    /// phase and the goals `g + ġ τ` (for display: stepping `st` itself runs eq. 2.1).
+    /// Only entries both states have are written.
+    pub fn mirror_into(&self, st: &mut State) {
+        let tau = self.inner.tau;
+        (st.t, st.tau, st.phase) = (self.inner.t, tau, self.inner.phase);
+        for (to, from) in [
+            (&mut st.y, &self.y),
+            (&mut st.yd, &self.yd),
+            (&mut st.ydd, &self.ydd),
+        ] {
+            for (a, &b) in to.iter_mut().zip(from) {
+                *a = b;
+            }
+        }
+        for (z, &v) in st.z.iter_mut().zip(&self.yd) {
+            *z = v * tau;
+        }
+        let gd = &self.goal_velocity;
+        for (to, from) in [
+            (&mut st.goal, &self.inner.goal),
+            (&mut st.goal_target, &self.inner.goal_target),
+        ] {
+            for ((a, &b), &v) in to.iter_mut().zip(from).zip(gd) {
+                *a = b + v * tau;
+            }
+        }
+    }
     /// `y`, `yd`, `ydd` from the inner state.
     fn sync(&mut self) {
         let t = self.inner.t;

@@ -271,9 +271,10 @@ impl Sequence {
                 return Err(Error::Data("a segment's rollout has no derivatives".into()));
             };
             // the first sample of a later segment is the last of the one before (its
-            // velocity and acceleration: the new segment's; with stops, at rest)
+            // acceleration: the new segment's; with stops, so is its velocity: at rest)
             if i > 0 {
-                for (out, seg) in [(out.yd.as_mut(), syd), (out.ydd.as_mut(), sydd)] {
+                let yd = out.yd.as_mut().filter(|_| !flow);
+                for (out, seg) in [(yd, syd), (out.ydd.as_mut(), sydd)] {
                     if let (Some(a), Some(b)) = (
                         out.and_then(|v| v.rchunks_exact_mut(d).next()),
                         seg.get(..d),
