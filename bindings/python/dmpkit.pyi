@@ -55,6 +55,13 @@ class DiscreteDMP:
     new goal far from a start it nearly returned to magnifies it); "amplitude" A = max y -
     min y of the demonstration (eq. 2.19; independent of the goal, learns closed loops;
     the `amplitude` property scales them).
+
+    final_velocity=True: imitate() keeps the demonstrations' final velocity (their mean,
+    docs/MODEL.md §12) in the model: goal_yd is it, goal_y the goal reached at tau, and
+    open_loop() and step() pass that goal with it (configure(goal_yd=...) overrides it;
+    zeros end at rest). to_json() writes it (the `goal_velocity` field, as `dmp learn
+    --final-velocity`), from_json() and pickle read it back. Off by default: the
+    default learning is unchanged.
     """
 
     def __new__(
@@ -72,6 +79,7 @@ class DiscreteDMP:
         overlap: Optional[float] = None,
         rest_kernel: bool = True,
         scaling: Optional[_ScalingOption] = None,
+        final_velocity: bool = False,
     ) -> "DiscreteDMP": ...
     @overload
     def imitate(self, T: _ArrayLike, Y: _ArrayLike, trim: bool = False) -> None:
@@ -261,7 +269,8 @@ class DiscreteDMP:
         """The start velocity reset() and open_loop() use (configured or learned)."""
     @property
     def goal_yd(self) -> _FloatArray:
-        """The configured final velocity of open_loop() (eq. 12.1, docs/MODEL.md §12);
+        """The final velocity of open_loop() and step() (eq. 12.1, docs/MODEL.md §12):
+        configured, or the one the model keeps (final_velocity=True or a file with it);
         zeros = the ordinary DMP."""
     @property
     def imitated(self) -> bool: ...

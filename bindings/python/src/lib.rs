@@ -321,6 +321,8 @@ struct Live<C, B> {
     /// step()'s moving-goal state while `goal_yd` applies (docs/MODEL.md §12); `st` mirrors
     /// its movement (y, z, yd, ydd, t, phase, goal) after each step.
     moving: Option<dmpkit_core::MovingGoalState>,
+    /// The final velocity the model keeps (`final_velocity=True` or a file with one).
+    learned_gd: Option<Vec<f64>>,
     /// Configured velocity and acceleration limits of step() and open_loop() (§11), and
     /// whether `st` was started under their plan (`Dmp::start_limited`).
     limits: Option<dmpkit_core::Limits>,
@@ -341,6 +343,7 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
             goal_yd: None,
             demo: None,
             moving: None,
+            learned_gd: None,
             limits: None,
             limits_ready: false,
             gd_buf: vec![0.0; dmp.dims()],
@@ -372,6 +375,7 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         self.start_yd = None;
         self.goal_yd = None;
         self.moving = None;
+        self.learned_gd = None;
         self.limits = None;
         self.limits_ready = false;
         self.set_goal_filter(alpha_g);
@@ -401,6 +405,36 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
             self.limits_ready = true;
         }
         Ok(())
+    }
+
+    /// Keeps the final velocity `gd` of a model learned or loaded with one (its `dmp` the
+    /// drift-free DMP, docs/MODEL.md §12): the configured goal is the one reached at τ,
+    /// `goal + ġ τ`, the start velocity the movement's `ẏ0 + ġ`, and goal_yd is `ġ`.
+    fn keep_final_velocity(&mut self, gd: Option<Vec<f64>>) {
+        self.learned_gd = None;
+        let Some(gd) = gd.filter(|v| v.len() == self.dims()) else {
+            return;
+        };
+        let tau = self.dmp.tau();
+        let goal = self
+            .dmp
+            .goal()
+            .iter()
+            .zip(&gd)
+            .map(|(g, v)| g + v * tau)
+            .collect();
+        let yd0 = self
+            .dmp
+            .start_velocity()
+            .iter()
+            .zip(&gd)
+            .map(|(a, v)| a + v)
+            .collect();
+        self.configure(None, Some(goal), None, None);
+        self.start_yd = Some(yd0);
+        self.goal_yd = Some(gd.clone()).filter(|v| v.iter().any(|x| *x != 0.0));
+        self.learned_gd = Some(gd);
+        let _ = self.reset();
     }
 
     /// step() under a goal velocity or limits (`None`: neither is configured, the ordinary
@@ -630,6 +664,18 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
 
 // ---------------------------------------------------------------------------------------
 // Shared method bodies
+
+impl Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis> {
+    /// The model file: with `goal_velocity` for a model that keeps a final velocity.
+    fn discrete_json(&self) -> String {
+        match &self.learned_gd {
+            Some(gd) => dmpkit_core::FinalVelocityDmp::from_dmp(self.dmp.clone(), gd.clone())
+                .map(|m| m.to_json())
+                .unwrap_or_else(|_| Model::Discrete(self.dmp.clone()).to_json()),
+            None => Model::Discrete(self.dmp.clone()).to_json(),
+        }
+    }
+}
 
 /// `fit_report`: the reproduction errors of the model against the (first) demonstration
 /// it learned, as a dict; `None` for a model loaded from a file.
@@ -1270,17 +1316,23 @@ fn same_shape<C: CanonicalSystem, B: Basis>(
 
 /// The two kinds of model this binding runs.
 enum Loaded {
-    Discrete(DiscreteDmp),
+    /// With the final velocity the file keeps (docs/MODEL.md §12), if any.
+    Discrete(DiscreteDmp, Option<Vec<f64>>),
     Rhythmic(RhythmicDmp),
 }
 
 /// Parses a model file; kinds other than discrete and rhythmic are refused by name.
 fn load_model(s: &str) -> PyResult<Loaded> {
+    if dmpkit_core::model::is_final_velocity_file(s) {
+        let fv = dmpkit_core::FinalVelocityDmp::from_json(s).map_err(lib_err)?;
+        let gd = fv.goal_velocity().to_vec();
+        return Ok(Loaded::Discrete(fv.dmp().clone(), Some(gd)));
+    }
     let m = Model::from_json(s).map_err(lib_err)?;
     let kind = m.kind();
     #[allow(unreachable_patterns)]
     match m {
-        Model::Discrete(d) => Ok(Loaded::Discrete(d)),
+        Model::Discrete(d) => Ok(Loaded::Discrete(d, None)),
         Model::Rhythmic(r) => Ok(Loaded::Rhythmic(r)),
         _ => Err(PyValueError::new_err(format!(
             "the model file holds a {kind:?} model: the Python package runs discrete and \
@@ -1349,7 +1401,7 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 ///
 /// DiscreteDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="exponential",
 ///             regression="least_squares", *, beta_z=None, alpha_x=None, ridge=1e-9,
-///             overlap=None, rest_kernel=True, scaling=None)
+///             overlap=None, rest_kernel=True, scaling=None, final_velocity=False)
 ///
 /// n_dims: number of degrees of freedom D. n_basis: Gaussian kernels per DOF N.
 /// dt: integration step (s); demonstrations are resampled to it. alpha_z: spring gain
@@ -1368,6 +1420,10 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 /// warning). "amplitude": A = max y − min y of the demonstration per DOF (eq. 2.19;
 /// independent of the goal: learns closed loops, and the `amplitude` property scales them).
 ///
+/// final_velocity=True: imitate() keeps the demonstrations' final velocity in the model
+/// (docs/MODEL.md §12): goal_yd is it, goal_y the goal reached at tau; to_json() writes it
+/// (the `goal_velocity` field), from_json() and pickle read it. Off by default.
+///
 /// Learn with imitate(T, Y), change start/goal/duration with configure(...), then either
 /// run the whole movement with open_loop() or drive it step by step with reset() and
 /// step(). configure(goal_filter=...) smooths goal changes made while step() runs
@@ -1383,9 +1439,20 @@ pub struct PyDiscrete {
     /// (a cache: refitting with the same options allocates almost nothing).
     learner: Option<DiscreteLearner>,
     dof_names: Vec<String>,
+    /// imitate() keeps the demonstrations' final velocity (docs/MODEL.md §12).
+    final_velocity: bool,
 }
 
 impl PyDiscrete {
+    /// A loaded model, with the final velocity its file keeps.
+    fn with_loaded(dmp: DiscreteDmp, gd: Option<Vec<f64>>) -> Self {
+        let mut m = Self::with_model(dmp);
+        if let Some(l) = m.live.as_mut() {
+            l.keep_final_velocity(gd);
+        }
+        m.final_velocity = m.live.as_ref().is_some_and(|l| l.learned_gd.is_some());
+        m
+    }
     fn live(&self) -> PyResult<&Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>> {
         self.live.as_ref().ok_or_else(|| not_learned("DiscreteDMP"))
     }
@@ -1406,6 +1473,7 @@ impl PyDiscrete {
             live: Some(Live::new(dmp)),
             learner: None,
             dof_names: Vec::new(),
+            final_velocity: false,
         }
     }
 }
@@ -1415,9 +1483,9 @@ impl PyDiscrete {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, alpha_x=None, ridge=1e-9,
-                        overlap=None, rest_kernel=true, scaling=None))]
+                        overlap=None, rest_kernel=true, scaling=None, final_velocity=false))]
     #[pyo3(
-        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, alpha_x=None, ridge=1e-9, overlap=None, rest_kernel=True, scaling=None)"
+        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, alpha_x=None, ridge=1e-9, overlap=None, rest_kernel=True, scaling=None, final_velocity=False)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -1433,6 +1501,7 @@ impl PyDiscrete {
         overlap: Option<f64>,
         rest_kernel: bool,
         scaling: Option<String>,
+        final_velocity: bool,
     ) -> PyResult<Self> {
         let opts = Options::parse(
             n_dims,
@@ -1457,6 +1526,7 @@ impl PyDiscrete {
             live: None,
             learner: None,
             dof_names: Vec::new(),
+            final_velocity,
         })
     }
 
@@ -1481,6 +1551,25 @@ impl PyDiscrete {
     ) -> PyResult<()> {
         let d = self.opts.n_dims;
         let o = self.opts.learn(trim);
+        if self.final_velocity {
+            // the demonstrations without their drift ġ t (docs/MODEL.md §12)
+            let demos = demos(T, Y, d)?;
+            let fv = py
+                .detach(|| dmpkit_core::FinalVelocityDmp::learn(&demos, &o))
+                .map_err(lib_err)?;
+            let gd = fv.goal_velocity().to_vec();
+            let dmp = fv.dmp().clone();
+            let live = match &mut self.live {
+                Some(live) => {
+                    live.replace(dmp);
+                    live
+                }
+                None => self.live.insert(Live::new(dmp)),
+            };
+            live.keep_final_velocity(Some(gd));
+            live.demo = Some((T.clone().unbind(), Y.map(|y| y.clone().unbind()), trim));
+            return Ok(());
+        }
         if self.learner.as_ref().is_none_or(|l| l.options() != &o) {
             self.learner = None;
             self.learner = Some(DiscreteLearner::new(&o).map_err(lib_err)?);
@@ -1917,8 +2006,9 @@ impl PyDiscrete {
     fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         fit_report_dict(py, self.live()?, &self.opts.learn(false))
     }
-    /// goal_yd: the configured final velocity of open_loop() per DOF (eq. 12.1,
-    /// docs/MODEL.md §12), shape (n_dims,); zeros = the ordinary DMP. Set with configure().
+    /// goal_yd: the final velocity of open_loop() and step() per DOF (eq. 12.1,
+    /// docs/MODEL.md §12), shape (n_dims,): configured, or the one the model keeps
+    /// (final_velocity=True or a file with it); zeros = the ordinary DMP.
     #[getter]
     fn goal_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let live = self.live()?;
@@ -1945,7 +2035,7 @@ impl PyDiscrete {
     /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
     /// not configure()'d values nor the goal filter (pickle keeps those).
     fn to_json(&self) -> PyResult<String> {
-        Ok(Model::Discrete(self.live()?.dmp.clone()).to_json())
+        Ok(self.live()?.discrete_json())
     }
 
     /// DiscreteDMP.from_json(s) -> DiscreteDMP
@@ -1954,7 +2044,7 @@ impl PyDiscrete {
     #[staticmethod]
     fn from_json(s: String) -> PyResult<Self> {
         match load_model(&s)? {
-            Loaded::Discrete(d) => Ok(Self::with_model(d)),
+            Loaded::Discrete(d, gd) => Ok(Self::with_loaded(d, gd)),
             Loaded::Rhythmic(_) => Err(PyValueError::new_err(
                 "the model file holds a rhythmic DMP: load it with RhythmicDMP.from_json",
             )),
@@ -1962,10 +2052,7 @@ impl PyDiscrete {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let json = self
-            .live
-            .as_ref()
-            .map(|l| Model::Discrete(l.dmp.clone()).to_json());
+        let json = self.live.as_ref().map(Live::discrete_json);
         let state = self.live.as_ref().map(|l| l.state_dict(py)).transpose()?;
         reduce::<Self>(py, &self.opts, json, state)
     }
@@ -1975,9 +2062,10 @@ impl PyDiscrete {
         let live = match model {
             None => None,
             Some(s) => match load_model(&s)? {
-                Loaded::Discrete(d) => {
+                Loaded::Discrete(d, gd) => {
                     same_shape(&mut opts, scaling_given, &d)?;
                     let mut l = Live::new(d);
+                    l.keep_final_velocity(gd);
                     if let Some(r) = &run {
                         l.restore(r)?;
                     }
@@ -1992,6 +2080,7 @@ impl PyDiscrete {
         };
         self.ct_buf = Vec::with_capacity(opts.n_dims);
         self.opts = opts;
+        self.final_velocity = live.as_ref().is_some_and(|l| l.learned_gd.is_some());
         self.live = live;
         Ok(())
     }
@@ -2535,7 +2624,7 @@ impl PyRhythmic {
     fn from_json(s: String) -> PyResult<Self> {
         match load_model(&s)? {
             Loaded::Rhythmic(r) => Ok(Self::with_model(r)),
-            Loaded::Discrete(_) => Err(PyValueError::new_err(
+            Loaded::Discrete(..) => Err(PyValueError::new_err(
                 "the model file holds a discrete DMP: load it with DiscreteDMP.from_json",
             )),
         }
@@ -2563,7 +2652,7 @@ impl PyRhythmic {
                     }
                     Some(l)
                 }
-                Loaded::Discrete(_) => {
+                Loaded::Discrete(..) => {
                     return Err(PyValueError::new_err(
                         "pickled RhythmicDMP holds a discrete model",
                     ))
@@ -2613,7 +2702,7 @@ impl PyRhythmic {
 #[pyfunction]
 fn from_json(py: Python<'_>, s: String) -> PyResult<Py<PyAny>> {
     match load_model(&s)? {
-        Loaded::Discrete(d) => Ok(Py::new(py, PyDiscrete::with_model(d))?.into_any()),
+        Loaded::Discrete(d, gd) => Ok(Py::new(py, PyDiscrete::with_loaded(d, gd))?.into_any()),
         Loaded::Rhythmic(r) => Ok(Py::new(py, PyRhythmic::with_model(r))?.into_any()),
     }
 }

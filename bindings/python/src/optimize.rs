@@ -62,6 +62,7 @@ impl Template {
             meas_buf: (Vec::with_capacity(d), Vec::with_capacity(d)),
             learner: None,
             dof_names: Vec::new(),
+            final_velocity: false,
         })
     }
 }

@@ -295,3 +295,38 @@ def test_stubs_declare_the_sequence_and_goal_yd():
     assert [x.arg for x in a.kwonlyargs] == runtime and "goal_yd" in runtime
     members = {n.name for n in classes["Sequence"].body if isinstance(n, ast.FunctionDef)}
     assert {n for n in dir(dmpkit.Sequence) if not n.startswith("_")} <= members
+
+
+def moving_demo(v):
+    """A 2-D reach that ends in motion with velocity v (minimum jerk plus v t³/3), 1 s."""
+    t = np.linspace(0.0, 1.0, 501)
+    s = t**3 * (10 - 15 * t + 6 * t * t)
+    c = t**3 / 3.0
+    return t, np.stack([0.5 * s + v[0] * c, 0.4 * s + v[1] * c], axis=1)
+
+
+def test_final_velocity_is_kept_by_the_model():
+    T, Y = moving_demo([0.6, -0.3])
+    plain = dmpkit.DiscreteDMP(2, dt=DT)
+    plain.imitate(T, Y)
+    np.testing.assert_array_equal(plain.goal_yd, [0.0, 0.0])  # default: unchanged
+    assert "goal_velocity" not in plain.to_json()
+    d = dmpkit.DiscreteDMP(2, dt=DT, final_velocity=True)
+    d.imitate(T, Y)
+    np.testing.assert_allclose(d.goal_yd, [0.6, -0.3], atol=1e-3)  # the stored ġ
+    np.testing.assert_allclose(d.goal_y, Y[-1], atol=1e-9)  # the goal reached at tau
+    _, Yo, YDo, _ = d.open_loop(derivatives=True)
+    np.testing.assert_allclose(YDo[-1], d.goal_yd, atol=1e-2 * 0.6)
+    np.testing.assert_allclose(Yo, Y, atol=1e-3)
+    # the file and pickle keep it; the CLI's file format
+    e = dmpkit.DiscreteDMP.from_json(d.to_json())
+    np.testing.assert_array_equal(e.goal_yd, d.goal_yd)
+    np.testing.assert_array_equal(e.open_loop()[1], Yo)
+    f = pickle.loads(pickle.dumps(d))
+    np.testing.assert_array_equal(f.open_loop()[1], Yo)
+    # step() equals open_loop(); configure(goal_yd=...) overrides the stored one
+    y, _ = stepped(d, len(Yo) - 1)
+    np.testing.assert_allclose(y, Yo, rtol=0, atol=1e-12)
+    d.configure(goal_yd=[0.0, 0.0])
+    _, _, YD0, _ = d.open_loop(derivatives=True, duration=1.5)
+    np.testing.assert_allclose(YD0[-1], [0.0, 0.0], atol=1e-2)
