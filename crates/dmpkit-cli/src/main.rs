@@ -876,12 +876,6 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
         integrator: a.integrator.map(Into::into),
         start_velocity,
     };
-    if a.motion.any() {
-        if !a.obstacle.is_empty() || !a.goal_at.is_empty() || a.hold.is_some() {
-            return Err("--max-velocity, --max-acceleration and --goal-velocity do not combine with --obstacle, --goal-at or --hold".into());
-        }
-        return motion::rollout(&model, &opts, &a.motion, &a.out);
-    }
     // coupling terms
     let mut obstacles = Vec::new();
     for Values(v) in &a.obstacle {
@@ -921,6 +915,15 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     } else {
         Some(ObstacleAvoidance::new(d, obstacles).map_err(|e| e.to_string())?)
     };
+    if a.motion.any() {
+        if !a.goal_at.is_empty() || a.hold.is_some() {
+            return Err("--max-velocity, --max-acceleration and --goal-velocity do not combine with --goal-at or --hold: the limits plan the slowing-down along the movement as it would run without them (docs/MODEL.md §11), which a goal switch or a held robot changes".into());
+        }
+        if a.motion.goal_velocity.is_some() && avoid.is_some() {
+            return Err("--goal-velocity does not combine with --obstacle: the moving goal runs a drift-free DMP (docs/MODEL.md §12), whose positions are not the robot's".into());
+        }
+        return motion::rollout(&model, &opts, &a.motion, &a.out, avoid.as_mut());
+    }
     let start_y = opts.start.clone().unwrap_or_else(|| model_start(&model));
     let mut plant = a.hold.map(|(t0, t1)| HeldPlant::new(&start_y, t0, t1));
     if plant.is_some() && matches!(model, Model::LocalFrame(_)) {

@@ -60,9 +60,15 @@ fn said(what: &str, tr: &Trajectory, out: &Path) {
     let _ = writeln!(std::io::stdout().lock(), "{}", summary(what, tr, out));
 }
 
-/// `dmp rollout` with limits or a goal velocity (the other coupling flags are refused by
-/// the caller).
-pub fn rollout(model: &Model, opts: &RolloutOptions, f: &MotionFlags, out: &Path) -> CliResult<()> {
+/// `dmp rollout` with limits or a goal velocity, the limits with an obstacle avoidance
+/// term if given (the other coupling flags are refused by the caller).
+pub fn rollout(
+    model: &Model,
+    opts: &RolloutOptions,
+    f: &MotionFlags,
+    out: &Path,
+    avoid: Option<&mut dmpkit::coupling::ObstacleAvoidance>,
+) -> CliResult<()> {
     let names = model.names().to_vec();
     let v = check_len("--max-velocity", &f.max_velocity, &names)?;
     let a = check_len("--max-acceleration", &f.max_acceleration, &names)?;
@@ -99,9 +105,16 @@ pub fn rollout(model: &Model, opts: &RolloutOptions, f: &MotionFlags, out: &Path
         dt,
     )
     .map_err(|e| format!("--max-velocity/--max-acceleration: {e}"))?;
-    let run = model
-        .rollout_limited(opts, &mut limits)
-        .map_err(|e| e.to_string())?;
+    let run = match (avoid, model) {
+        (None, _) => model.rollout_limited(opts, &mut limits),
+        // the caller lets obstacles through for discrete models only
+        (Some(a), Model::Discrete(d)) => d.rollout_limited(opts, &mut limits, &mut [a]),
+        (Some(a), Model::SecondOrder(d)) => d.rollout_limited(opts, &mut limits, &mut [a]),
+        (Some(_), _) => {
+            return Err("--obstacle applies to discrete models in world coordinates".into())
+        }
+    }
+    .map_err(|e| e.to_string())?;
     write_csv(out, &run.trajectory)?;
     let nominal = run.nominal_time.last().copied().unwrap_or(0.0);
     said(
@@ -199,6 +212,7 @@ pub(crate) fn rollout_final_velocity(a: &super::RolloutArgs, text: &str) -> CliR
                 max_acceleration: f.max_acceleration.clone(),
             },
             &a.out,
+            None,
         );
     }
     let tr = fv.rollout(&opts, Some(&gd)).map_err(|e| e.to_string())?;

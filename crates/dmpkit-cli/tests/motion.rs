@@ -354,3 +354,77 @@ fn learned_final_velocity_is_kept_and_overridden() {
         "trim",
     );
 }
+
+/// `--max-velocity/--max-acceleration` with `--obstacle`: the limits hold on the avoiding
+/// path (the Rust tests' tolerances: 1 % on velocity); the combinations that the plan or
+/// the moving goal cannot take are errors naming why.
+#[test]
+fn limits_with_an_obstacle_and_refused_combinations() {
+    let d = Dir::new("limits-obstacle");
+    let dir = d.0.as_path();
+    write_demo(dir, "a.csv", [0.0, 0.0], [1.0, 0.8]);
+    ok(dir, &["learn", "a.csv", "-o", "a.json"]);
+    ok(
+        dir,
+        &[
+            "rollout",
+            "a.json",
+            "-o",
+            "free.csv",
+            "--obstacle",
+            "0.5,0.45",
+        ],
+    );
+    ok(
+        dir,
+        &[
+            "rollout",
+            "a.json",
+            "-o",
+            "lim.csv",
+            "--obstacle",
+            "0.5,0.45",
+            "--max-velocity",
+            "0.8,0.8",
+            "--max-acceleration",
+            "6,6",
+        ],
+    );
+    let (free, lim) = (read(dir, "free.csv"), read(dir, "lim.csv"));
+    let peak = |rows: &[Vec<f64>], c: usize| rows.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+    for c in [3, 4] {
+        assert!(peak(&lim, c) <= 0.8 * 1.01, "|ẏ| {}", peak(&lim, c));
+        assert!(peak(&free, c) > 0.8, "the limit binds");
+    }
+    // later, and it avoids the obstacle as the unlimited rollout does: the same end
+    assert!(lim.len() > free.len());
+    let (a, b) = (lim.last().unwrap(), free.last().unwrap());
+    assert!(
+        (a[1] - b[1]).abs() < 0.01 && (a[2] - b[2]).abs() < 0.01,
+        "{a:?} {b:?}"
+    );
+    let r = |extra: &[&str]| -> Vec<String> {
+        ["rollout", "a.json", "-o", "x.csv"]
+            .iter()
+            .chain(extra)
+            .map(|s| s.to_string())
+            .collect()
+    };
+    for (args, needle) in [
+        (
+            r(&["--goal-velocity", "0.5,0", "--obstacle", "0.5,0.45"]),
+            "drift-free",
+        ),
+        (
+            r(&["--max-velocity", "1,1", "--goal-at", "0.5:1,1"]),
+            "goal switch",
+        ),
+        (
+            r(&["--max-velocity", "1,1", "--hold", "0.1:0.2"]),
+            "held robot",
+        ),
+    ] {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails(dir, &a, needle);
+    }
+}
