@@ -1745,15 +1745,12 @@ impl PyDiscrete {
             Some(o) => Some(o.for_step(live.dims())?),
             None => None,
         };
-        let others = ct.is_some()
+        let others = [ct, y, yd].iter().any(|o| o.is_some_and(|o| !o.is_none()))
             || coupling_c != 0.0
             || avoid.is_some()
-            || holding.is_some()
-            || y.is_some_and(|o| !o.is_none())
-            || yd.is_some_and(|o| !o.is_none());
+            || holding.is_some();
         if let Some(r) = live.step_motion(dt, others) {
-            r?;
-            return motion_out(py, &live.st);
+            return r.and_then(|()| motion_out(py, &live.st));
         }
         let (yb, ydb) = meas_buf;
         apply_measured(&mut live.st, y, yd, (yb, ydb))?;
@@ -2337,15 +2334,12 @@ impl PyRhythmic {
         } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
         let ct = coupling_t.filter(|o| !o.is_none());
-        let others = ct.is_some()
+        let others = [ct, y, yd].iter().any(|o| o.is_some_and(|o| !o.is_none()))
             || coupling_c != 0.0
             || holding.is_some()
-            || frequency.is_some()
-            || y.is_some_and(|o| !o.is_none())
-            || yd.is_some_and(|o| !o.is_none());
+            || frequency.is_some();
         if let Some(r) = live.step_motion(dt, others) {
-            r?;
-            return motion_out(py, &live.st);
+            return r.and_then(|()| motion_out(py, &live.st));
         }
         let (yb, ydb) = meas_buf;
         apply_measured(&mut live.st, y, yd, (yb, ydb))?;

@@ -135,12 +135,14 @@ impl Sequence {
         self.start_state(start, dt, false)
     }
 
-    fn start_state(
+    /// The first primitive, the step, the start and the via velocities of a run.
+    #[allow(clippy::type_complexity)]
+    fn setup(
         &self,
         start: Option<&[f64]>,
         dt: Option<f64>,
         flow: bool,
-    ) -> Result<SequenceState> {
+    ) -> Result<(&DiscreteDmp, f64, Vec<f64>, Vec<Vec<f64>>)> {
         let d = self.dims();
         let first = self
             .dmps
@@ -157,6 +159,17 @@ impl Sequence {
         } else {
             vec![vec![0.0; d]; self.len()]
         };
+        Ok((first, dt, y, via))
+    }
+
+    fn start_state(
+        &self,
+        start: Option<&[f64]>,
+        dt: Option<f64>,
+        flow: bool,
+    ) -> Result<SequenceState> {
+        let d = self.dims();
+        let (_, dt, y, via) = self.setup(start, dt, flow)?;
         let n = self.len();
         let mut segments = Vec::with_capacity(n);
         let mut steps = Vec::with_capacity(n);
@@ -228,21 +241,7 @@ impl Sequence {
 
     fn run(&self, start: Option<&[f64]>, dt: Option<f64>, flow: bool) -> Result<Trajectory> {
         let d = self.dims();
-        let first = self
-            .dmps
-            .first()
-            .ok_or_else(|| Error::Model("a sequence needs at least one primitive".into()))?;
-        let dt = positive("dt", dt.unwrap_or(first.dt()))?;
-        let mut y = start.map_or_else(|| first.y0().to_vec(), <[f64]>::to_vec);
-        if y.len() != d {
-            return Err(Error::dim("sequence start (one value per DOF)", d, y.len()));
-        }
-        crate::error::finite_all("sequence start", &y)?;
-        let via = if flow {
-            self.via_velocities(&y)
-        } else {
-            vec![vec![0.0; d]; self.len()]
-        };
+        let (first, dt, mut y, via) = self.setup(start, dt, flow)?;
         let mut yd = vec![0.0; d];
         let mut out = Trajectory {
             names: first.names().to_vec(),
