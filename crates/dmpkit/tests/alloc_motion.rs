@@ -1,0 +1,52 @@
+//! Stepping a moving goal (docs/MODEL.md §12), a sequence (§13) and a limited movement
+//! (§11) allocates nothing: a counting global allocator over every step of each.
+use dmpkit::*;
+mod counting;
+use counting::ALLOCS;
+use std::sync::atomic::Ordering;
+
+fn reach(a: f64, b: f64) -> DiscreteDmp {
+    let demo = Trajectory::from_fn(2, 0.002, 1.0, |t, y| {
+        let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        y[0] = a + s * (b - a);
+        y[1] = a - s * (b - a) + 0.1 * (std::f64::consts::PI * t).sin();
+    })
+    .unwrap();
+    DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(20)).unwrap()
+}
+
+#[test]
+fn motion_steps_allocate_nothing() {
+    let p = reach(0.0, 1.0);
+    let seq = Sequence::new(vec![reach(0.0, 1.0), reach(1.0, 2.0), reach(2.0, 2.5)]).unwrap();
+    let o = RolloutOptions {
+        dt: Some(0.002),
+        duration: Some(1.5),
+        ..Default::default()
+    };
+    let mut moving = p.start_moving_goal(&o, &[0.5, -0.5]).unwrap();
+    let mut ss = seq.start(None, Some(0.002)).unwrap();
+    let mut limits = Limits::new(2, vec![0.8, 0.8], vec![6.0, 6.0], 0.002).unwrap();
+    let mut sl = p.start_limited(&o, &mut limits).unwrap();
+    let gd = [[0.5, -0.5], [0.2, 0.0]];
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut steps = 0;
+    for k in 0..2000 {
+        // a goal velocity changed mid-run re-anchors in place
+        p.step_moving_goal(&mut moving, 0.002, &gd[usize::from(k >= 300)])
+            .unwrap();
+        seq.step(&mut ss).unwrap();
+        if !limits.finished() {
+            p.step_coupled(&mut sl, 0.002, &mut [&mut limits]).unwrap();
+            steps += 1;
+        }
+        // errors allocate nothing either
+        assert!(p.step_moving_goal(&mut moving, -1.0, &gd[0]).is_err());
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert!(ss.finished() && limits.finished() && steps > 750, "{steps}");
+    assert_eq!(after - before, 0, "{} allocations", after - before);
+    // and the check can fail: a rollout allocates
+    let _ = seq.rollout(None, Some(0.002)).unwrap();
+    assert!(ALLOCS.load(Ordering::SeqCst) > after);
+}
