@@ -319,6 +319,17 @@ struct Live<C, B> {
     goal_yd: Option<Vec<f64>>,
     /// The arrays the model was learned from (`T`, `Y`, trimmed), for `fit_report`.
     demo: Option<(Py<PyAny>, Option<Py<PyAny>>, bool)>,
+    /// step()'s moving-goal state while `goal_yd` applies (docs/MODEL.md §12); `st` mirrors
+    /// its movement (y, z, yd, ydd, t, phase, goal) after each step.
+    moving: Option<dmpkit_core::MovingGoalState>,
+    /// The final velocity the model keeps (`final_velocity=True` or a file with one).
+    learned_gd: Option<Vec<f64>>,
+    /// Configured velocity and acceleration limits of step() and open_loop() (§11), and
+    /// whether `st` was started under their plan (`Dmp::start_limited`).
+    limits: Option<dmpkit_core::Limits>,
+    limits_ready: bool,
+    /// The goal velocity step() runs with (zeros when `goal_yd` is None).
+    gd_buf: Vec<f64>,
 }
 
 impl<C: CanonicalSystem, B: Basis> Live<C, B> {
@@ -332,6 +343,11 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
             start_yd: None,
             goal_yd: None,
             demo: None,
+            moving: None,
+            learned_gd: None,
+            limits: None,
+            limits_ready: false,
+            gd_buf: vec![0.0; dmp.dims()],
             st,
             dmp,
         }
@@ -359,6 +375,10 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         self.tau = dmp.tau();
         self.start_yd = None;
         self.goal_yd = None;
+        self.moving = None;
+        self.learned_gd = None;
+        self.limits = None;
+        self.limits_ready = false;
         self.set_goal_filter(alpha_g);
     }
 
@@ -373,6 +393,116 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         let o = self.rollout_options(None, None);
         self.dmp.start_at(&mut self.st, &o).map_err(lib_err)?;
         (self.st.alpha_g, self.st.alpha_r) = (ag, ar);
+        self.moving = None;
+        self.limits_ready = false;
+        if let Some(l) = self.limits.as_mut() {
+            // the plan of docs/MODEL.md §11 over the configured movement at the model's dt
+            let o = RolloutOptions {
+                dt: Some(self.dmp.dt()),
+                ..o
+            };
+            self.st = self.dmp.start_limited(&o, l).map_err(lib_err)?;
+            (self.st.alpha_g, self.st.alpha_r) = (ag, ar);
+            self.limits_ready = true;
+        }
+        Ok(())
+    }
+
+    /// Keeps the final velocity `gd` of a model learned or loaded with one (its `dmp` the
+    /// drift-free DMP, docs/MODEL.md §12): the configured goal is the one reached at τ,
+    /// `goal + ġ τ`, the start velocity the movement's `ẏ0 + ġ`, and goal_yd is `ġ`.
+    fn keep_final_velocity(&mut self, gd: Option<Vec<f64>>) {
+        self.learned_gd = None;
+        let Some(gd) = gd.filter(|v| v.len() == self.dims()) else {
+            return;
+        };
+        let tau = self.dmp.tau();
+        let goal = self
+            .dmp
+            .goal()
+            .iter()
+            .zip(&gd)
+            .map(|(g, v)| g + v * tau)
+            .collect();
+        let yd0 = self
+            .dmp
+            .start_velocity()
+            .iter()
+            .zip(&gd)
+            .map(|(a, v)| a + v)
+            .collect();
+        self.configure(None, Some(goal), None, None);
+        self.start_yd = Some(yd0);
+        self.goal_yd = Some(gd.clone()).filter(|v| v.iter().any(|x| *x != 0.0));
+        self.learned_gd = Some(gd);
+        let _ = self.reset();
+    }
+
+    /// step() under a goal velocity or limits (`None`: neither is configured, the ordinary
+    /// step applies). `others`: whether coupling inputs, terms or a measured state were
+    /// given, which these steps do not take.
+    fn step_motion(&mut self, dt: f64, others: bool) -> Option<PyResult<()>> {
+        let moving = self.goal_yd.is_some() || self.moving.is_some();
+        if !moving && self.limits.is_none() {
+            return None;
+        }
+        Some(self.step_motion_inner(dt, others, moving))
+    }
+
+    fn step_motion_inner(&mut self, dt: f64, others: bool, moving: bool) -> PyResult<()> {
+        if others {
+            return Err(PyValueError::new_err(
+                "step(): goal_yd, max_velocity and max_acceleration do not combine with \
+                 coupling_t, coupling_c, obstacles, holding or a measured y/yd: \
+                 configure(goal_yd=None, max_velocity=None, max_acceleration=None) first",
+            ));
+        }
+        if moving && self.limits.is_some() {
+            return Err(sequence::goal_velocity_conflict());
+        }
+        if let Some(l) = self.limits.as_mut() {
+            if !self.limits_ready {
+                if self.st.t != 0.0 {
+                    return Err(PyValueError::new_err(
+                        "max_velocity/max_acceleration were configured while the movement \
+                         runs: call reset() (the limits plan the whole movement)",
+                    ));
+                }
+                let _ = l;
+                self.reset()?;
+            }
+            let Some(l) = self.limits.as_mut() else {
+                return Ok(());
+            };
+            return self
+                .dmp
+                .step_coupled(&mut self.st, dt, &mut [l])
+                .map_err(lib_err);
+        }
+        // a moving goal (eq. 12.1): from the running state, re-anchored at ġ (the only
+        // allocation: the first such step after reset())
+        let gd = &mut self.gd_buf;
+        match &self.goal_yd {
+            Some(v) if v.len() == gd.len() => gd.copy_from_slice(v),
+            _ => gd.iter_mut().for_each(|v| *v = 0.0),
+        }
+        let st = &mut self.st;
+        let m = self
+            .moving
+            .get_or_insert_with(|| dmpkit_core::MovingGoalState::from_state(st.clone()));
+        // the configured goal and tau reach the drift-free state (goal g − ġ τ)
+        let (inner, old) = m.parts_mut();
+        inner.tau = st.tau;
+        for ((g, t), ((&sg, &stg), &v)) in (inner.goal.iter_mut().zip(&mut inner.goal_target))
+            .zip(st.goal.iter().zip(&st.goal_target).zip(old))
+        {
+            *t = stg - v * st.tau;
+            if st.alpha_g.is_none() {
+                *g = sg - v * st.tau;
+            }
+        }
+        self.dmp.step_moving_goal(m, dt, gd).map_err(lib_err)?;
+        m.mirror_into(st);
         Ok(())
     }
 
@@ -535,6 +665,18 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
 
 // ---------------------------------------------------------------------------------------
 // Shared method bodies
+
+impl Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis> {
+    /// The model file: with `goal_velocity` for a model that keeps a final velocity.
+    fn discrete_json(&self) -> String {
+        match &self.learned_gd {
+            Some(gd) => dmpkit_core::FinalVelocityDmp::from_dmp(self.dmp.clone(), gd.clone())
+                .map(|m| m.to_json())
+                .unwrap_or_else(|_| Model::Discrete(self.dmp.clone()).to_json()),
+            None => Model::Discrete(self.dmp.clone()).to_json(),
+        }
+    }
+}
 
 /// `fit_report`: the reproduction errors of the model against the (first) demonstration
 /// it learned, as a dict; `None` for a model loaded from a file.
@@ -781,7 +923,7 @@ fn overflow(what: &str, t: f64, hint: &str) -> PyErr {
     ))
 }
 
-type StepOut<'py> = (
+pub(crate) type StepOut<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -857,6 +999,24 @@ fn apply_measured(
         }
     }
     st.set_measured(yb, ydb).map_err(lib_err)
+}
+
+/// step()'s arrays after a moving-goal or limited step (an error when not finite).
+fn motion_out<'py>(py: Python<'py>, st: &State) -> PyResult<StepOut<'py>> {
+    if !st
+        .y
+        .iter()
+        .chain(&st.yd)
+        .chain(&st.ydd)
+        .all(|v| v.is_finite())
+    {
+        return Err(overflow("step", st.t, " (reset() to start over)"));
+    }
+    Ok((
+        PyArray1::from_slice(py, &st.y),
+        PyArray1::from_slice(py, &st.yd),
+        PyArray1::from_slice(py, &st.ydd),
+    ))
 }
 
 fn step_live<'py, C: CanonicalSystem, B: Basis>(
@@ -1002,13 +1162,52 @@ fn limits_arg<C: CanonicalSystem, B: Basis>(
     let d = live.dims();
     let v = vec_arg(max_velocity, "max_velocity", d)?;
     let a = vec_arg(max_acceleration, "max_acceleration", d)?;
-    if v.is_none() && a.is_none() {
-        return Ok(None);
-    }
+    let (v, a) = match (v, a, &live.limits) {
+        // none given: the configured ones
+        (None, None, Some(l)) => (
+            Some(l.max_velocity().to_vec()),
+            Some(l.max_acceleration().to_vec()),
+        ),
+        (None, None, None) => return Ok(None),
+        (v, a, _) => (v, a),
+    };
     let dt = dt.unwrap_or(live.dmp.dt());
     dmpkit_core::limits::Limits::new(d, v.unwrap_or_default(), a.unwrap_or_default(), dt)
         .map(Some)
         .map_err(lib_err)
+}
+
+/// configure()'s `max_velocity` and `max_acceleration`: not given = unchanged, None = off.
+fn limits_config<C: CanonicalSystem, B: Basis>(
+    live: &mut Live<C, B>,
+    max_velocity: FilterArg<'_, '_>,
+    max_acceleration: FilterArg<'_, '_>,
+) -> PyResult<()> {
+    let d = live.dims();
+    let now = |arg: FilterArg<'_, '_>, name: &str, had: Option<&[f64]>| -> PyResult<Vec<f64>> {
+        match arg {
+            Some(None) => Ok(had.map(<[f64]>::to_vec).unwrap_or_default()),
+            None => Ok(Vec::new()),
+            Some(Some(v)) => setting(v, name, d),
+        }
+    };
+    let l = live.limits.as_ref();
+    let v = now(max_velocity, "max_velocity", l.map(|l| l.max_velocity()))?;
+    let a = now(
+        max_acceleration,
+        "max_acceleration",
+        l.map(|l| l.max_acceleration()),
+    )?;
+    if l.is_some_and(|l| l.max_velocity() == v && l.max_acceleration() == a) {
+        return Ok(());
+    }
+    live.limits = if v.is_empty() && a.is_empty() {
+        None
+    } else {
+        Some(dmpkit_core::limits::Limits::new(d, v, a, live.dmp.dt()).map_err(lib_err)?)
+    };
+    live.limits_ready = false;
+    Ok(())
 }
 
 fn vec_arg(obj: Option<&Bound<'_, PyAny>>, name: &str, d: usize) -> PyResult<Option<Vec<f64>>> {
@@ -1118,7 +1317,8 @@ fn same_shape<C: CanonicalSystem, B: Basis>(
 
 /// The two kinds of model this binding runs.
 enum Loaded {
-    Discrete(DiscreteDmp),
+    /// With the final velocity the file keeps (docs/MODEL.md §12), if any.
+    Discrete(DiscreteDmp, Option<Vec<f64>>),
     Rhythmic(RhythmicDmp),
 }
 
@@ -1130,10 +1330,15 @@ fn load_model(s: &str) -> PyResult<Loaded> {
              (or dmpkit.from_json)",
         ));
     }
+    if dmpkit_core::model::is_final_velocity_file(s) {
+        let fv = dmpkit_core::FinalVelocityDmp::from_json(s).map_err(lib_err)?;
+        let gd = fv.goal_velocity().to_vec();
+        return Ok(Loaded::Discrete(fv.dmp().clone(), Some(gd)));
+    }
     let m = Model::from_json(s).map_err(lib_err)?;
     #[allow(unreachable_patterns)]
     match m {
-        Model::Discrete(d) => Ok(Loaded::Discrete(d)),
+        Model::Discrete(d) => Ok(Loaded::Discrete(d, None)),
         Model::Rhythmic(r) => Ok(Loaded::Rhythmic(r)),
         m => Err(PyValueError::new_err(format!(
             "the model file holds a {} model: the Python package runs the kinds discrete, \
@@ -1203,7 +1408,7 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 ///
 /// DiscreteDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="exponential",
 ///             regression="least_squares", *, beta_z=None, alpha_x=None, ridge=1e-9,
-///             overlap=None, rest_kernel=True, scaling=None)
+///             overlap=None, rest_kernel=True, scaling=None, final_velocity=False)
 ///
 /// n_dims: number of degrees of freedom D. n_basis: Gaussian kernels per DOF N.
 /// dt: integration step (s); demonstrations are resampled to it. alpha_z: spring gain
@@ -1222,6 +1427,10 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 /// warning). "amplitude": A = max y − min y of the demonstration per DOF (eq. 2.19;
 /// independent of the goal: learns closed loops, and the `amplitude` property scales them).
 ///
+/// final_velocity=True: imitate() keeps the demonstrations' final velocity in the model
+/// (docs/MODEL.md §12): goal_yd is it, goal_y the goal reached at tau; to_json() writes it
+/// (the `goal_velocity` field), from_json() and pickle read it. Off by default.
+///
 /// Learn with imitate(T, Y), change start/goal/duration with configure(...), then either
 /// run the whole movement with open_loop() or drive it step by step with reset() and
 /// step(). configure(goal_filter=...) smooths goal changes made while step() runs
@@ -1237,9 +1446,20 @@ pub struct PyDiscrete {
     /// (a cache: refitting with the same options allocates almost nothing).
     learner: Option<DiscreteLearner>,
     dof_names: Vec<String>,
+    /// imitate() keeps the demonstrations' final velocity (docs/MODEL.md §12).
+    final_velocity: bool,
 }
 
 impl PyDiscrete {
+    /// A loaded model, with the final velocity its file keeps.
+    fn with_loaded(dmp: DiscreteDmp, gd: Option<Vec<f64>>) -> Self {
+        let mut m = Self::with_model(dmp);
+        if let Some(l) = m.live.as_mut() {
+            l.keep_final_velocity(gd);
+        }
+        m.final_velocity = m.live.as_ref().is_some_and(|l| l.learned_gd.is_some());
+        m
+    }
     fn live(&self) -> PyResult<&Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>> {
         self.live.as_ref().ok_or_else(|| not_learned("DiscreteDMP"))
     }
@@ -1260,6 +1480,7 @@ impl PyDiscrete {
             live: Some(Live::new(dmp)),
             learner: None,
             dof_names: Vec::new(),
+            final_velocity: false,
         }
     }
 }
@@ -1269,9 +1490,9 @@ impl PyDiscrete {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, alpha_x=None, ridge=1e-9,
-                        overlap=None, rest_kernel=true, scaling=None))]
+                        overlap=None, rest_kernel=true, scaling=None, final_velocity=false))]
     #[pyo3(
-        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, alpha_x=None, ridge=1e-9, overlap=None, rest_kernel=True, scaling=None)"
+        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, alpha_x=None, ridge=1e-9, overlap=None, rest_kernel=True, scaling=None, final_velocity=False)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -1287,6 +1508,7 @@ impl PyDiscrete {
         overlap: Option<f64>,
         rest_kernel: bool,
         scaling: Option<String>,
+        final_velocity: bool,
     ) -> PyResult<Self> {
         let opts = Options::parse(
             n_dims,
@@ -1311,6 +1533,7 @@ impl PyDiscrete {
             live: None,
             learner: None,
             dof_names: Vec::new(),
+            final_velocity,
         })
     }
 
@@ -1335,6 +1558,25 @@ impl PyDiscrete {
     ) -> PyResult<()> {
         let d = self.opts.n_dims;
         let o = self.opts.learn(trim);
+        if self.final_velocity {
+            // the demonstrations without their drift ġ t (docs/MODEL.md §12)
+            let demos = demos(T, Y, d)?;
+            let fv = py
+                .detach(|| dmpkit_core::FinalVelocityDmp::learn(&demos, &o))
+                .map_err(lib_err)?;
+            let gd = fv.goal_velocity().to_vec();
+            let dmp = fv.dmp().clone();
+            let live = match &mut self.live {
+                Some(live) => {
+                    live.replace(dmp);
+                    live
+                }
+                None => self.live.insert(Live::new(dmp)),
+            };
+            live.keep_final_velocity(Some(gd));
+            live.demo = Some((T.clone().unbind(), Y.map(|y| y.clone().unbind()), trim));
+            return Ok(());
+        }
         if self.learner.as_ref().is_none_or(|l| l.options() != &o) {
             self.learner = None;
             self.learner = Some(DiscreteLearner::new(&o).map_err(lib_err)?);
@@ -1413,11 +1655,20 @@ impl PyDiscrete {
     /// goal_yd: the final velocity per DOF with which open_loop() passes the goal at
     /// t = tau (moving goal, eq. 12.1, docs/MODEL.md §12; afterwards it keeps moving with
     /// goal_yd); None or zeros = the ordinary DMP (bit for bit); not given = unchanged.
-    /// open_loop() only: step() runs the ordinary DMP (the core steps no moving goal), and
-    /// open_loop() refuses goal_yd together with obstacles or limits. imitate() resets it.
-    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=Some(None), start_yd=Some(None), goal_yd=Some(None)))]
+    /// step() honours it too (equal to open_loop() to 1e-12); a goal_yd changed while
+    /// step() runs takes effect from the next step with position and velocity continuous.
+    /// open_loop() and step() refuse goal_yd together with obstacles or limits (step():
+    /// also with coupling inputs, holding or a measured y/yd). imitate() resets it.
+    ///
+    /// max_velocity, max_acceleration: per-DOF limits of step() and open_loop() (either or
+    /// both; None = off; not given = unchanged), as open_loop(max_velocity=...): reset()
+    /// plans the whole movement at the model's dt (docs/MODEL.md §11) and step() then
+    /// runs the limited movement, equal to open_loop() sample for sample at that dt.
+    /// They take effect at reset() (step() resets a movement that has not started).
+    /// imitate() resets them.
+    #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=Some(None), start_yd=Some(None), goal_yd=Some(None), max_velocity=Some(None), max_acceleration=Some(None)))]
     #[pyo3(
-        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=None, start_yd=None, goal_yd=None)"
+        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, goal_filter=None, start_yd=None, goal_yd=None, max_velocity=None, max_acceleration=None)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn configure(
@@ -1429,11 +1680,14 @@ impl PyDiscrete {
         goal_filter: FilterArg<'_, '_>,
         start_yd: FilterArg<'_, '_>,
         goal_yd: FilterArg<'_, '_>,
+        max_velocity: FilterArg<'_, '_>,
+        max_acceleration: FilterArg<'_, '_>,
     ) -> PyResult<()> {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
         let d = live.dims();
         start_velocity_arg(live, start_yd, d)?;
+        limits_config(live, max_velocity, max_acceleration)?;
         sequence::goal_velocity_arg(live, goal_yd, d)?;
         let start = vec_arg(start_y, "start_y", d)?;
         let goal = vec_arg(goal_y, "goal_y", d)?;
@@ -1493,13 +1747,20 @@ impl PyDiscrete {
             ..
         } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))?;
-        let (yb, ydb) = meas_buf;
-        apply_measured(&mut live.st, y, yd, (yb, ydb))?;
         let ct = coupling_t.filter(|o| !o.is_none());
         let avoid = match obstacles.as_mut() {
             Some(o) => Some(o.for_step(live.dims())?),
             None => None,
         };
+        let others = [ct, y, yd].iter().any(|o| o.is_some_and(|o| !o.is_none()))
+            || coupling_c != 0.0
+            || avoid.is_some()
+            || holding.is_some();
+        if let Some(r) = live.step_motion(dt, others) {
+            return r.and_then(|()| motion_out(py, &live.st));
+        }
+        let (yb, ydb) = meas_buf;
+        apply_measured(&mut live.st, y, yd, (yb, ydb))?;
         let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
         let terms = holding::Terms {
             avoid,
@@ -1749,8 +2010,9 @@ impl PyDiscrete {
     fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         fit_report_dict(py, self.live()?, &self.opts.learn(false))
     }
-    /// goal_yd: the configured final velocity of open_loop() per DOF (eq. 12.1,
-    /// docs/MODEL.md §12), shape (n_dims,); zeros = the ordinary DMP. Set with configure().
+    /// goal_yd: the final velocity of open_loop() and step() per DOF (eq. 12.1,
+    /// docs/MODEL.md §12), shape (n_dims,): configured, or the one the model keeps
+    /// (final_velocity=True or a file with it); zeros = the ordinary DMP.
     #[getter]
     fn goal_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let live = self.live()?;
@@ -1777,7 +2039,7 @@ impl PyDiscrete {
     /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
     /// not configure()'d values nor the goal filter (pickle keeps those).
     fn to_json(&self) -> PyResult<String> {
-        Ok(Model::Discrete(self.live()?.dmp.clone()).to_json())
+        Ok(self.live()?.discrete_json())
     }
 
     /// DiscreteDMP.from_json(s) -> DiscreteDMP
@@ -1786,7 +2048,7 @@ impl PyDiscrete {
     #[staticmethod]
     fn from_json(s: String) -> PyResult<Self> {
         match load_model(&s)? {
-            Loaded::Discrete(d) => Ok(Self::with_model(d)),
+            Loaded::Discrete(d, gd) => Ok(Self::with_loaded(d, gd)),
             Loaded::Rhythmic(_) => Err(PyValueError::new_err(
                 "the model file holds a rhythmic DMP: load it with RhythmicDMP.from_json",
             )),
@@ -1794,10 +2056,7 @@ impl PyDiscrete {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let json = self
-            .live
-            .as_ref()
-            .map(|l| Model::Discrete(l.dmp.clone()).to_json());
+        let json = self.live.as_ref().map(Live::discrete_json);
         let state = self.live.as_ref().map(|l| l.state_dict(py)).transpose()?;
         reduce::<Self>(py, &self.opts, json, state)
     }
@@ -1807,9 +2066,10 @@ impl PyDiscrete {
         let live = match model {
             None => None,
             Some(s) => match load_model(&s)? {
-                Loaded::Discrete(d) => {
+                Loaded::Discrete(d, gd) => {
                     same_shape(&mut opts, scaling_given, &d)?;
                     let mut l = Live::new(d);
+                    l.keep_final_velocity(gd);
                     if let Some(r) = &run {
                         l.restore(r)?;
                     }
@@ -1824,6 +2084,7 @@ impl PyDiscrete {
         };
         self.ct_buf = Vec::with_capacity(opts.n_dims);
         self.opts = opts;
+        self.final_velocity = live.as_ref().is_some_and(|l| l.learned_gd.is_some());
         self.live = live;
         Ok(())
     }
@@ -1988,10 +2249,15 @@ impl PyRhythmic {
     /// current_goal_y show them. The filters act on step() only: open_loop() runs with
     /// constant settings, which they would not change. Switching a filter off sets the
     /// configured value at once.
+    ///
+    /// max_velocity, max_acceleration: per-DOF limits of step() and open_loop(), as
+    /// DiscreteDMP.configure (the plan covers open_loop()'s default duration, two periods;
+    /// later steps keep the plan's last ratio).
     #[pyo3(signature = (*, start_y=None, goal_y=None, tau=None, amplitude=None, period=None,
-                        goal_filter=Some(None), amplitude_filter=Some(None), start_yd=Some(None)))]
+                        goal_filter=Some(None), amplitude_filter=Some(None), start_yd=Some(None),
+                        max_velocity=Some(None), max_acceleration=Some(None)))]
     #[pyo3(
-        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, period=None, goal_filter=None, amplitude_filter=None, start_yd=None)"
+        text_signature = "($self, *, start_y=None, goal_y=None, tau=None, amplitude=None, period=None, goal_filter=None, amplitude_filter=None, start_yd=None, max_velocity=None, max_acceleration=None)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn configure(
@@ -2004,11 +2270,14 @@ impl PyRhythmic {
         goal_filter: FilterArg<'_, '_>,
         amplitude_filter: FilterArg<'_, '_>,
         start_yd: FilterArg<'_, '_>,
+        max_velocity: FilterArg<'_, '_>,
+        max_acceleration: FilterArg<'_, '_>,
     ) -> PyResult<()> {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
         let d = live.dims();
         start_velocity_arg(live, start_yd, d)?;
+        limits_config(live, max_velocity, max_acceleration)?;
         let start = vec_arg(start_y, "start_y", d)?;
         let goal = vec_arg(goal_y, "goal_y", d)?;
         let amplitude = vec_arg(amplitude, "amplitude", d)?;
@@ -2071,9 +2340,16 @@ impl PyRhythmic {
             ..
         } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
+        let ct = coupling_t.filter(|o| !o.is_none());
+        let others = [ct, y, yd].iter().any(|o| o.is_some_and(|o| !o.is_none()))
+            || coupling_c != 0.0
+            || holding.is_some()
+            || frequency.is_some();
+        if let Some(r) = live.step_motion(dt, others) {
+            return r.and_then(|()| motion_out(py, &live.st));
+        }
         let (yb, ydb) = meas_buf;
         apply_measured(&mut live.st, y, yd, (yb, ydb))?;
-        let ct = coupling_t.filter(|o| !o.is_none());
         let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
         let tau = live.st.tau;
         let lock = frequency.as_deref_mut().map(|f| f.for_step(tau));
@@ -2349,7 +2625,7 @@ impl PyRhythmic {
     fn from_json(s: String) -> PyResult<Self> {
         match load_model(&s)? {
             Loaded::Rhythmic(r) => Ok(Self::with_model(r)),
-            Loaded::Discrete(_) => Err(PyValueError::new_err(
+            Loaded::Discrete(..) => Err(PyValueError::new_err(
                 "the model file holds a discrete DMP: load it with DiscreteDMP.from_json",
             )),
         }
@@ -2377,7 +2653,7 @@ impl PyRhythmic {
                     }
                     Some(l)
                 }
-                Loaded::Discrete(_) => {
+                Loaded::Discrete(..) => {
                     return Err(PyValueError::new_err(
                         "pickled RhythmicDMP holds a discrete model",
                     ))
@@ -2431,7 +2707,7 @@ fn from_json(py: Python<'_>, s: String) -> PyResult<Py<PyAny>> {
         return Ok(Py::new(py, pose::PyCartesian::load(&s)?)?.into_any());
     }
     match load_model(&s)? {
-        Loaded::Discrete(d) => Ok(Py::new(py, PyDiscrete::with_model(d))?.into_any()),
+        Loaded::Discrete(d, gd) => Ok(Py::new(py, PyDiscrete::with_loaded(d, gd))?.into_any()),
         Loaded::Rhythmic(r) => Ok(Py::new(py, PyRhythmic::with_model(r))?.into_any()),
     }
 }

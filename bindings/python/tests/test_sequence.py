@@ -201,20 +201,66 @@ def test_goal_yd_is_reached_at_tau():
     np.testing.assert_allclose(YDl[-1], gd, atol=1e-3)
 
 
-def test_goal_yd_stays_out_of_step_and_is_kept_by_pickle():
+def stepped(d, n):
+    """Positions and velocities of reset() then n steps, the start included."""
+    d.reset()
+    y, yd = [d.current_y.copy()], [d.current_yd.copy()]
+    for _ in range(n):
+        a, b, _ = d.step()
+        y.append(a.copy())
+        yd.append(b.copy())
+    return np.array(y), np.array(yd)
+
+
+def test_step_honours_goal_yd_and_pickle_keeps_it():
     d = primitive([0.0, 0.0], [1.0, 0.5], 0.2)
+    d.configure(goal_yd=[0.5, -0.2], goal_y=[1.2, 0.4])
+    T, Y, YD, _ = d.open_loop(derivatives=True)
+    y, yd = stepped(d, len(T) - 1)
+    np.testing.assert_allclose(y, Y, rtol=0, atol=1e-12)  # stepping = open_loop
+    np.testing.assert_allclose(yd, YD, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(yd[-1], [0.5, -0.2], atol=2e-2)
+    # goal_yd changed while step() runs: position and velocity stay continuous
     d.reset()
-    plain = [d.step()[0].copy() for _ in range(50)]
+    for _ in range(250):
+        d.step()
+    before = (d.current_y.copy(), d.current_yd.copy())
+    d.configure(goal_yd=[0.0, 0.0])
+    a, b, _ = d.step()
+    assert np.abs(a - before[0]).max() < 5 * DT and np.abs(b - before[1]).max() < 0.05
+    for _ in range(len(T) - 251):
+        a, b, _ = d.step()
+    np.testing.assert_allclose(b, [0.0, 0.0], atol=5e-2)
+    e = pickle.loads(pickle.dumps(d))
+    np.testing.assert_array_equal(e.goal_yd, [0.0, 0.0])
     d.configure(goal_yd=[0.5, 0.5])
-    d.reset()
-    moving = [d.step()[0].copy() for _ in range(50)]
-    np.testing.assert_array_equal(moving, plain)  # step() runs the ordinary DMP
     e = pickle.loads(pickle.dumps(d))
     np.testing.assert_array_equal(e.goal_yd, [0.5, 0.5])
     for a, b in zip(e.open_loop(derivatives=True), d.open_loop(derivatives=True)):
         np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="goal_yd, max_velocity and max_acceleration do not combine"):
+        d.step(coupling_t=[0.1, 0.0])
     d.imitate(*d.open_loop())  # imitate resets the configuration
     np.testing.assert_array_equal(d.goal_yd, [0.0, 0.0])
+
+
+def test_sequence_step_equals_open_loop():
+    seq = dmpkit.Sequence(reach_pass_place())
+    for stops in [False, True]:
+        T, Y, YD, YDD = seq.open_loop(derivatives=True, stops=stops)
+        seq.reset(stops=stops)
+        assert seq.t == 0.0 and seq.segment == 0 and not seq.finished
+        rows = [seq.step() for _ in range(len(T) - 1)]
+        assert seq.finished and seq.segment == 2
+        np.testing.assert_allclose(seq.t, T[-1], atol=1e-12)
+        y = np.array([r[0] for r in rows])
+        yd = np.array([r[1] for r in rows])
+        ydd = np.array([r[2] for r in rows])
+        np.testing.assert_allclose(y, Y[1:], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(yd, YD[1:], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ydd, YDD[1:], rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="dt"):
+        seq.reset(dt=-1.0)
 
 
 def test_goal_yd_errors():
@@ -249,3 +295,38 @@ def test_stubs_declare_the_sequence_and_goal_yd():
     assert [x.arg for x in a.kwonlyargs] == runtime and "goal_yd" in runtime
     members = {n.name for n in classes["Sequence"].body if isinstance(n, ast.FunctionDef)}
     assert {n for n in dir(dmpkit.Sequence) if not n.startswith("_")} <= members
+
+
+def moving_demo(v):
+    """A 2-D reach that ends in motion with velocity v (minimum jerk plus v t³/3), 1 s."""
+    t = np.linspace(0.0, 1.0, 501)
+    s = t**3 * (10 - 15 * t + 6 * t * t)
+    c = t**3 / 3.0
+    return t, np.stack([0.5 * s + v[0] * c, 0.4 * s + v[1] * c], axis=1)
+
+
+def test_final_velocity_is_kept_by_the_model():
+    T, Y = moving_demo([0.6, -0.3])
+    plain = dmpkit.DiscreteDMP(2, dt=DT)
+    plain.imitate(T, Y)
+    np.testing.assert_array_equal(plain.goal_yd, [0.0, 0.0])  # default: unchanged
+    assert "goal_velocity" not in plain.to_json()
+    d = dmpkit.DiscreteDMP(2, dt=DT, final_velocity=True)
+    d.imitate(T, Y)
+    np.testing.assert_allclose(d.goal_yd, [0.6, -0.3], atol=1e-3)  # the stored ġ
+    np.testing.assert_allclose(d.goal_y, Y[-1], atol=1e-9)  # the goal reached at tau
+    _, Yo, YDo, _ = d.open_loop(derivatives=True)
+    np.testing.assert_allclose(YDo[-1], d.goal_yd, atol=1e-2 * 0.6)
+    np.testing.assert_allclose(Yo, Y, atol=1e-3)
+    # the file and pickle keep it; the CLI's file format
+    e = dmpkit.DiscreteDMP.from_json(d.to_json())
+    np.testing.assert_array_equal(e.goal_yd, d.goal_yd)
+    np.testing.assert_array_equal(e.open_loop()[1], Yo)
+    f = pickle.loads(pickle.dumps(d))
+    np.testing.assert_array_equal(f.open_loop()[1], Yo)
+    # step() equals open_loop(); configure(goal_yd=...) overrides the stored one
+    y, _ = stepped(d, len(Yo) - 1)
+    np.testing.assert_allclose(y, Yo, rtol=0, atol=1e-12)
+    d.configure(goal_yd=[0.0, 0.0])
+    _, _, YD0, _ = d.open_loop(derivatives=True, duration=1.5)
+    np.testing.assert_allclose(YD0[-1], [0.0, 0.0], atol=1e-2)

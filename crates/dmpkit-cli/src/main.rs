@@ -5,7 +5,7 @@
 //! dmp learn DEMO.csv... -o MODEL.json [--kind discrete|rhythmic|cartesian|cartesian-rhythmic]
 //!           [--basis N] [--dt S]
 //!           [--trim] [--regression least-squares|lwr] [--ridge R] [--overlap O]
-//!           [--integrator exponential|euler|rk4] [--paper] [--no-rest-kernel]
+//!           [--integrator exponential|euler|rk4] [--paper] [--no-rest-kernel] [--final-velocity]
 //! dmp rollout MODEL.json -o OUT.csv [--start v,...] [--goal v,...] [--tau S] [--dt S]
 //!           [--duration S] [--amplitude v,...] [--start-velocity v,...]
 //!           [--integrator exponential|euler|rk4]
@@ -283,6 +283,10 @@ struct LearnArgs {
     /// Rhythmic: two-dimensional Fourier input ξ = [sin φ, cos φ] with vector weights (2.21–2.22).
     #[arg(long)]
     fourier: bool,
+    /// Discrete: keep the demonstrations' final velocity ġ (their mean) in the model; its
+    /// rollout passes the goal at t = τ with ġ (moving goal, eq. 12.1, docs/MODEL.md §12).
+    #[arg(long)]
+    final_velocity: bool,
 }
 
 #[derive(Args, Debug)]
@@ -622,6 +626,12 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
     if a.local_frame && a.scaling.is_some_and(|s| s != ScalingArg::Amplitude) {
         return Err("--local-frame uses amplitude scaling; drop --scaling".into());
     }
+    if a.final_velocity {
+        if a.kind != KindArg::Discrete || canonical != CanonicalArg::Exponential || a.local_frame {
+            return Err("--final-velocity applies to discrete models with the exponential canonical system in world coordinates".into());
+        }
+        return motion::learn_final_velocity(a, &demos, &opts, &cleaning);
+    }
     let kind = match (a.kind, canonical) {
         (KindArg::Discrete, CanonicalArg::Exponential) if a.local_frame => Kind::DiscreteLocalFrame,
         (KindArg::Discrete, CanonicalArg::Exponential) => Kind::Discrete,
@@ -832,6 +842,9 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     if dmpkit::model::is_pose_file(&text) {
         return pose::rollout(a, &text);
     }
+    if dmpkit::model::is_final_velocity_file(&text) {
+        return motion::rollout_final_velocity(a, &text);
+    }
     let model = Model::from_json(&text).map_err(|e| model_error(&a.model, e))?;
     let names = model.names().to_vec();
     let start = check_len("--start", &a.start, &names)?;
@@ -852,12 +865,6 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
         integrator: a.integrator.map(Into::into),
         start_velocity,
     };
-    if a.motion.any() {
-        if !a.obstacle.is_empty() || !a.goal_at.is_empty() || a.hold.is_some() {
-            return Err("--max-velocity, --max-acceleration and --goal-velocity do not combine with --obstacle, --goal-at or --hold".into());
-        }
-        return motion::rollout(&model, &opts, &a.motion, &a.out);
-    }
     // coupling terms
     let mut obstacles = Vec::new();
     for Values(v) in &a.obstacle {
@@ -897,6 +904,15 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     } else {
         Some(ObstacleAvoidance::new(d, obstacles).map_err(|e| e.to_string())?)
     };
+    if a.motion.any() {
+        if !a.goal_at.is_empty() || a.hold.is_some() {
+            return Err("--max-velocity, --max-acceleration and --goal-velocity do not combine with --goal-at or --hold: the limits plan the slowing-down along the movement as it would run without them (docs/MODEL.md §11), which a goal switch or a held robot changes".into());
+        }
+        if a.motion.goal_velocity.is_some() && avoid.is_some() {
+            return Err("--goal-velocity does not combine with --obstacle: the moving goal runs a drift-free DMP (docs/MODEL.md §12), whose positions are not the robot's".into());
+        }
+        return motion::rollout(&model, &opts, &a.motion, &a.out, avoid.as_mut());
+    }
     let start_y = opts.start.clone().unwrap_or_else(|| model.y0().to_vec());
     let mut plant = a.hold.map(|(t0, t1)| HeldPlant::new(&start_y, t0, t1));
     if plant.is_some() && matches!(model, Model::LocalFrame(_)) {
