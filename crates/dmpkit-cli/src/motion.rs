@@ -13,7 +13,8 @@ use super::{check_len, fmt_num, load_model, parse_positive, parse_values, CliRes
 #[derive(Args, Debug, Default)]
 pub struct MotionFlags {
     /// Velocity limit per DOF, v,... (> 0): the phase slows so that no |ẏ| exceeds it and
-    /// the path stays the unlimited one (temporal coupling, docs/MODEL.md §11).
+    /// the path stays the unlimited one (temporal coupling, docs/MODEL.md §11). Cartesian
+    /// pose models take six: x, y, z (m/s), then the angular wx, wy, wz (rad/s).
     #[arg(long, value_name = "v,...", value_parser = parse_values, allow_hyphen_values = true)]
     pub max_velocity: Option<Values>,
     /// Acceleration limit per DOF, a,... (> 0), as --max-velocity.

@@ -10,10 +10,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use dmpkit::coupling::{Obstacle, ObstacleAvoidance};
+use dmpkit::coupling::{CouplingTerm, Obstacle, ObstacleAvoidance};
 use dmpkit::model::PoseModel;
 use dmpkit::pose::{Pose, PoseRolloutOptions, PoseTrajectory, ANGULAR_COLUMNS, QUATERNION_COLUMNS};
-use dmpkit::{CartesianDmp, Error, LearnOptions, RhythmicCartesianDmp, Trajectory};
+use dmpkit::{CartesianDmp, Error, LearnOptions, Limits, RhythmicCartesianDmp, Trajectory};
 
 use crate::{
     coupling_terms, fmt_num, goal_filter_gain, model_error, write_rollout, CanonicalArg, CliResult,
@@ -198,11 +198,15 @@ pub fn rollout(a: &RolloutArgs, text: &str) -> CliResult<()> {
     if a.start_velocity.is_some() {
         return Err("--start-velocity does not apply to Cartesian pose models".into());
     }
-    if a.motion.any() {
+    if a.motion.goal_velocity.is_some() {
         return Err(
-            "--max-velocity, --max-acceleration and --goal-velocity do not apply to Cartesian pose models yet"
+            "--goal-velocity applies to discrete joint-space models, not to Cartesian pose models"
                 .into(),
         );
+    }
+    let limited = a.motion.max_velocity.is_some() || a.motion.max_acceleration.is_some();
+    if limited && (!a.goal_at.is_empty() || a.hold.is_some()) {
+        return Err("--max-velocity and --max-acceleration do not combine with --goal-at or --hold: the limits plan the slowing-down along the movement as it would run without them (docs/MODEL.md §11)".into());
     }
     let amplitude = match &a.amplitude {
         None => None,
@@ -261,6 +265,40 @@ pub fn rollout(a: &RolloutArgs, text: &str) -> CliResult<()> {
         .map(|(t0, t1)| HeldPlant::new(&start.position, t0, t1));
     let alpha_g = goal_filter_gain(a);
     let dt_run = opts.dt.unwrap_or(model.dt());
+    if limited {
+        let six =
+            |flag: &str, v: &Option<Values>| -> CliResult<Vec<f64>> {
+                match v {
+                    None => Ok(Vec::new()),
+                    Some(Values(v)) if v.len() == 6 => Ok(v.clone()),
+                    Some(Values(v)) => Err(format!(
+                    "--{flag}: a pose model takes 6 values (x, y, z per axis, then wx, wy, wz of \
+                     the angular {}), got {}",
+                    if flag == "max-velocity" { "velocity" } else { "acceleration" },
+                    v.len()
+                )),
+                }
+            };
+        let mut limits = Limits::new(
+            6,
+            six("max-velocity", &a.motion.max_velocity)?,
+            six("max-acceleration", &a.motion.max_acceleration)?,
+            dt_run,
+        )
+        .map_err(|e| format!("--max-velocity/--max-acceleration: {e}"))?;
+        let mut others: Vec<&mut dyn CouplingTerm> = Vec::new();
+        if let Some(av) = avoid.as_mut() {
+            others.push(av);
+        }
+        let run = model
+            .rollout_limited(&opts, &mut limits, &mut others)
+            .map_err(|e| e.to_string())?;
+        let tr = run.trajectory;
+        let names = model.position_names().to_vec();
+        write_rollout(&a.out, &tr.to_trajectory(), None, &names)?;
+        say(&rollout_summary(&model, &tr, &a.out));
+        return Ok(());
+    }
     let mut terms = coupling_terms(&mut avoid, &mut plant);
     let mut next = 0;
     let tr = model

@@ -305,10 +305,9 @@ fn bad_pose_input_is_one_clean_error() {
         ("--start=1,2,3,1,0,0,0,5", "expected 7"),
         ("--amplitude=2", "amplitude"),
         ("--start-velocity=1,2,3", "does not apply"),
-        (
-            "--max-velocity=1,1,1",
-            "do not apply to Cartesian pose models",
-        ),
+        ("--max-velocity=1,1,1", "takes 6 values"),
+        ("--max-acceleration=1,1,1,1,1,-1", "must be finite and > 0"),
+        ("--goal-velocity=1,1,1", "not to Cartesian pose models"),
         ("--obstacle=1,2", "x,y,z"),
         ("--goal-at=0.5:1,2,3", "--goal-at 0.5"),
     ] {
@@ -356,4 +355,36 @@ fn bad_pose_input_is_one_clean_error() {
     );
     let (header, _) = rows(&dir.join("r.csv"));
     assert!(header.iter().any(|h| h == "x_a") && header.iter().any(|h| h == "wz_d"));
+}
+
+#[test]
+fn pose_rollout_under_linear_and_angular_limits() {
+    let dir = scratch("limits");
+    write_demo(&dir.join("pose.csv"), "t,x,y,z,qw,qx,qy,qz", plain);
+    learn(&dir, "pose.csv", "m.json");
+    ok(&dir, &["rollout", "m.json", "-o", "free.csv"]);
+    let (header, free) = rows(&dir.join("free.csv"));
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let names = ["x_d", "y_d", "z_d", "wx", "wy", "wz"];
+    let peak = |data: &[Vec<f64>], c: usize| data.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+    let limit: Vec<f64> = names.iter().map(|n| 0.5 * peak(&free, col(n))).collect();
+    let flag: Vec<String> = limit.iter().map(|v| format!("{v}")).collect();
+    let arg = format!("--max-velocity={}", flag.join(","));
+    ok(&dir, &["rollout", "m.json", "-o", "lim.csv", &arg]);
+    let (h2, lim) = rows(&dir.join("lim.csv"));
+    assert_eq!(h2, header);
+    for (n, l) in names.iter().zip(&limit) {
+        // 1 % overshoot tolerance, as for the library's limits (crates/dmpkit/tests/limits.rs)
+        let p = peak(&lim, col(n));
+        assert!(p <= 1.01 * l, "{n}: peak {p} above the limit {l}");
+    }
+    // slower, and it ends where the unlimited movement ends
+    assert!(lim.len() as f64 > 1.2 * free.len() as f64);
+    let (a, b) = (lim.last().unwrap(), free.last().unwrap());
+    assert!(quat(a).angle_to(quat(b)) < 1e-3 && (a[1] - b[1]).abs() < 1e-3);
+    fails(
+        &dir,
+        &["rollout", "m.json", "-o", "r.csv", &arg, "--hold=0.2:0.4"],
+        &["do not combine with --goal-at or --hold"],
+    );
 }

@@ -104,7 +104,7 @@ pub use final_velocity::{FinalVelocityDmp, MovingGoalState};
 pub use integrate::Integrator;
 pub use kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis};
 pub use learn::{DiscreteLearner, FitStats, LearnOptions, Regression};
-pub use limits::{LimitedRollout, Limits};
+pub use limits::{LimitedPoseRollout, LimitedRollout, Limits};
 pub use model::{Kind, Model, ModelFile};
 pub use pose::{CartesianDmp, Pose, PoseDmp, PoseState, PoseTrajectory, RhythmicCartesianDmp};
 pub use quaternion::Quaternion;

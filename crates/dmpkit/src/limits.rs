@@ -17,6 +17,7 @@ use crate::coupling::{Context, CouplingTerm};
 use crate::dmp::{Dmp, RolloutOptions, State, MAX_ROLLOUT_VALUES};
 use crate::error::{positive, Error, Result};
 use crate::kernels::Basis;
+use crate::pose::{PoseDmp, PoseRolloutOptions, PoseState, PoseTrajectory};
 use crate::trajectory::Trajectory;
 
 /// Smallest speed ratio `r` the limiter applies (`τ` at most `10⁶ τ0`).
@@ -283,6 +284,37 @@ impl Limits {
     }
 }
 
+impl Limits {
+    /// Makes the plan of a limited run from the unlimited rollout `free` (every `dt`, nominal
+    /// duration `nominal`) and starts at the planned ratio; returns it and the time the path
+    /// needs at `ṙ = 0` ([`time_needed`]). An error when that does not fit in `max_rows`
+    /// samples.
+    fn arm(
+        &mut self,
+        free: &Trajectory,
+        dt: f64,
+        nominal: f64,
+        max_rows: usize,
+    ) -> Result<(f64, f64)> {
+        let d = free.dims();
+        let (fyd, fydd) = (
+            free.yd.as_deref().unwrap_or_default(),
+            free.ydd.as_deref().unwrap_or_default(),
+        );
+        let need = time_needed(self, fyd, fydd, d, dt);
+        if need.is_nan() || need / dt >= (max_rows / 2) as f64 {
+            return Err(too_low(self, nominal));
+        }
+        self.reset();
+        self.dt = dt;
+        self.plan(free)?;
+        self.end = nominal;
+        let r0 = self.planned(0.0).clamp(MIN_RATIO, 1.0);
+        (self.r, self.started) = (r0, true);
+        Ok((r0, need))
+    }
+}
+
 impl CouplingTerm for Limits {
     fn coupling(&mut self, cx: &Context<'_>, _ct: &mut [f64]) -> f64 {
         let finite = cx.yd.iter().chain(cx.ydd).all(|v| v.is_finite());
@@ -370,43 +402,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             dt: Some(dt),
             ..o.clone()
         })?;
-        let (fyd, fydd) = (
-            free.yd.as_deref().unwrap_or_default(),
-            free.ydd.as_deref().unwrap_or_default(),
-        );
-        let mut need = 0.0;
-        for (v, a) in fyd.chunks_exact(d.max(1)).zip(fydd.chunks_exact(d.max(1))) {
-            let mut s: f64 = 1.0;
-            for (j, (&qd, &qdd)) in v.iter().zip(a).enumerate() {
-                if let Some(m) = limits.max_velocity.get(j) {
-                    s = s.max(libm::fabs(qd) / m);
-                }
-                if let Some(m) = limits.max_acceleration.get(j) {
-                    s = s.max(libm::sqrt(libm::fabs(qdd) / m));
-                }
-            }
-            need += s * dt;
-        }
-        if need.is_nan() || need / dt >= (max_rows / 2) as f64 {
-            let (name, value) = match (limits.max_velocity.first(), limits.max_acceleration.first())
-            {
-                (Some(v), _) => ("max velocity", *v),
-                (None, Some(a)) => ("max acceleration", *a),
-                (None, None) => ("duration", nominal),
-            };
-            return Err(Error::param(
-                name,
-                value,
-                "too low: the movement cannot finish within a rollout's sample limit",
-            ));
-        }
-        limits.reset();
-        limits.dt = dt;
-        limits.plan(&free)?;
-        limits.end = nominal;
+        let (r0, need) = limits.arm(&free, dt, nominal, max_rows)?;
         // a start in motion starts at the planned speed ratio: ẏ = q̇ r, ÿ = q̈ r²
-        let r0 = limits.planned(0.0).clamp(MIN_RATIO, 1.0);
-        (limits.r, limits.started) = (r0, true);
         st.yd.iter_mut().for_each(|v| *v *= r0);
         st.ydd.iter_mut().for_each(|v| *v *= r0 * r0);
         Ok((st, dt, nominal, need))
@@ -512,6 +509,255 @@ impl crate::model::Model {
                  local frame"
                     .into(),
             )),
+        }
+    }
+}
+
+/// The time the path needs at `ṙ = 0`, s: `∫ max(1, |q̇_j|/v_j, √(|q̈_j|/a_j)) dp` over the
+/// unlimited rates `yd`, `ydd` (`d` per sample, every `dt`; exact for the velocities, an
+/// estimate for the accelerations).
+fn time_needed(limits: &Limits, yd: &[f64], ydd: &[f64], d: usize, dt: f64) -> f64 {
+    let mut need = 0.0;
+    for (v, a) in yd.chunks_exact(d.max(1)).zip(ydd.chunks_exact(d.max(1))) {
+        let mut s: f64 = 1.0;
+        for (j, (&qd, &qdd)) in v.iter().zip(a).enumerate() {
+            if let Some(m) = limits.max_velocity.get(j) {
+                s = s.max(libm::fabs(qd) / m);
+            }
+            if let Some(m) = limits.max_acceleration.get(j) {
+                s = s.max(libm::sqrt(libm::fabs(qdd) / m));
+            }
+        }
+        need += s * dt;
+    }
+    need
+}
+
+/// The error for limits too low to finish within a rollout's sample limit.
+fn too_low(limits: &Limits, nominal: f64) -> Error {
+    let (name, value) = match (limits.max_velocity.first(), limits.max_acceleration.first()) {
+        (Some(v), _) => ("max velocity", *v),
+        (None, Some(a)) => ("max acceleration", *a),
+        (None, None) => ("duration", nominal),
+    };
+    Error::param(
+        name,
+        value,
+        "too low: the movement cannot finish within a rollout's sample limit",
+    )
+}
+
+/// A pose's [`Limits`] seen through six DOFs: the position's velocity and acceleration
+/// (DOFs 0–2) and the angular velocity `ω` and acceleration `ω̇` in the fixed frame (DOFs
+/// 3–5), filled from the pose state before each step.
+struct PoseLimiter<'a> {
+    limits: &'a mut Limits,
+    y: [f64; 6],
+    yd: [f64; 6],
+    ydd: [f64; 6],
+}
+
+impl PoseLimiter<'_> {
+    fn read(&mut self, st: &PoseState) {
+        let rows = [
+            (
+                &mut self.y,
+                st.position(),
+                st.orientation.to_rotation_vector(),
+            ),
+            (&mut self.yd, st.velocity(), st.angular_velocity),
+            (&mut self.ydd, st.acceleration(), st.angular_acceleration),
+        ];
+        for (out, lin, ang) in rows {
+            for (o, v) in out.iter_mut().zip(lin.iter().chain(&ang)) {
+                *o = *v;
+            }
+        }
+    }
+}
+
+/// The step's context with the six limited rates in place of the position's.
+fn six<'c>(cx: &Context<'_>, (y, yd, ydd): (&'c [f64], &'c [f64], &'c [f64])) -> Context<'c> {
+    Context {
+        t: cx.t,
+        tau: cx.tau,
+        phase: cx.phase,
+        y,
+        yd,
+        ydd,
+        goal: y,
+    }
+}
+
+impl CouplingTerm for PoseLimiter<'_> {
+    fn coupling(&mut self, cx: &Context<'_>, _ct: &mut [f64]) -> f64 {
+        let PoseLimiter { limits, y, yd, ydd } = self;
+        limits.coupling(&six(cx, (&y[..], &yd[..], &ydd[..])), &mut [])
+    }
+    fn tau_factor(&self, cx: &Context<'_>) -> f64 {
+        self.limits
+            .tau_factor(&six(cx, (&self.y, &self.yd, &self.ydd)))
+    }
+    fn advance(&mut self, cx: &Context<'_>, dt: f64) {
+        let PoseLimiter { limits, y, yd, ydd } = self;
+        limits.advance(&six(cx, (&y[..], &yd[..], &ydd[..])), dt);
+    }
+}
+
+/// A pose rollout under [`Limits`] ([`PoseDmp::rollout_limited`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitedPoseRollout {
+    /// The pose trajectory on the time grid `0, dt, …` (linear and angular accelerations by
+    /// central differences of the velocities, as in [`LimitedRollout`]).
+    pub trajectory: PoseTrajectory,
+    /// Nominal time `p` per sample, s.
+    pub nominal_time: Vec<f64>,
+}
+
+impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
+    /// Rollout under velocity and acceleration limits (docs/MODEL.md §11) on one phase for
+    /// position and orientation, with other coupling terms on the position: `limits` has six
+    /// DOFs, the linear velocity / acceleration per axis (m/s, m/s²) and the angular velocity
+    /// / acceleration `ω`, `ω̇` per axis of the fixed frame (rad/s, rad/s²). The orientation
+    /// follows its unlimited path on the sphere, only later, like the position. Runs until
+    /// the nominal time reaches `o.duration` (default: as [`PoseDmp::rollout`]).
+    pub fn rollout_limited(
+        &self,
+        o: &PoseRolloutOptions,
+        limits: &mut Limits,
+        others: &mut [&mut dyn CouplingTerm],
+    ) -> Result<LimitedPoseRollout> {
+        check_limits(
+            "max velocity (vx, vy, vz, wx, wy, wz)",
+            &limits.max_velocity,
+            6,
+        )?;
+        check_limits(
+            "max acceleration (ax, ay, az, wx_d, wy_d, wz_d)",
+            &limits.max_acceleration,
+            6,
+        )?;
+        let mut st = self.start();
+        self.start_at(&mut st, o)?;
+        let dt = positive("dt", o.dt.unwrap_or(self.dmp().dt()))?;
+        let nominal = match o.duration {
+            Some(v) => positive("duration", v)?,
+            None => self.dmp().canonical().default_duration(st.state.tau),
+        };
+        let free = self.rollout(&PoseRolloutOptions {
+            duration: Some(nominal),
+            dt: Some(dt),
+            ..o.clone()
+        })?;
+        let p = free.len();
+        let mut six = Trajectory {
+            names: ["x", "y", "z", "wx", "wy", "wz"].map(Into::into).to_vec(),
+            t: free.t.clone(),
+            y: Vec::with_capacity(6 * p),
+            yd: Some(Vec::with_capacity(6 * p)),
+            ydd: Some(Vec::with_capacity(6 * p)),
+        };
+        for k in 0..p {
+            let rows = |v: &[f64]| v.get(3 * k..3 * k + 3).unwrap_or(&[]).to_vec();
+            six.y.extend(rows(&free.position));
+            six.y.extend(free.quaternion(k).to_rotation_vector());
+            if let (Some(yd), Some(ydd)) = (six.yd.as_mut(), six.ydd.as_mut()) {
+                yd.extend(rows(&free.velocity));
+                yd.extend(rows(&free.angular_velocity));
+                ydd.extend(rows(&free.acceleration));
+                ydd.extend(rows(&free.angular_acceleration));
+            }
+        }
+        if six.y.len() != 6 * p {
+            return Err(Error::Data(
+                "the unlimited pose rollout is incomplete".into(),
+            ));
+        }
+        let max_rows = MAX_ROLLOUT_VALUES / 20;
+        let (r0, need) = limits.arm(&six, dt, nominal, max_rows)?;
+        st.state.yd.iter_mut().for_each(|v| *v *= r0);
+        st.state.ydd.iter_mut().for_each(|v| *v *= r0 * r0);
+        self.refresh_outputs(&mut st);
+        let integrator = o.integrator.unwrap_or(self.dmp().integrator());
+        let mut out = PoseTrajectory {
+            names: self.position_names().to_vec(),
+            ..Default::default()
+        };
+        let mut nominal_time = Vec::new();
+        let mut limiter = PoseLimiter {
+            limits,
+            y: [0.0; 6],
+            yd: [0.0; 6],
+            ydd: [0.0; 6],
+        };
+        let mut now = 0.0;
+        let mut k = 0usize;
+        loop {
+            out.t.push(k as f64 * dt);
+            out.position.extend_from_slice(st.position());
+            out.velocity.extend_from_slice(st.velocity());
+            out.orientation
+                .extend_from_slice(&st.orientation.to_array());
+            out.angular_velocity.extend_from_slice(&st.angular_velocity);
+            nominal_time.push(now);
+            if now >= nominal - 1e-9 * dt {
+                break;
+            }
+            if k + 2 >= max_rows || (k as f64) > 10.0 * need / dt + 1000.0 {
+                return Err(Error::param(
+                    "max velocity or acceleration",
+                    limiter.limits.r,
+                    "too low: the movement cannot finish within a rollout's sample limit \
+                     (value: the speed ratio reached)",
+                ));
+            }
+            limiter.read(&st);
+            {
+                let mut terms: Vec<&mut dyn CouplingTerm> = Vec::with_capacity(others.len() + 1);
+                terms.push(&mut limiter);
+                for o in others.iter_mut() {
+                    terms.push(&mut **o);
+                }
+                self.step_coupled_with(&mut st, dt, &mut terms, integrator)?;
+            }
+            now = limiter.limits.p;
+            k += 1;
+        }
+        out.acceleration = differences(&out.velocity, 3, dt);
+        out.angular_acceleration = differences(&out.angular_velocity, 3, dt);
+        let finite = [
+            &out.position,
+            &out.velocity,
+            &out.acceleration,
+            &out.orientation,
+            &out.angular_velocity,
+            &out.angular_acceleration,
+        ]
+        .iter()
+        .all(|v| crate::simd::all_finite(v));
+        if !finite {
+            return Err(Error::Data(
+                "the limited rollout diverged to a non-finite value".into(),
+            ));
+        }
+        Ok(LimitedPoseRollout {
+            trajectory: out,
+            nominal_time,
+        })
+    }
+}
+
+impl crate::model::PoseModel {
+    /// [`PoseDmp::rollout_limited`] of either kind, with other coupling terms on the position.
+    pub fn rollout_limited(
+        &self,
+        o: &PoseRolloutOptions,
+        limits: &mut Limits,
+        others: &mut [&mut dyn CouplingTerm],
+    ) -> Result<LimitedPoseRollout> {
+        match self {
+            crate::model::PoseModel::Discrete(p) => p.rollout_limited(o, limits, others),
+            crate::model::PoseModel::Rhythmic(p) => p.rollout_limited(o, limits, others),
         }
     }
 }

@@ -1022,7 +1022,7 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
     }
 
     /// The orientation outputs of `st` from its coordinates.
-    fn refresh_outputs(&self, st: &mut PoseState) {
+    pub(crate) fn refresh_outputs(&self, st: &mut PoseState) {
         let get = |v: &[f64]| first3(v.get(3..6).unwrap_or(&[0.0; 3]));
         let (q, w, wd) = st
             .frame

@@ -8,41 +8,8 @@ use dmpkit::*;
 use proptest::prelude::*;
 use std::f64::consts::PI;
 
-/// Minimum jerk 0 → 1 over [0, 1].
-fn mj(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-}
-
-fn q(axis: [f64; 3], angle: f64) -> Quaternion {
-    Quaternion::from_axis_angle(axis, angle).unwrap()
-}
-
-/// The demonstration's orientation at time `t` of a movement of duration `d`.
-fn demo_orientation(t: f64, d: f64) -> Quaternion {
-    let s = mj(t / d);
-    let b = (PI * t / d).sin();
-    let r = [0.9 * s + 0.25 * b, -0.5 * s + 0.3 * b, 1.3 * s - 0.1 * b];
-    q([0.2, 1.0, -0.3], 0.7) * Quaternion::from_rotation_vector(r)
-}
-
-/// A smooth pose movement of `d` seconds: a reach with a bump and a turn about a moving axis.
-fn pose_demo(dt: f64, d: f64) -> Trajectory {
-    let mut tr = Trajectory::from_fn(7, dt, d, |t, y| {
-        let s = mj(t / d);
-        let b = (PI * t / d).sin();
-        y[0] = 0.3 + 0.4 * s;
-        y[1] = -0.2 + 0.1 * s + 0.15 * b;
-        y[2] = 0.5 - 0.3 * s;
-        let qq = demo_orientation(t, d).to_array();
-        y[3..7].copy_from_slice(&qq);
-    })
-    .unwrap();
-    tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-        .map(String::from)
-        .to_vec();
-    tr
-}
+mod common;
+use common::{demo_orientation, pose_demo, q, wipe};
 
 fn learned(n: usize) -> CartesianDmp {
     CartesianDmp::learn(&[pose_demo(0.001, 1.0)], &LearnOptions::with_basis(n)).unwrap()
@@ -485,27 +452,6 @@ fn goal_filter_on_the_sphere_moves_smoothly() {
 }
 
 /// A wiping motion: the tool oscillates about a mean orientation while the hand circles.
-fn wipe(dt: f64, periods: f64) -> Trajectory {
-    let w = 2.0 * PI;
-    let mut tr = Trajectory::from_fn(7, dt, periods, |t, y| {
-        y[0] = 0.5 + 0.1 * (w * t).cos();
-        y[1] = 0.1 * (w * t).sin() + 0.02 * (2.0 * w * t).sin();
-        y[2] = 0.2;
-        let r = [
-            0.3 * (w * t).sin(),
-            0.2 * (w * t + 0.5).cos(),
-            0.1 * (2.0 * w * t).sin(),
-        ];
-        let qq = (q([0.0, 1.0, 0.0], 0.4) * Quaternion::from_rotation_vector(r)).to_array();
-        y[3..7].copy_from_slice(&qq);
-    })
-    .unwrap();
-    tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-        .map(String::from)
-        .to_vec();
-    tr
-}
-
 #[test]
 fn rhythmic_orientation_reproduces_and_rotates_with_the_anchor() {
     let demo = wipe(0.001, 3.0);

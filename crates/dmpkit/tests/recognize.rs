@@ -102,9 +102,7 @@ fn dtw_is_not_scale_invariant() {
     assert!(m.get(0, 1) > 1.0);
     assert_eq!(m.get(0, 1), m.get(1, 0));
     // The matrix holds the pairwise distances (stride 1: all samples), at every position.
-    let demos: Vec<Trajectory> = (0..7)
-        .map(|c| stroke(c % CLASSES, c as u64 + 1))
-        .collect();
+    let demos: Vec<Trajectory> = (0..7).map(|c| stroke(c % CLASSES, c as u64 + 1)).collect();
     let all = DtwOptions {
         stride: 1,
         band: None,
