@@ -732,14 +732,22 @@ class CartesianDMP:
         dt: Optional[float] = None,
         duration: Optional[float] = None,
         derivatives: Literal[False] = False,
+        *,
+        max_velocity: Optional[_ArrayLike] = None,
+        max_acceleration: Optional[_ArrayLike] = None,
     ) -> Tuple[_FloatArray, _FloatArray]:
-        """(T (P,), Y (P, 7) x, y, z, qw, qx, qy, qz)."""
+        """(T (P,), Y (P, 7) x, y, z, qw, qx, qy, qz). max_velocity, max_acceleration: 6
+        values each (x, y, z, then wx, wy, wz): the phase slows so that none is exceeded,
+        on the same path (docs/MODEL.md §11)."""
     @overload
     def open_loop(
         self,
         dt: Optional[float] = None,
         duration: Optional[float] = None,
         derivatives: Literal[True] = ...,
+        *,
+        max_velocity: Optional[_ArrayLike] = None,
+        max_acceleration: Optional[_ArrayLike] = None,
     ) -> Tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray, _FloatArray]:
         """(T, Y, linear velocities, linear accelerations, angular velocities (rad/s),
         angular accelerations (rad/s^2)), the last four (P, 3) in the fixed frame."""

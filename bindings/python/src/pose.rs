@@ -9,7 +9,7 @@
 use dmpkit_core::model::PoseModel;
 use dmpkit_core::pose::{Orientation, PoseRolloutOptions};
 use dmpkit_core::{
-    CartesianDmp, LearnOptions, Pose, PoseDmp, PoseState, Quaternion, Regression,
+    CartesianDmp, LearnOptions, Limits, Pose, PoseDmp, PoseState, Quaternion, Regression,
     RhythmicCartesianDmp, Trajectory,
 };
 use numpy::{PyArray1, PyArray2};
@@ -536,7 +536,8 @@ impl PyCartesian {
         )
     }
 
-    /// open_loop(dt=None, duration=None, derivatives=False)
+    /// open_loop(dt=None, duration=None, derivatives=False, *, max_velocity=None,
+    /// max_acceleration=None)
     /// -> (T, Y[, velocities, accelerations, angular_velocities, angular_accelerations])
     ///
     /// The whole movement from the configured start (docs/MODEL.md §14): T (P,) and the
@@ -545,20 +546,48 @@ impl PyCartesian {
     /// accelerations (P, 3) and the angular velocities (rad/s) and accelerations (rad/s²)
     /// (P, 3) in the fixed frame. Duration: tau (discrete), two periods (rhythmic). Does
     /// not change the running state.
-    #[pyo3(signature = (dt=None, duration=None, derivatives=false))]
+    ///
+    /// max_velocity / max_acceleration (6 values each: x, y, z per axis, then the angular
+    /// wx, wy, wz in rad/s and rad/s²) slow the one phase so that no limit is exceeded while
+    /// position and orientation keep their paths (docs/MODEL.md §11, §14); the movement then
+    /// lasts longer than `duration`, which is its nominal time.
+    #[pyo3(signature = (dt=None, duration=None, derivatives=false, *, max_velocity=None,
+        max_acceleration=None))]
     fn open_loop<'py>(
         &self,
         py: Python<'py>,
         dt: Option<f64>,
         duration: Option<f64>,
         derivatives: bool,
+        max_velocity: Option<&Bound<'py, PyAny>>,
+        max_acceleration: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let o = PoseRolloutOptions {
             dt: dt.map(|v| positive("dt", v)).transpose()?,
             duration: duration.map(|v| positive("duration", v)).transpose()?,
             ..self.config.clone()
         };
-        let r = self.model()?.rollout(&o).map_err(lib_err)?;
+        let given = |v: Option<&Bound<'py, PyAny>>, name: &str| -> PyResult<Vec<f64>> {
+            match v.filter(|v| !v.is_none()) {
+                None => Ok(Vec::new()),
+                Some(v) => vector(v, name, 6),
+            }
+        };
+        let (v, a) = (
+            given(max_velocity, "max_velocity")?,
+            given(max_acceleration, "max_acceleration")?,
+        );
+        let model = self.model()?;
+        let r = if v.is_empty() && a.is_empty() {
+            model.rollout(&o).map_err(lib_err)?
+        } else {
+            let dt = o.dt.unwrap_or(model.dt());
+            let mut limits = Limits::new(6, v, a, dt).map_err(lib_err)?;
+            model
+                .rollout_limited(&o, &mut limits, &mut [])
+                .map_err(lib_err)?
+                .trajectory
+        };
         let mut y = Vec::with_capacity(7 * r.t.len());
         for (p, q) in r.position.chunks(3).zip(r.orientation.chunks(4)) {
             y.extend_from_slice(p);
