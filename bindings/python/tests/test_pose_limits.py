@@ -33,9 +33,15 @@ def test_limits_hold_and_the_path_is_kept():
     assert np.all(acc <= 1.05 * amax)
     assert t[-1] > 1.2 * t0[-1]
     np.testing.assert_allclose(np.linalg.norm(y[:, 3:], axis=1), 1.0, atol=1e-12)
-    # every limited position lies on the unlimited path (within 1e-3 of its polyline points)
-    d = np.linalg.norm(y[:, None, :3] - y0[None, ::5, :3], axis=2).min(axis=1)
-    assert d.max() < 1e-3
+    # every limited position lies on the unlimited path: its distance to the polyline of
+    # the unlimited positions is below 1e-4 m (the path is 0.5 m long)
+    a0, b0 = y0[:-1, :3], y0[1:, :3]
+    ab = b0 - a0
+    L = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    q = y[:, None, :3]
+    u = np.clip(((q - a0) * ab).sum(axis=2) / L, 0.0, 1.0)
+    d = np.linalg.norm(q - (a0 + u[..., None] * ab), axis=2).min(axis=1)
+    assert d.max() < 1e-4
 
 
 def test_bad_limits_are_errors():
