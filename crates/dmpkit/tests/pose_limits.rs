@@ -105,8 +105,12 @@ fn check(model: &PoseModel, fv: f64, fa: f64, duration: f64) {
     let free_end = *free.t.last().unwrap();
     assert!(t_end > 1.1 * free_end, "{t_end} vs {free_end}");
     let (dp, dq) = same_points(&free, &lim);
+    eprintln!(
+        "limits {fv}/{fa} of the peaks: |v| {lv:.4}, |ω| {wv:.4}, |a| {la:.4}, |ω̇| {wa:.4} of \
+         the limits; {t_end:.3} s vs {free_end:.3} s; off the path {dp:.1e} m, {dq:.1e} rad"
+    );
     // the limited run steps the phase by r·dt: the points agree to the integration error
-    // of the changed step (measured 1e-6 m, 1e-6 rad), far below the path's size (0.5 m, 1.6 rad)
+    // of the changed step (measured 5e-6 m, 1.5e-5 rad), far below the path size (0.5 m, 1.6 rad)
     assert!(
         dp < 1e-4 && dq < 1e-4,
         "off the unlimited path: {dp} m, {dq} rad"
