@@ -53,7 +53,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use dmpkit::coupling::{CouplingTerm, Obstacle, ObstacleAvoidance};
+use dmpkit::coupling::{CouplingTerm, ObstacleAvoidance};
 use dmpkit::model::Kind;
 use dmpkit::{
     DiscreteDmp, Error, ForcingScale, Integrator, LearnOptions, Model, RhythmicDmp, RolloutOptions,
@@ -866,44 +866,9 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
         start_velocity,
     };
     // coupling terms
-    let mut obstacles = Vec::new();
-    for Values(v) in &a.obstacle {
-        if !model.is_discrete() || !(d == 2 || d == 3) {
-            return Err("--obstacle applies to discrete models with 2 or 3 DOFs".into());
-        }
-        if v.len() != d && v.len() != d + 1 {
-            return Err(format!(
-                "--obstacle: expected {d} coordinates and an optional radius, got {} values",
-                v.len()
-            ));
-        }
-        let mut center = [0.0; 3];
-        for (c, &x) in center.iter_mut().zip(v.iter().take(d)) {
-            *c = x;
-        }
-        // `v` has `d` or `d + 1` values
-        let radius = v.get(d).copied().unwrap_or(0.0);
-        if radius < 0.0 {
-            return Err(format!("--obstacle: radius {radius} must be ≥ 0"));
-        }
-        obstacles.push(Obstacle { center, radius });
-    }
-    for g in &a.goal_at {
-        if g.goal.len() != d {
-            return Err(format!(
-                "--goal-at {}: expected {d} goal value{} (one per DOF: {}), got {}",
-                g.t,
-                if d == 1 { "" } else { "s" },
-                names.join(", "),
-                g.goal.len()
-            ));
-        }
-    }
-    let mut avoid = if obstacles.is_empty() {
-        None
-    } else {
-        Some(ObstacleAvoidance::new(d, obstacles).map_err(|e| e.to_string())?)
-    };
+    let lists: Vec<&[f64]> = a.obstacle.iter().map(|Values(v)| v.as_slice()).collect();
+    let mut avoid = dmpkit_serve::api::obstacle_term(&model, d, &lists)?;
+    dmpkit_serve::api::check_goal_at(a.goal_at.iter().map(|g| (g.t, g.goal.as_slice())), &names)?;
     if a.motion.any() {
         if !a.goal_at.is_empty() || a.hold.is_some() {
             return Err("--max-velocity, --max-acceleration and --goal-velocity do not combine with --goal-at or --hold: the limits plan the slowing-down along the movement as it would run without them (docs/MODEL.md §11), which a goal switch or a held robot changes".into());
@@ -950,12 +915,7 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
 
 /// α_g of `--goal-filter` (default α_z/2 = 12.5 when `--goal-at` is used; 0 = off).
 fn goal_filter_gain(a: &RolloutArgs) -> Option<f64> {
-    match a.goal_filter {
-        Some(v) if v > 0.0 => Some(v),
-        Some(_) => None,
-        None if !a.goal_at.is_empty() => Some(12.5),
-        None => None,
-    }
+    dmpkit_serve::api::goal_filter_gain(a.goal_filter, !a.goal_at.is_empty())
 }
 
 /// The coupling terms of a rollout: obstacle avoidance, then the held plant.

@@ -600,6 +600,74 @@ pub fn amplitude_applies(model: &Model) -> Result<(), &'static str> {
     }
 }
 
+/// The obstacle-avoidance term (eqs. 3.2–3.4) of `--obstacle` lists, each `d` coordinates
+/// and an optional radius, for a model with `d` DOFs; `None` without obstacles. The
+/// command line's and the API's checks and messages.
+pub fn obstacle_term(
+    model: &Model,
+    d: usize,
+    lists: &[&[f64]],
+) -> Result<Option<ObstacleAvoidance>, String> {
+    let mut obstacles = Vec::new();
+    for v in lists {
+        if !model.is_discrete() || !(d == 2 || d == 3) {
+            return Err("--obstacle applies to discrete models with 2 or 3 DOFs".into());
+        }
+        if v.len() != d && v.len() != d + 1 {
+            return Err(format!(
+                "--obstacle: expected {d} coordinates and an optional radius, got {} values",
+                v.len()
+            ));
+        }
+        let mut center = [0.0; 3];
+        for (c, &x) in center.iter_mut().zip(v.iter().take(d)) {
+            *c = x;
+        }
+        // `v` has `d` or `d + 1` values
+        let radius = v.get(d).copied().unwrap_or(0.0);
+        if radius < 0.0 {
+            return Err(format!("--obstacle: radius {radius} must be ≥ 0"));
+        }
+        obstacles.push(Obstacle { center, radius });
+    }
+    if obstacles.is_empty() {
+        return Ok(None);
+    }
+    ObstacleAvoidance::new(d, obstacles)
+        .map(Some)
+        .map_err(|e| e.to_string())
+}
+
+/// Checks that each `--goal-at T:v,...` switch (`(T, goal)`) gives one value per DOF.
+pub fn check_goal_at<'a>(
+    switches: impl IntoIterator<Item = (f64, &'a [f64])>,
+    names: &[String],
+) -> Result<(), String> {
+    let d = names.len();
+    for (t, goal) in switches {
+        if goal.len() != d {
+            return Err(format!(
+                "--goal-at {t}: expected {d} goal value{} (one per DOF: {}), got {}",
+                if d == 1 { "" } else { "s" },
+                names.join(", "),
+                goal.len()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// α_g of `--goal-filter` (eq. 2.15): the value given (0 = off), else α_z/2 = 12.5 when
+/// the goal switches (`--goal-at`), else off.
+pub fn goal_filter_gain(goal_filter: Option<f64>, switches: bool) -> Option<f64> {
+    match goal_filter {
+        Some(v) if v > 0.0 => Some(v),
+        Some(_) => None,
+        None if switches => Some(12.5),
+        None => None,
+    }
+}
+
 fn check_len(flag: &str, v: &Option<Vec<f64>>, names: &[String]) -> ApiResult<Option<Vec<f64>>> {
     match v {
         None => Ok(None),
@@ -703,47 +771,10 @@ fn run_rollout(
         integrator: integ,
         start_velocity,
     };
-    let mut obstacles = Vec::new();
-    for v in &a.obstacle {
-        if !model.is_discrete() || !(d == 2 || d == 3) {
-            return Err(ApiError::bad(
-                "--obstacle applies to discrete models with 2 or 3 DOFs",
-            ));
-        }
-        if v.len() != d && v.len() != d + 1 {
-            return Err(ApiError::bad(format!(
-                "--obstacle: expected {d} coordinates and an optional radius, got {} values",
-                v.len()
-            )));
-        }
-        let mut center = [0.0; 3];
-        for (c, &x) in center.iter_mut().zip(v.iter().take(d)) {
-            *c = x;
-        }
-        let radius = v.get(d).copied().unwrap_or(0.0);
-        if radius < 0.0 {
-            return Err(ApiError::bad(format!(
-                "--obstacle: radius {radius} must be ≥ 0"
-            )));
-        }
-        obstacles.push(Obstacle { center, radius });
-    }
-    for g in &a.goal_at {
-        if g.goal.len() != d {
-            return Err(ApiError::bad(format!(
-                "--goal-at {}: expected {d} goal value{} (one per DOF: {}), got {}",
-                g.t,
-                if d == 1 { "" } else { "s" },
-                names.join(", "),
-                g.goal.len()
-            )));
-        }
-    }
-    let mut avoid = if obstacles.is_empty() {
-        None
-    } else {
-        Some(ObstacleAvoidance::new(d, obstacles).map_err(|e| ApiError::bad(e.to_string()))?)
-    };
+    let lists: Vec<&[f64]> = a.obstacle.iter().map(Vec::as_slice).collect();
+    let mut avoid = obstacle_term(model, d, &lists).map_err(ApiError::bad)?;
+    check_goal_at(a.goal_at.iter().map(|g| (g.t, g.goal.as_slice())), &names)
+        .map_err(ApiError::bad)?;
     let start_y = opts.start.clone().unwrap_or_else(|| model.y0().to_vec());
     let mut plant = a.hold.map(|[t0, t1]| HeldPlant::new(&start_y, t0, t1));
     if plant.is_some() && matches!(model, Model::LocalFrame(_)) {
@@ -751,12 +782,7 @@ fn run_rollout(
             "--hold needs a model in world coordinates, not a local frame",
         ));
     }
-    let alpha_g = match a.goal_filter {
-        Some(v) if v > 0.0 => Some(v),
-        Some(_) => None,
-        None if !a.goal_at.is_empty() => Some(12.5),
-        None => None,
-    };
+    let alpha_g = goal_filter_gain(a.goal_filter, !a.goal_at.is_empty());
     let dt_run = opts.dt.unwrap_or(model.dt());
 
     // the size of the answer, before any work
