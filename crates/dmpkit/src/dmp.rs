@@ -327,6 +327,82 @@ impl crate::simd::VectorLoop for WindowLanes<'_> {
     }
 }
 
+/// Every part of a DMP, the input of the one checked constructor [`Dmp::from_dmp_parts`]:
+/// what a model file holds (docs/MODEL.md §9).
+#[derive(Debug, Clone)]
+pub struct DmpParts<C, B> {
+    /// Canonical system (eqs. 2.2, 2.5, 2.16–2.17, Hopf).
+    pub canonical: C,
+    /// Kernels (eqs. 2.3, 2.4, 2.6, 2.7).
+    pub basis: B,
+    /// `α_z`, `β_z` of eq. 2.1.
+    pub transformation: Transformation,
+    /// How the forcing term is scaled (eqs. 2.3, 2.18, 2.19).
+    pub scale: ForcingScale,
+    /// Weights, `D × N` row-major by DOF.
+    pub weights: Vec<f64>,
+    /// Start per DOF.
+    pub y0: Vec<f64>,
+    /// Goal (discrete) or anchor (rhythmic) per DOF.
+    pub goal: Vec<f64>,
+    /// Temporal scaling τ, s.
+    pub tau: f64,
+    /// DOF names (CSV columns; default `y1, y2, …`).
+    pub names: Vec<String>,
+    /// Default integrator.
+    pub integrator: Integrator,
+    /// Learning (default rollout) step, s.
+    pub dt: f64,
+    /// Amplitude per DOF (eqs. 2.6, 2.19; empty: 1).
+    pub amplitude: Vec<f64>,
+    /// `|g − y0| + ε` per DOF of eq. 2.18 (empty: 1).
+    pub offset_norm: Vec<f64>,
+    /// Start velocity per DOF (empty: at rest).
+    pub start_velocity: Vec<f64>,
+    /// Under goal-offset scaling, the DOFs scaled by their amplitude (eq. 2.19; empty: none).
+    pub amplitude_dofs: Vec<bool>,
+    /// 1 when the basis's last kernel is the rest kernel (weights 0), else 0.
+    pub rest: usize,
+    /// Per-kernel regression statistics of the fit.
+    pub stats: Option<FitStats>,
+}
+
+impl<C, B> DmpParts<C, B> {
+    /// The parts every model needs; the others at their defaults (names `y1, y2, …`, the
+    /// exponential integrator, `dt = 0.001`, unit amplitudes, at rest, no rest kernel).
+    pub fn new(
+        canonical: C,
+        basis: B,
+        transformation: Transformation,
+        scale: ForcingScale,
+        weights: Vec<f64>,
+        (y0, goal, tau): (Vec<f64>, Vec<f64>, f64),
+    ) -> Self {
+        let names = (0..goal.len())
+            .map(|i| alloc::format!("y{}", i + 1))
+            .collect();
+        DmpParts {
+            canonical,
+            basis,
+            transformation,
+            scale,
+            weights,
+            y0,
+            goal,
+            tau,
+            names,
+            integrator: Integrator::Exponential,
+            dt: 0.001,
+            amplitude: Vec::new(),
+            offset_norm: Vec::new(),
+            start_velocity: Vec::new(),
+            amplitude_dofs: Vec::new(),
+            rest: 0,
+            stats: None,
+        }
+    }
+}
+
 impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     /// Assembles a model from its parts; validates sizes and values.
     #[allow(clippy::too_many_arguments)]
@@ -340,24 +416,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         goal: Vec<f64>,
         tau: f64,
     ) -> Result<Self> {
+        let flat = flat_weights(&weights, &y0, &goal, basis.len())?;
         let d = goal.len();
-        if d == 0 {
-            return Err(Error::Model("a DMP needs at least one DOF".into()));
-        }
-        let n = basis.len();
-        if weights.len() != d {
-            return Err(Error::dim("weight rows (one per DOF)", d, weights.len()));
-        }
-        if y0.len() != d {
-            return Err(Error::dim("start y0 (one per DOF)", d, y0.len()));
-        }
-        let mut flat = Vec::with_capacity(d * n);
-        for row in &weights {
-            if row.len() != n {
-                return Err(Error::dim("weights per DOF (one per kernel)", n, row.len()));
-            }
-            flat.extend_from_slice(row);
-        }
         let names = (0..d).map(|i| alloc::format!("y{}", i + 1)).collect();
         Self::from_flat(
             canonical,
@@ -411,28 +471,82 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         (y0, goal, tau): (Vec<f64>, Vec<f64>, f64),
         names: Vec<String>,
     ) -> Result<Self> {
-        Self::check_parts(&basis, &transformation, &flat, (&y0, &goal, tau), &names)?;
-        let d = goal.len();
-        let mut dmp = Dmp {
-            canonical,
-            basis,
-            transformation,
-            scale,
-            integrator: Integrator::Euler,
-            weights: flat,
-            wt: Vec::new(),
-            y0,
-            goal,
-            amplitude: vec![1.0; d],
-            offset_norm: vec![1.0; d],
-            tau,
-            dt: 0.001,
+        Self::from_dmp_parts(DmpParts {
             names,
-            stats: None,
-            yd0: vec![0.0; d],
-            amp_dofs: Vec::new(),
+            integrator: Integrator::Euler,
+            dt: 0.001,
+            ..DmpParts::new(
+                canonical,
+                basis,
+                transformation,
+                scale,
+                flat,
+                (y0, goal, tau),
+            )
+        })
+    }
+
+    /// The one checked constructor: builds a model from every part ([`DmpParts`]) and
+    /// validates them together. Learning and model files go through it.
+    pub fn from_dmp_parts(p: DmpParts<C, B>) -> Result<Self> {
+        Self::check_parts(
+            &p.basis,
+            &p.transformation,
+            &p.weights,
+            (&p.y0, &p.goal, p.tau),
+            &p.names,
+        )?;
+        check_names(&p.names)?;
+        let d = p.goal.len();
+        positive("dt", p.dt)?;
+        let per_dof = |what: &'static str, v: Vec<f64>, fill: f64| -> Result<Vec<f64>> {
+            match v.len() {
+                0 => Ok(vec![fill; d]),
+                n if n == d => {
+                    crate::error::finite_all(what, &v)?;
+                    Ok(v)
+                }
+                n => Err(Error::dim(what, d, n)),
+            }
+        };
+        let amplitude = per_dof("amplitude (one per DOF)", p.amplitude, 1.0)?;
+        let offset_norm = per_dof("offset_norm (one per DOF)", p.offset_norm, 1.0)?;
+        for &v in &offset_norm {
+            positive("offset_norm", v)?;
+        }
+        let yd0 = per_dof("start velocity (one per DOF)", p.start_velocity, 0.0)?;
+        if !p.amplitude_dofs.is_empty() && p.amplitude_dofs.len() != d {
+            return Err(Error::dim(
+                "amplitude-scaled DOFs (one flag per DOF)",
+                d,
+                p.amplitude_dofs.len(),
+            ));
+        }
+        if p.rest > 1 || p.rest >= p.basis.len().max(1) {
+            return Err(Error::Model(
+                "a model has at most one rest kernel, besides at least one other".into(),
+            ));
+        }
+        let mut dmp = Dmp {
+            canonical: p.canonical,
+            basis: p.basis,
+            transformation: p.transformation,
+            scale: p.scale,
+            integrator: p.integrator,
+            weights: p.weights,
+            wt: Vec::new(),
+            y0: p.y0,
+            goal: p.goal,
+            amplitude,
+            offset_norm,
+            tau: p.tau,
+            dt: p.dt,
+            names: p.names,
+            stats: p.stats,
+            yd0,
+            amp_dofs: p.amplitude_dofs,
             id: 0,
-            rest: 0,
+            rest: p.rest,
         };
         dmp.refresh_rows();
         Ok(dmp)
@@ -1765,6 +1879,34 @@ struct StateView<'a> {
     goal: &'a [f64],
     start: &'a [f64],
     amplitude: &'a [f64],
+}
+
+/// The weight rows (one per DOF, `n` each) as the `D × N` row-major array, after the size
+/// checks of [`Dmp::from_parts`] and of model files.
+pub(crate) fn flat_weights(
+    weights: &[Vec<f64>],
+    y0: &[f64],
+    goal: &[f64],
+    n: usize,
+) -> Result<Vec<f64>> {
+    let d = goal.len();
+    if d == 0 {
+        return Err(Error::Model("a DMP needs at least one DOF".into()));
+    }
+    if weights.len() != d {
+        return Err(Error::dim("weight rows (one per DOF)", d, weights.len()));
+    }
+    if y0.len() != d {
+        return Err(Error::dim("start y0 (one per DOF)", d, y0.len()));
+    }
+    let mut flat = Vec::with_capacity(d * n);
+    for row in weights {
+        if row.len() != n {
+            return Err(Error::dim("weights per DOF (one per kernel)", n, row.len()));
+        }
+        flat.extend_from_slice(row);
+    }
+    Ok(flat)
 }
 
 /// DOF names must survive a rollout CSV (`t`, names, `<name>_d`, `<name>_dd`) and be read

@@ -644,11 +644,6 @@ fn first_of<T>(v: &[T]) -> Result<&T> {
         .ok_or_else(|| Error::Data("no demonstration given".into()))
 }
 
-/// The rows of `n` weights per DOF of a row-major `D × N` array.
-fn rows_of(w: &[f64], n: usize) -> Vec<Vec<f64>> {
-    w.chunks_exact(n.max(1)).map(<[f64]>::to_vec).collect()
-}
-
 /// Relative size under which `g − y0` counts as zero for eq. 2.3.
 const ZERO_OFFSET: f64 = 1e-9;
 
@@ -982,39 +977,42 @@ impl<C: CanonicalSystem> Learned<'_, C> {
 
     /// The model, over a copy of `basis`.
     fn into_dmp(self, basis: &GaussianBasis) -> Result<Dmp<C, GaussianBasis>> {
+        let d = self.goal.len();
         let offset_norm: Vec<f64> = match self.scale {
             ForcingScale::NormalizedGoalOffset => self.offset_norms().collect(),
             _ => Vec::new(),
         };
-        let mut dmp = Dmp::from_flat(
-            self.canonical,
-            basis.clone(),
-            self.tr,
-            self.scale,
-            self.weights,
-            (self.start, self.goal, self.tau),
-            self.names.to_vec(),
-        )?;
-        match self.scale {
-            ForcingScale::Amplitude => dmp.amplitude = self.amp,
-            ForcingScale::NormalizedGoalOffset => dmp.offset_norm = offset_norm,
-            ForcingScale::GoalOffset => {
-                for ((a, &v), &by_amp) in
-                    dmp.amplitude.iter_mut().zip(&self.amp).zip(&self.amp_dofs)
-                {
-                    if by_amp {
-                        *a = v;
-                    }
-                }
-            }
-        }
-        dmp.amp_dofs = self.amp_dofs;
-        dmp.integrator = self.integrator;
-        dmp.dt = self.dt;
-        dmp.stats = self.stats;
-        dmp.yd0 = self.yd0;
-        dmp.rest = self.rest;
-        Ok(dmp)
+        let amplitude: Vec<f64> = match self.scale {
+            ForcingScale::Amplitude => self.amp,
+            ForcingScale::NormalizedGoalOffset => Vec::new(),
+            // only the amplitude-scaled DOFs keep their amplitude (eq. 2.19), the others 1
+            ForcingScale::GoalOffset if self.amp_dofs.is_empty() => Vec::new(),
+            ForcingScale::GoalOffset => (0..d)
+                .map(|j| match (self.amp_dofs.get(j), self.amp.get(j)) {
+                    (Some(true), Some(&a)) => a,
+                    _ => 1.0,
+                })
+                .collect(),
+        };
+        Dmp::from_dmp_parts(crate::dmp::DmpParts {
+            names: self.names.to_vec(),
+            integrator: self.integrator,
+            dt: self.dt,
+            amplitude,
+            offset_norm,
+            start_velocity: self.yd0,
+            amplitude_dofs: self.amp_dofs,
+            rest: self.rest,
+            stats: self.stats,
+            ..crate::dmp::DmpParts::new(
+                self.canonical,
+                basis.clone(),
+                self.tr,
+                self.scale,
+                self.weights,
+                (self.start, self.goal, self.tau),
+            )
+        })
     }
 
     /// Makes `m` the model [`Learned::into_dmp`] would give, in `m`'s memory where sizes
@@ -1263,23 +1261,21 @@ fn learn_limit_cycle<C: CanonicalSystem, B: Basis>(
         check_weights(&w)?;
         let first = first_of(&prepared)?;
         let yd0 = first.start_velocity(d, &column_bounds(&first.y, d));
-        let weights = rows_of(&w, basis.len());
-        let mut dmp = Dmp::from_parts(
-            canonical,
-            basis,
-            tr,
-            ForcingScale::Amplitude,
-            weights,
-            first.start.clone(),
-            first.goal.clone(),
-            first.tau,
-        )?;
-        dmp.names = first_of(demos)?.names.clone();
-        dmp.integrator = o.integrator;
-        dmp.dt = dt;
-        dmp.stats = stats;
-        dmp.yd0 = yd0;
-        Ok(dmp)
+        Dmp::from_dmp_parts(crate::dmp::DmpParts {
+            names: first_of(demos)?.names.clone(),
+            integrator: o.integrator,
+            dt,
+            start_velocity: yd0,
+            stats,
+            ..crate::dmp::DmpParts::new(
+                canonical,
+                basis,
+                tr,
+                ForcingScale::Amplitude,
+                w,
+                (first.start.clone(), first.goal.clone(), first.tau),
+            )
+        })
     }
 }
 

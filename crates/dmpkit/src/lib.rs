@@ -96,8 +96,8 @@ pub use canonical::{
     CanonicalSystem, ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay,
 };
 pub use dmp::{
-    Coupling, DiscreteDmp, Dmp, ForcingScale, FourierDmp, HopfDmp, RhythmicDmp, RolloutOptions,
-    SecondOrderDmp, State,
+    Coupling, DiscreteDmp, Dmp, DmpParts, ForcingScale, FourierDmp, HopfDmp, RhythmicDmp,
+    RolloutOptions, SecondOrderDmp, State,
 };
 pub use error::{Error, Result};
 pub use final_velocity::{FinalVelocityDmp, MovingGoalState};

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::canonical::{ExponentialDecay, HopfOscillator, PhaseOscillator, SecondOrderDecay};
 use crate::dmp::{
-    DiscreteDmp, Dmp, ForcingScale, FourierDmp, HopfDmp, RhythmicDmp, SecondOrderDmp,
+    DiscreteDmp, Dmp, DmpParts, ForcingScale, FourierDmp, HopfDmp, RhythmicDmp, SecondOrderDmp,
 };
 use crate::error::{positive, Error, Result};
 use crate::frame::LocalFrameDmp;
@@ -580,24 +580,6 @@ impl ModelFile {
             }
         }
         let scaling = self.scaling;
-        macro_rules! finish {
-            ($dmp:expr) => {{
-                let mut m = $dmp;
-                m.names = self.dofs;
-                m.integrator = self.integrator;
-                m.dt = dt;
-                if let Some(a) = amplitude {
-                    m.amplitude = a;
-                }
-                if let Some(o) = offset_norm {
-                    m.offset_norm = o;
-                }
-                if let Some(v) = start_velocity {
-                    m.yd0 = v;
-                }
-                m
-            }};
-        }
         let c = self.constants;
         check_stable(&c, dt, self.tau)?;
         let need = |name: &'static str, v: Option<f64>| -> Result<f64> {
@@ -682,12 +664,26 @@ impl ModelFile {
         macro_rules! build {
             ($canonical:expr, $basis:ty) => {{
                 let basis = <$basis>::try_from(self.kernels)?;
-                let mut m = finish!(Dmp::from_parts(
-                    $canonical, basis, tr, scale, weights, self.y0, self.goal, self.tau,
-                )?);
-                m.rest = usize::from(self.rest_kernel);
-                m.amp_dofs = amp_dofs;
-                m
+                let flat = crate::dmp::flat_weights(&weights, &self.y0, &self.goal, basis.len())?;
+                Dmp::from_dmp_parts(DmpParts {
+                    names: self.dofs,
+                    integrator: self.integrator,
+                    dt,
+                    amplitude: amplitude.unwrap_or_default(),
+                    offset_norm: offset_norm.unwrap_or_default(),
+                    start_velocity: start_velocity.unwrap_or_default(),
+                    amplitude_dofs: amp_dofs,
+                    rest: usize::from(self.rest_kernel),
+                    stats: None,
+                    ..DmpParts::new(
+                        $canonical,
+                        basis,
+                        tr,
+                        scale,
+                        flat,
+                        (self.y0, self.goal, self.tau),
+                    )
+                })?
             }};
         }
         match self.kind {
