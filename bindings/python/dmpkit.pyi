@@ -62,6 +62,17 @@ class DiscreteDMP:
     zeros end at rest). to_json() writes it (the `goal_velocity` field, as `dmp learn
     --final-velocity`), from_json() and pickle read it back. Off by default: the
     default learning is unchanged.
+
+    canonical, local_frame: the model kind, as `dmp learn --canonical ... --local-frame`.
+    canonical="exponential" (the default, eq. 2.2) or "second_order" (eqs. 2.16-2.17:
+    the forcing term is gated by the velocity v, so it is 0 at the start; no alpha_x).
+    local_frame=True (exponential only): learned in a start-to-goal frame (paper section
+    3.4, 2 or 3 DOFs, amplitude scaling): a new start_y/goal_y replays the movement
+    rotated onto their direction and scaled by |g - y0| / L; open_loop() only (step(),
+    obstacles, limits and goal_yd are a ValueError naming the kind). The combinations the
+    command line tool refuses are a ValueError: second_order with local_frame or
+    alpha_x, local_frame with a scaling other than "amplitude", final_velocity with
+    either.
     """
 
     def __new__(
@@ -80,6 +91,8 @@ class DiscreteDMP:
         rest_kernel: bool = True,
         scaling: Optional[_ScalingOption] = None,
         final_velocity: bool = False,
+        canonical: Literal["exponential", "second_order"] = "exponential",
+        local_frame: bool = False,
     ) -> "DiscreteDMP": ...
     @overload
     def imitate(self, T: _ArrayLike, Y: _ArrayLike, trim: bool = False) -> None:
@@ -274,6 +287,13 @@ class DiscreteDMP:
         zeros = the ordinary DMP."""
     @property
     def imitated(self) -> bool: ...
+    @property
+    def kind(self) -> Literal["discrete", "discrete_second_order", "discrete_local_frame"]:
+        """The model kind (its model-file name)."""
+    @property
+    def canonical(self) -> Literal["exponential", "second_order"]: ...
+    @property
+    def local_frame(self) -> bool: ...
     def to_json(self) -> str:
         """The learned model as a dmpkit model file (JSON): weights, scaling, learned
         start, goal, tau (and amplitude); not configure()'d values nor the filter (pickle
@@ -290,6 +310,13 @@ class RhythmicDMP:
 
     imitate() finds the period by Fourier analysis and sets the anchor goal_y =
     (min + max) / 2 per DOF and amplitude 1.
+
+    oscillator, fourier: the model kind, as `dmp learn --kind rhythmic --canonical
+    phase|hopf --fourier`. oscillator="phase" (the default, eq. 2.5) or "hopf" (a Hopf
+    oscillator: started from rest the rhythm grows smoothly onto its limit cycle).
+    fourier=True (phase only): the forcing term takes the 2-D Fourier input (eqs.
+    2.21-2.22), a cosine and a sine weight per kernel, so `weights` has 2 * n_basis
+    columns. hopf with fourier is a ValueError, as in the command line tool.
     """
 
     def __new__(
@@ -304,6 +331,8 @@ class RhythmicDMP:
         beta_z: Optional[float] = None,
         ridge: float = 1e-9,
         overlap: Optional[float] = None,
+        oscillator: Literal["phase", "hopf"] = "phase",
+        fourier: bool = False,
     ) -> "RhythmicDMP": ...
     @overload
     def imitate(self, T: _ArrayLike, Y: _ArrayLike) -> None:
@@ -450,6 +479,13 @@ class RhythmicDMP:
         """The start velocity reset() and open_loop() use (configured or learned)."""
     @property
     def imitated(self) -> bool: ...
+    @property
+    def kind(self) -> Literal["rhythmic", "rhythmic_hopf", "rhythmic_fourier"]:
+        """The model kind (its model-file name)."""
+    @property
+    def oscillator(self) -> Literal["phase", "hopf"]: ...
+    @property
+    def fourier(self) -> bool: ...
     def to_json(self) -> str: ...
     @staticmethod
     def from_json(s: str) -> "RhythmicDMP": ...
@@ -457,8 +493,9 @@ class RhythmicDMP:
     def __setstate__(self, state: dict) -> None: ...
 
 def from_json(s: str) -> Union[DiscreteDMP, RhythmicDMP, "CartesianDMP"]:
-    """Load a dmpkit model file as the class of its kind: discrete, rhythmic, cartesian or
-    cartesian_rhythmic (CartesianDMP); other kinds are a ValueError naming the kind."""
+    """Load a dmpkit model file as the class of its kind: DiscreteDMP (discrete,
+    discrete_second_order, discrete_local_frame), RhythmicDMP (rhythmic, rhythmic_hopf,
+    rhythmic_fourier) or CartesianDMP (cartesian, cartesian_rhythmic)."""
 
 @final
 class Obstacles:

@@ -16,14 +16,16 @@
 use std::f64::consts::TAU as TWO_PI;
 
 use dmpkit_core::{
-    learn::DiscreteLearner, Basis, CanonicalSystem, DiscreteDmp, Dmp, ForcingScale, Integrator,
-    LearnOptions, Model, Regression, RhythmicDmp, RolloutOptions, State, Trajectory,
+    learn::DiscreteLearner, Basis, CanonicalSystem, Dmp, ForcingScale, Integrator, Kind,
+    LearnOptions, Model, Regression, RolloutOptions, State, Trajectory,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
+#[macro_use]
+mod kinds;
 mod convert;
 mod frequency;
 mod holding;
@@ -34,6 +36,7 @@ mod recognize;
 mod rotations;
 mod sequence;
 use convert::{array, count, filter_gain, positive, shape_str, vector, vector_into};
+use kinds::AnyLive;
 
 /// Most DOFs a model may have.
 const MAX_DIMS: usize = 100_000;
@@ -666,18 +669,6 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
 // ---------------------------------------------------------------------------------------
 // Shared method bodies
 
-impl Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis> {
-    /// The model file: with `goal_velocity` for a model that keeps a final velocity.
-    fn discrete_json(&self) -> String {
-        match &self.learned_gd {
-            Some(gd) => dmpkit_core::FinalVelocityDmp::from_dmp(self.dmp.clone(), gd.clone())
-                .map(|m| m.to_json())
-                .unwrap_or_else(|_| Model::Discrete(self.dmp.clone()).to_json()),
-            None => Model::Discrete(self.dmp.clone()).to_json(),
-        }
-    }
-}
-
 /// `fit_report`: the reproduction errors of the model against the (first) demonstration
 /// it learned, as a dict; `None` for a model loaded from a file.
 /// The forcing-term scaling of each DOF of a model, by its Python name.
@@ -693,20 +684,21 @@ fn dof_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> Vec<&'static st
         .collect()
 }
 
-fn fit_report_dict<'py, C: CanonicalSystem, B: Basis>(
+fn fit_report_dict<'py>(
     py: Python<'py>,
-    live: &Live<C, B>,
+    live: &AnyLive,
     o: &LearnOptions,
 ) -> PyResult<Option<Bound<'py, PyDict>>> {
-    let Some((t, y, trim)) = &live.demo else {
+    let Some((t, y, trim)) = each!(live, l => &l.demo) else {
         return Ok(None);
     };
     let demos = demos(t.bind(py), y.as_ref().map(|y| y.bind(py)), live.dims())?;
     let first = demos
         .first()
         .ok_or_else(|| PyValueError::new_err("no demonstration"))?;
+    // Model::rollout: a local-frame model replays in world coordinates
     let replay = live
-        .dmp
+        .model()?
         .rollout(&RolloutOptions::default())
         .map_err(lib_err)?;
     let o = LearnOptions {
@@ -722,7 +714,7 @@ fn fit_report_dict<'py, C: CanonicalSystem, B: Basis>(
     d.set_item("gaps", r.gaps.clone())?;
     d.set_item("hints", r.hints.clone())?;
     d.set_item("warning", r.warning())?;
-    d.set_item("scaling", dof_scaling(&live.dmp))?;
+    d.set_item("scaling", each!(live, l => dof_scaling(&l.dmp)))?;
     Ok(Some(d))
 }
 
@@ -1236,10 +1228,13 @@ fn setting(obj: &Bound<'_, PyAny>, name: &str, d: usize) -> PyResult<Vec<f64>> {
 fn reduce<'py, T: pyo3::PyTypeInfo>(
     py: Python<'py>,
     opts: &Options,
-    model_json: Option<String>,
-    state: Option<Bound<'py, PyDict>>,
+    kind: Kind,
+    live: Option<&AnyLive>,
 ) -> PyResult<Bound<'py, PyTuple>> {
+    let model_json = live.map(AnyLive::json).transpose()?;
+    let state = live.map(|l| each!(l, l => l.state_dict(py))).transpose()?;
     let st = PyDict::new(py);
+    st.set_item("kind", kinds::kind_key(kind))?;
     st.set_item("options", opts.to_dict(py)?)?;
     st.set_item("model", model_json)?;
     st.set_item("state", state)?;
@@ -1284,6 +1279,7 @@ fn same_shape<C: CanonicalSystem, B: Basis>(
     o: &mut Options,
     scaling_given: bool,
     dmp: &Dmp<C, B>,
+    n_basis: usize,
 ) -> PyResult<()> {
     if !scaling_given {
         o.scaling = Some(dmp.scale());
@@ -1295,7 +1291,7 @@ fn same_shape<C: CanonicalSystem, B: Basis>(
             scaling_name(dmp.scale())
         )));
     }
-    let m = (dmp.dims(), dmp.n_basis(), dmp.dt(), dmp.integrator());
+    let m = (dmp.dims(), n_basis, dmp.dt(), dmp.integrator());
     // dt went through JSON text: equal up to rounding
     let same_dt = (o.dt - m.2).abs() <= 1e-12 * m.2;
     if (o.n_dims, o.n_basis, o.integrator) != (m.0, m.1, m.3) || !same_dt {
@@ -1315,15 +1311,9 @@ fn same_shape<C: CanonicalSystem, B: Basis>(
     Ok(())
 }
 
-/// The two kinds of model this binding runs.
-enum Loaded {
-    /// With the final velocity the file keeps (docs/MODEL.md §12), if any.
-    Discrete(DiscreteDmp, Option<Vec<f64>>),
-    Rhythmic(RhythmicDmp),
-}
-
-/// Parses a model file; kinds other than discrete and rhythmic are refused by name.
-fn load_model(s: &str) -> PyResult<Loaded> {
+/// Parses a model file of any non-pose kind (a discrete one with the final velocity its
+/// file keeps, docs/MODEL.md §12); pose files are sent to CartesianDMP.
+fn load_model(s: &str) -> PyResult<AnyLive> {
     if dmpkit_core::model::is_pose_file(s) {
         return Err(PyValueError::new_err(
             "the model file holds a Cartesian pose DMP: load it with CartesianDMP.from_json \
@@ -1332,20 +1322,11 @@ fn load_model(s: &str) -> PyResult<Loaded> {
     }
     if dmpkit_core::model::is_final_velocity_file(s) {
         let fv = dmpkit_core::FinalVelocityDmp::from_json(s).map_err(lib_err)?;
-        let gd = fv.goal_velocity().to_vec();
-        return Ok(Loaded::Discrete(fv.dmp().clone(), Some(gd)));
+        let mut l = Live::new(fv.dmp().clone());
+        l.keep_final_velocity(Some(fv.goal_velocity().to_vec()));
+        return Ok(AnyLive::Discrete(l));
     }
-    let m = Model::from_json(s).map_err(lib_err)?;
-    #[allow(unreachable_patterns)]
-    match m {
-        Model::Discrete(d) => Ok(Loaded::Discrete(d, None)),
-        Model::Rhythmic(r) => Ok(Loaded::Rhythmic(r)),
-        m => Err(PyValueError::new_err(format!(
-            "the model file holds a {} model: the Python package runs the kinds discrete, \
-             rhythmic, cartesian and cartesian_rhythmic",
-            m.kind_name()
-        ))),
-    }
+    Ok(AnyLive::new(Model::from_json(s).map_err(lib_err)?))
 }
 
 /// A filter keyword of configure(): `Some(None)` when not given (the signature's
@@ -1438,7 +1419,10 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 #[pyclass(module = "dmpkit", name = "DiscreteDMP")]
 pub struct PyDiscrete {
     opts: Options,
-    live: Option<Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>>,
+    /// Discrete, SecondOrder or LocalFrame (the `kind`).
+    live: Option<AnyLive>,
+    /// The model kind that imitate() learns (`canonical`, `local_frame`).
+    kind: Kind,
     ct_buf: Vec<f64>,
     /// buffers of a measured state handed to step(y=..., yd=...)
     meas_buf: (Vec<f64>, Vec<f64>),
@@ -1450,26 +1434,22 @@ pub struct PyDiscrete {
     final_velocity: bool,
 }
 
-impl PyDiscrete {
-    /// A loaded model, with the final velocity its file keeps.
-    fn with_loaded(dmp: DiscreteDmp, gd: Option<Vec<f64>>) -> Self {
-        let mut m = Self::with_model(dmp);
-        if let Some(l) = m.live.as_mut() {
-            l.keep_final_velocity(gd);
+/// The options of a loaded model (`alpha_x` of the exponential canonical system).
+fn options_of(live: &AnyLive) -> Options {
+    let mut o = match live {
+        AnyLive::Discrete(l) | AnyLive::LocalFrame(l, _) => {
+            Options::of_model(&l.dmp, Some(l.dmp.canonical().alpha_x))
         }
-        m.final_velocity = m.live.as_ref().is_some_and(|l| l.learned_gd.is_some());
-        m
-    }
-    fn live(&self) -> PyResult<&Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>> {
-        self.live.as_ref().ok_or_else(|| not_learned("DiscreteDMP"))
-    }
-    fn live_mut(
-        &mut self,
-    ) -> PyResult<&mut Live<dmpkit_core::ExponentialDecay, dmpkit_core::GaussianBasis>> {
-        self.live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))
-    }
-    fn with_model(dmp: DiscreteDmp) -> Self {
-        let opts = Options::of_model(&dmp, Some(dmp.canonical().alpha_x));
+        l => each!(l, l => Options::of_model(&l.dmp, None)),
+    };
+    o.n_basis = live.n_basis();
+    o
+}
+
+impl PyDiscrete {
+    /// A loaded model of a discrete kind (with the final velocity its file keeps).
+    fn with_loaded(live: AnyLive) -> Self {
+        let opts = options_of(&live);
         PyDiscrete {
             ct_buf: Vec::with_capacity(opts.n_dims),
             meas_buf: (
@@ -1477,11 +1457,18 @@ impl PyDiscrete {
                 Vec::with_capacity(opts.n_dims),
             ),
             opts,
-            live: Some(Live::new(dmp)),
+            kind: live.kind(),
+            final_velocity: live.learned_gd().is_some(),
+            live: Some(live),
             learner: None,
             dof_names: Vec::new(),
-            final_velocity: false,
         }
+    }
+    pub(crate) fn live(&self) -> PyResult<&AnyLive> {
+        self.live.as_ref().ok_or_else(|| not_learned("DiscreteDMP"))
+    }
+    fn live_mut(&mut self) -> PyResult<&mut AnyLive> {
+        self.live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))
     }
 }
 
@@ -1490,9 +1477,10 @@ impl PyDiscrete {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, alpha_x=None, ridge=1e-9,
-                        overlap=None, rest_kernel=true, scaling=None, final_velocity=false))]
+                        overlap=None, rest_kernel=true, scaling=None, final_velocity=false,
+                        canonical=String::from("exponential"), local_frame=false))]
     #[pyo3(
-        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, alpha_x=None, ridge=1e-9, overlap=None, rest_kernel=True, scaling=None, final_velocity=False)"
+        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, alpha_x=None, ridge=1e-9, overlap=None, rest_kernel=True, scaling=None, final_velocity=False, canonical='exponential', local_frame=False)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -1509,7 +1497,29 @@ impl PyDiscrete {
         rest_kernel: bool,
         scaling: Option<String>,
         final_velocity: bool,
+        canonical: String,
+        local_frame: bool,
     ) -> PyResult<Self> {
+        // the refusals of `dmp learn --canonical ... --local-frame --final-velocity`
+        let kind = kinds::discrete_kind(&canonical, local_frame)?;
+        if kind == Kind::DiscreteSecondOrder && alpha_x.is_some() {
+            return Err(PyValueError::new_err(
+                "canonical='second_order' has no alpha_x (its constants are those of eqs. \
+                 2.16-2.17): drop alpha_x",
+            ));
+        }
+        let scale = parse_scaling(scaling.as_deref())?;
+        if local_frame && scale.is_some_and(|s| s != ForcingScale::Amplitude) {
+            return Err(PyValueError::new_err(
+                "local_frame=True uses amplitude scaling (eq. 2.19): drop scaling",
+            ));
+        }
+        if final_velocity && kind != Kind::Discrete {
+            return Err(PyValueError::new_err(
+                "final_velocity=True applies to discrete models with the exponential \
+                 canonical system in world coordinates",
+            ));
+        }
         let opts = Options::parse(
             n_dims,
             n_basis,
@@ -1521,9 +1531,14 @@ impl PyDiscrete {
             &regression,
             ridge,
             (overlap, rest_kernel),
-            parse_scaling(scaling.as_deref())?,
+            if local_frame {
+                Some(ForcingScale::Amplitude)
+            } else {
+                scale
+            },
         )?;
         Ok(PyDiscrete {
+            kind,
             ct_buf: Vec::with_capacity(opts.n_dims),
             meas_buf: (
                 Vec::with_capacity(opts.n_dims),
@@ -1558,6 +1573,20 @@ impl PyDiscrete {
     ) -> PyResult<()> {
         let d = self.opts.n_dims;
         let o = self.opts.learn(trim);
+        let demo = Some((T.clone().unbind(), Y.map(|y| y.clone().unbind()), trim));
+        if self.kind != Kind::Discrete {
+            let demos = demos(T, Y, d)?;
+            let kind = self.kind;
+            let mut live = py
+                .detach(|| kinds::learn(kind, &demos, &o))
+                .map_err(lib_err)?;
+            if let Some(old) = &self.live {
+                live.set_goal_filter(old.st().alpha_g);
+            }
+            each!(&mut live, l => l.demo = demo);
+            self.live = Some(live);
+            return Ok(());
+        }
         if self.final_velocity {
             // the demonstrations without their drift ġ t (docs/MODEL.md §12)
             let demos = demos(T, Y, d)?;
@@ -1567,14 +1596,17 @@ impl PyDiscrete {
             let gd = fv.goal_velocity().to_vec();
             let dmp = fv.dmp().clone();
             let live = match &mut self.live {
-                Some(live) => {
+                Some(AnyLive::Discrete(live)) => {
                     live.replace(dmp);
                     live
                 }
-                None => self.live.insert(Live::new(dmp)),
+                _ => match self.live.insert(AnyLive::Discrete(Live::new(dmp))) {
+                    AnyLive::Discrete(l) => l,
+                    _ => return Err(PyValueError::new_err("not a discrete model")),
+                },
             };
             live.keep_final_velocity(Some(gd));
-            live.demo = Some((T.clone().unbind(), Y.map(|y| y.clone().unbind()), trim));
+            live.demo = demo;
             return Ok(());
         }
         if self.learner.as_ref().is_none_or(|l| l.options() != &o) {
@@ -1595,17 +1627,17 @@ impl PyDiscrete {
         let live = &mut self.live;
         let fast = Y.and_then(|Y| {
             with_arrays(T, Y, d, |t, y| match live.as_mut() {
-                Some(l) => learner
+                Some(AnyLive::Discrete(l)) => learner
                     .learn_arrays_into(t, y, names, &mut l.dmp)
                     .map(|()| None),
-                None => learner.learn_arrays(t, y, names).map(Some),
+                _ => learner.learn_arrays(t, y, names).map(Some),
             })
         });
         let learned = match fast {
             Some(Ok(None)) => {
-                if let Some(l) = self.live.as_mut() {
+                if let Some(AnyLive::Discrete(l)) = self.live.as_mut() {
                     l.refresh();
-                    l.demo = Some((T.clone().unbind(), Y.map(|y| y.clone().unbind()), trim));
+                    l.demo = demo;
                 }
                 return Ok(());
             }
@@ -1627,11 +1659,15 @@ impl PyDiscrete {
             e => PyValueError::new_err(e.to_string()),
         })?;
         match &mut self.live {
-            Some(live) => live.replace(dmp),
-            None => self.live = Some(Live::new(dmp)),
-        }
-        if let Some(l) = self.live.as_mut() {
-            l.demo = Some((T.clone().unbind(), Y.map(|y| y.clone().unbind()), trim));
+            Some(AnyLive::Discrete(live)) => {
+                live.replace(dmp);
+                live.demo = demo;
+            }
+            _ => {
+                let mut live = Live::new(dmp);
+                live.demo = demo;
+                self.live = Some(AnyLive::Discrete(live));
+            }
         }
         Ok(())
     }
@@ -1685,16 +1721,22 @@ impl PyDiscrete {
     ) -> PyResult<()> {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
+        let given = |a: &FilterArg<'_, '_>| matches!(a, Some(Some(v)) if !v.is_none());
+        if given(&goal_yd) || given(&max_velocity) || given(&max_acceleration) {
+            live.world_only("configure(goal_yd=..., max_velocity=..., max_acceleration=...)")?;
+        }
         let d = live.dims();
-        start_velocity_arg(live, start_yd, d)?;
-        limits_config(live, max_velocity, max_acceleration)?;
-        sequence::goal_velocity_arg(live, goal_yd, d)?;
+        each!(live, l => {
+            start_velocity_arg(l, start_yd, d)?;
+            limits_config(l, max_velocity, max_acceleration)?;
+            sequence::goal_velocity_arg(l, goal_yd, d)?;
+        });
         let start = vec_arg(start_y, "start_y", d)?;
         let goal = vec_arg(goal_y, "goal_y", d)?;
         let tau = tau.map(|v| positive("tau", v)).transpose()?;
         let amplitude = vec_arg(amplitude, "amplitude", d)?;
         if amplitude.is_some() {
-            amplitude_scaling(&live.dmp)?;
+            each!(&*live, l => amplitude_scaling(&l.dmp))?;
         }
         let gf = filter_arg(goal_filter, "goal_filter", alpha_z)?;
         live.configure(start, goal, tau, amplitude);
@@ -1747,27 +1789,31 @@ impl PyDiscrete {
             ..
         } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))?;
+        // the core replays a local-frame model whole (Model::rollout)
+        live.world_only("step()")?;
         let ct = coupling_t.filter(|o| !o.is_none());
-        let avoid = match obstacles.as_mut() {
-            Some(o) => Some(o.for_step(live.dims())?),
-            None => None,
-        };
-        let others = [ct, y, yd].iter().any(|o| o.is_some_and(|o| !o.is_none()))
-            || coupling_c != 0.0
-            || avoid.is_some()
-            || holding.is_some();
-        if let Some(r) = live.step_motion(dt, others) {
-            return r.and_then(|()| motion_out(py, &live.st));
-        }
-        let (yb, ydb) = meas_buf;
-        apply_measured(&mut live.st, y, yd, (yb, ydb))?;
-        let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
-        let terms = holding::Terms {
-            avoid,
-            hold,
-            ..Default::default()
-        };
-        step_live(py, live, ct_buf, dt, (ct, coupling_c), true, terms)
+        each!(live, live => {
+            let avoid = match obstacles.as_mut() {
+                Some(o) => Some(o.for_step(live.dims())?),
+                None => None,
+            };
+            let others = [ct, y, yd].iter().any(|o| o.is_some_and(|o| !o.is_none()))
+                || coupling_c != 0.0
+                || avoid.is_some()
+                || holding.is_some();
+            if let Some(r) = live.step_motion(dt, others) {
+                return r.and_then(|()| motion_out(py, &live.st));
+            }
+            let (yb, ydb) = &mut *meas_buf;
+            apply_measured(&mut live.st, y, yd, (yb, ydb))?;
+            let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
+            let terms = holding::Terms {
+                avoid,
+                hold,
+                ..Default::default()
+            };
+            step_live(py, live, ct_buf, dt, (ct, coupling_c), true, terms)
+        })
     }
 
     /// open_loop(dt=None, duration=None, derivatives=False, *, obstacles=None) -> (T, Y) or (T, Y, YD, YDD)
@@ -1796,25 +1842,38 @@ impl PyDiscrete {
         max_acceleration: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let live = self.live()?;
-        let avoid = obstacles.map(|o| o.for_rollout(live.dims())).transpose()?;
-        let limits = limits_arg(live, dt, max_velocity, max_acceleration)?;
-        open_loop_live(py, live, dt, duration, derivatives, avoid, limits)
+        if let (Some(f), AnyLive::LocalFrame(l, _)) = (live.local_frame()?, live) {
+            let others = [max_velocity, max_acceleration]
+                .iter()
+                .any(|o| o.is_some_and(|o| !o.is_none()));
+            if obstacles.is_some() || others {
+                live.world_only(
+                    "open_loop(obstacles=..., max_velocity=..., max_acceleration=...)",
+                )?;
+            }
+            return kinds::local_open_loop(py, &f, l, dt, duration, derivatives);
+        }
+        each!(live, live => {
+            let avoid = obstacles.map(|o| o.for_rollout(live.dims())).transpose()?;
+            let limits = limits_arg(live, dt, max_velocity, max_acceleration)?;
+            open_loop_live(py, live, dt, duration, derivatives, avoid, limits)
+        })
     }
 
     /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
     #[getter]
     fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        weights_array(py, &self.live()?.dmp)
+        each!(self.live()?, l => weights_array(py, &l.dmp))
     }
     #[setter]
     fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        set_weights(&mut self.live_mut()?.dmp, value)
+        each!(self.live_mut()?, l => set_weights(&mut l.dmp, value))
     }
 
     /// Temporal scaling tau = movement duration, s (configured value; settable).
     #[getter]
     fn get_tau(&self) -> PyResult<f64> {
-        Ok(self.live()?.tau)
+        Ok(each!(self.live()?, l => l.tau))
     }
     #[setter]
     fn set_tau(&mut self, v: f64) -> PyResult<()> {
@@ -1826,7 +1885,7 @@ impl PyDiscrete {
     /// Goal g per DOF, shape (n_dims,) (configured value; settable).
     #[getter]
     fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.goal))
+        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
     }
     #[setter]
     fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -1839,7 +1898,7 @@ impl PyDiscrete {
     /// Start y0 per DOF, shape (n_dims,) (configured value; settable).
     #[getter]
     fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.start))
+        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
     }
     #[setter]
     fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -1862,7 +1921,7 @@ impl PyDiscrete {
     /// where it starts).
     #[getter]
     fn dof_scaling(&self) -> PyResult<Vec<&'static str>> {
-        Ok(dof_scaling(&self.live()?.dmp))
+        Ok(each!(self.live()?, l => dof_scaling(&l.dmp)))
     }
 
     /// Amplitude A per DOF, shape (n_dims,), when some DOF is scaled by it (learned: the
@@ -1870,16 +1929,15 @@ impl PyDiscrete {
     /// entry); None when no DOF is.
     #[getter]
     fn get_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
-        let live = self.live()?;
-        Ok(amplitude_scaling(&live.dmp)
+        Ok(each!(self.live()?, live => amplitude_scaling(&live.dmp)
             .is_ok()
-            .then(|| PyArray1::from_slice(py, &live.amplitude)))
+            .then(|| PyArray1::from_slice(py, &live.amplitude))))
     }
     #[setter]
     fn set_amplitude(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let live = self.live_mut()?;
         let a = setting(v, "amplitude", live.dims())?;
-        amplitude_scaling(&live.dmp)?;
+        each!(&*live, l => amplitude_scaling(&l.dmp))?;
         live.configure(None, None, None, Some(a));
         Ok(())
     }
@@ -1888,7 +1946,7 @@ impl PyDiscrete {
     /// configure(goal_filter=...). Acts on step().
     #[getter]
     fn get_goal_filter(&self) -> PyResult<Option<f64>> {
-        Ok(self.live()?.st.alpha_g)
+        Ok(self.live()?.st().alpha_g)
     }
     #[setter]
     fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
@@ -1903,28 +1961,28 @@ impl PyDiscrete {
     /// the goal filter smooths a change.
     #[getter]
     fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st.goal))
+        Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
     }
 
     /// Position of the running state, shape (n_dims,).
     #[getter]
     fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st.y))
+        Ok(PyArray1::from_slice(py, &self.live()?.st().y))
     }
     /// Velocity of the running state, shape (n_dims,).
     #[getter]
     fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st.yd))
+        Ok(PyArray1::from_slice(py, &self.live()?.st().yd))
     }
     /// Time of the running state since reset(), s.
     #[getter]
     fn t(&self) -> PyResult<f64> {
-        Ok(self.live()?.st.t)
+        Ok(self.live()?.st().t)
     }
     /// Phase x of the canonical system (1 at the start, decays to 0).
     #[getter]
     fn phase(&self) -> PyResult<f64> {
-        Ok(self.live()?.st.phase[0])
+        Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
     }
     /// Sets the running state's position (a measured one: the next step() integrates from
     /// it), shape (n_dims,).
@@ -1932,7 +1990,7 @@ impl PyDiscrete {
     fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let PyDiscrete { live, meas_buf, .. } = self;
         set_measured_part(
-            live.as_mut().map(|l| &mut l.st),
+            live.as_mut().map(AnyLive::st_mut),
             "DiscreteDMP",
             meas_buf,
             Some(v),
@@ -1944,7 +2002,7 @@ impl PyDiscrete {
     fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let PyDiscrete { live, meas_buf, .. } = self;
         set_measured_part(
-            live.as_mut().map(|l| &mut l.st),
+            live.as_mut().map(AnyLive::st_mut),
             "DiscreteDMP",
             meas_buf,
             None,
@@ -1954,7 +2012,7 @@ impl PyDiscrete {
     /// Sets the running state's time, s (finite, ≥ 0).
     #[setter]
     fn set_t(&mut self, t: f64) -> PyResult<()> {
-        self.live_mut()?.st.t = time_arg(t)?;
+        self.live_mut()?.st_mut().t = time_arg(t)?;
         Ok(())
     }
     /// Sets the phase x (in [0, 1]; 1 is the start).
@@ -1965,7 +2023,7 @@ impl PyDiscrete {
                 "phase must be in [0, 1], got {p}"
             )));
         }
-        self.live_mut()?.st.phase[0] = p;
+        self.live_mut()?.st_mut().phase[0] = p;
         Ok(())
     }
 
@@ -1995,7 +2053,7 @@ impl PyDiscrete {
         let i = parse_integrator(&v)?;
         self.opts.integrator = i;
         if let Some(l) = self.live.as_mut() {
-            l.dmp.set_integrator(i);
+            each!(l, l => l.dmp.set_integrator(i));
         }
         Ok(())
     }
@@ -2016,7 +2074,7 @@ impl PyDiscrete {
     #[getter]
     fn goal_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let live = self.live()?;
-        Ok(match &live.goal_yd {
+        Ok(match each!(live, l => &l.goal_yd) {
             Some(v) => PyArray1::from_slice(py, v),
             None => PyArray1::zeros(py, live.dims(), false),
         })
@@ -2025,7 +2083,23 @@ impl PyDiscrete {
     /// the learned velocity at the demonstration's first sample, scaled with the movement.
     #[getter]
     fn start_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        start_yd_array(py, self.live()?)
+        each!(self.live()?, l => start_yd_array(py, l))
+    }
+    /// The model kind (its model-file name): "discrete", "discrete_second_order" or
+    /// "discrete_local_frame".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        kinds::kind_key(self.kind)
+    }
+    /// The canonical system: "exponential" (eq. 2.2) or "second_order" (eqs. 2.16–2.17).
+    #[getter]
+    fn canonical(&self) -> &'static str {
+        kinds::kind_options(self.kind).0
+    }
+    /// Whether the model is learned in a start-to-goal frame (paper section 3.4).
+    #[getter]
+    fn local_frame(&self) -> bool {
+        kinds::kind_options(self.kind).1
     }
     /// Whether a model has been learned (imitate) or loaded (from_json).
     #[getter]
@@ -2039,7 +2113,7 @@ impl PyDiscrete {
     /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
     /// not configure()'d values nor the goal filter (pickle keeps those).
     fn to_json(&self) -> PyResult<String> {
-        Ok(self.live()?.discrete_json())
+        self.live()?.json()
     }
 
     /// DiscreteDMP.from_json(s) -> DiscreteDMP
@@ -2047,56 +2121,48 @@ impl PyDiscrete {
     /// Loads a model file written by to_json() (or the `dmp` tool); validates it.
     #[staticmethod]
     fn from_json(s: String) -> PyResult<Self> {
-        match load_model(&s)? {
-            Loaded::Discrete(d, gd) => Ok(Self::with_loaded(d, gd)),
-            Loaded::Rhythmic(_) => Err(PyValueError::new_err(
-                "the model file holds a rhythmic DMP: load it with RhythmicDMP.from_json",
-            )),
+        let live = load_model(&s)?;
+        if !kinds::is_discrete(live.kind()) {
+            return Err(PyValueError::new_err(format!(
+                "the model file holds a {} DMP: load it with RhythmicDMP.from_json",
+                kinds::kind_name(live.kind())
+            )));
         }
+        Ok(Self::with_loaded(live))
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let json = self.live.as_ref().map(Live::discrete_json);
-        let state = self.live.as_ref().map(|l| l.state_dict(py)).transpose()?;
-        reduce::<Self>(py, &self.opts, json, state)
+        reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (mut opts, scaling_given, model, run) = unpickle(state)?;
-        let live = match model {
-            None => None,
-            Some(s) => match load_model(&s)? {
-                Loaded::Discrete(d, gd) => {
-                    same_shape(&mut opts, scaling_given, &d)?;
-                    let mut l = Live::new(d);
-                    l.keep_final_velocity(gd);
-                    if let Some(r) = &run {
-                        l.restore(r)?;
-                    }
-                    Some(l)
-                }
-                Loaded::Rhythmic(_) => {
-                    return Err(PyValueError::new_err(
-                        "pickled DiscreteDMP holds a rhythmic model",
-                    ))
-                }
-            },
-        };
+        let (opts, live, kind) = kinds::unpickle_live(state, true, "DiscreteDMP")?;
         self.ct_buf = Vec::with_capacity(opts.n_dims);
         self.opts = opts;
-        self.final_velocity = live.as_ref().is_some_and(|l| l.learned_gd.is_some());
+        self.final_velocity = live.as_ref().is_some_and(|l| l.learned_gd().is_some());
         self.live = live;
+        self.kind = kind;
         Ok(())
     }
 
     fn __repr__(&self) -> String {
+        let r = self.repr_default();
+        if self.kind == Kind::Discrete {
+            return r;
+        }
+        r.replacen('(', &format!("(kind='{}', ", kinds::kind_key(self.kind)), 1)
+    }
+}
+
+impl PyDiscrete {
+    fn repr_default(&self) -> String {
         match &self.live {
             Some(l) => format!(
                 "DiscreteDMP(n_dims={}, n_basis={}, dt={}, tau={}, integrator='{}', scaling='{}')",
                 self.opts.n_dims,
                 self.opts.n_basis,
                 self.opts.dt,
-                l.tau,
+                l.tau(),
                 integrator_name(self.opts.integrator),
                 option_name(self.opts.scaling)
             ),
@@ -2129,23 +2195,25 @@ impl PyDiscrete {
 #[pyclass(module = "dmpkit", name = "RhythmicDMP")]
 pub struct PyRhythmic {
     opts: Options,
-    live: Option<Live<dmpkit_core::PhaseOscillator, dmpkit_core::VonMisesBasis>>,
+    /// Rhythmic, Hopf or Fourier (the `kind`).
+    live: Option<AnyLive>,
+    /// The model kind that imitate() learns (`oscillator`, `fourier`).
+    kind: Kind,
     ct_buf: Vec<f64>,
     /// buffers of a measured state handed to step(y=..., yd=...)
     meas_buf: (Vec<f64>, Vec<f64>),
 }
 
 impl PyRhythmic {
-    fn live(&self) -> PyResult<&Live<dmpkit_core::PhaseOscillator, dmpkit_core::VonMisesBasis>> {
+    fn live(&self) -> PyResult<&AnyLive> {
         self.live.as_ref().ok_or_else(|| not_learned("RhythmicDMP"))
     }
-    fn live_mut(
-        &mut self,
-    ) -> PyResult<&mut Live<dmpkit_core::PhaseOscillator, dmpkit_core::VonMisesBasis>> {
+    fn live_mut(&mut self) -> PyResult<&mut AnyLive> {
         self.live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))
     }
-    fn with_model(dmp: RhythmicDmp) -> Self {
-        let opts = Options::of_model(&dmp, None);
+    /// A loaded model of a rhythmic kind.
+    fn with_loaded(live: AnyLive) -> Self {
+        let opts = options_of(&live);
         PyRhythmic {
             ct_buf: Vec::with_capacity(opts.n_dims),
             meas_buf: (
@@ -2153,7 +2221,8 @@ impl PyRhythmic {
                 Vec::with_capacity(opts.n_dims),
             ),
             opts,
-            live: Some(Live::new(dmp)),
+            kind: live.kind(),
+            live: Some(live),
         }
     }
 }
@@ -2162,9 +2231,10 @@ impl PyRhythmic {
 impl PyRhythmic {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
-                        regression=String::from("least_squares"), *, beta_z=None, ridge=1e-9, overlap=None))]
+                        regression=String::from("least_squares"), *, beta_z=None, ridge=1e-9, overlap=None,
+                        oscillator=String::from("phase"), fourier=false))]
     #[pyo3(
-        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, ridge=1e-9, overlap=None)"
+        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, ridge=1e-9, overlap=None, oscillator='phase', fourier=False)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -2177,7 +2247,10 @@ impl PyRhythmic {
         beta_z: Option<f64>,
         ridge: f64,
         overlap: Option<f64>,
+        oscillator: String,
+        fourier: bool,
     ) -> PyResult<Self> {
+        let kind = kinds::rhythmic_kind(&oscillator, fourier)?;
         let opts = Options::parse(
             n_dims,
             n_basis,
@@ -2192,6 +2265,7 @@ impl PyRhythmic {
             Some(ForcingScale::Amplitude),
         )?;
         Ok(PyRhythmic {
+            kind,
             ct_buf: Vec::with_capacity(opts.n_dims),
             meas_buf: (
                 Vec::with_capacity(opts.n_dims),
@@ -2219,15 +2293,15 @@ impl PyRhythmic {
     ) -> PyResult<()> {
         let demos = demos(T, Y, self.opts.n_dims)?;
         let o = self.opts.learn(false);
-        let dmp = py
-            .detach(|| RhythmicDmp::learn(&demos, &o))
+        let kind = self.kind;
+        let mut live = py
+            .detach(|| kinds::learn(kind, &demos, &o))
             .map_err(lib_err)?;
-        let mut live = Live::new(dmp);
         if let Some(old) = &self.live {
-            live.set_goal_filter(old.st.alpha_g);
-            live.set_amplitude_filter(old.st.alpha_r);
+            live.set_goal_filter(old.st().alpha_g);
+            live.set_amplitude_filter(old.st().alpha_r);
         }
-        live.demo = Some((T.clone().unbind(), Y.map(|y| y.clone().unbind()), false));
+        each!(&mut live, l => l.demo = Some((T.clone().unbind(), Y.map(|y| y.clone().unbind()), false)));
         self.live = Some(live);
         Ok(())
     }
@@ -2276,8 +2350,10 @@ impl PyRhythmic {
         let alpha_z = self.opts.alpha_z;
         let live = self.live_mut()?;
         let d = live.dims();
-        start_velocity_arg(live, start_yd, d)?;
-        limits_config(live, max_velocity, max_acceleration)?;
+        each!(live, l => {
+            start_velocity_arg(l, start_yd, d)?;
+            limits_config(l, max_velocity, max_acceleration)?;
+        });
         let start = vec_arg(start_y, "start_y", d)?;
         let goal = vec_arg(goal_y, "goal_y", d)?;
         let amplitude = vec_arg(amplitude, "amplitude", d)?;
@@ -2345,20 +2421,22 @@ impl PyRhythmic {
             || coupling_c != 0.0
             || holding.is_some()
             || frequency.is_some();
-        if let Some(r) = live.step_motion(dt, others) {
-            return r.and_then(|()| motion_out(py, &live.st));
-        }
-        let (yb, ydb) = meas_buf;
-        apply_measured(&mut live.st, y, yd, (yb, ydb))?;
-        let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
-        let tau = live.st.tau;
-        let lock = frequency.as_deref_mut().map(|f| f.for_step(tau));
-        let terms = holding::Terms {
-            hold,
-            lock,
-            ..Default::default()
-        };
-        step_live(py, live, ct_buf, dt, (ct, coupling_c), false, terms)
+        each!(live, live => {
+            if let Some(r) = live.step_motion(dt, others) {
+                return r.and_then(|()| motion_out(py, &live.st));
+            }
+            let (yb, ydb) = &mut *meas_buf;
+            apply_measured(&mut live.st, y, yd, (yb, ydb))?;
+            let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
+            let tau = live.st.tau;
+            let lock = frequency.as_deref_mut().map(|f| f.for_step(tau));
+            let terms = holding::Terms {
+                hold,
+                lock,
+                ..Default::default()
+            };
+            step_live(py, live, ct_buf, dt, (ct, coupling_c), false, terms)
+        })
     }
 
     /// open_loop(dt=None, duration=None, derivatives=False) -> (T, Y) or (T, Y, YD, YDD)
@@ -2378,25 +2456,26 @@ impl PyRhythmic {
         max_velocity: Option<&Bound<'_, PyAny>>,
         max_acceleration: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let live = self.live()?;
-        let limits = limits_arg(live, dt, max_velocity, max_acceleration)?;
-        open_loop_live(py, live, dt, duration, derivatives, None, limits)
+        each!(self.live()?, live => {
+            let limits = limits_arg(live, dt, max_velocity, max_acceleration)?;
+            open_loop_live(py, live, dt, duration, derivatives, None, limits)
+        })
     }
 
     /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
     #[getter]
     fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        weights_array(py, &self.live()?.dmp)
+        each!(self.live()?, l => weights_array(py, &l.dmp))
     }
     #[setter]
     fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        set_weights(&mut self.live_mut()?.dmp, value)
+        each!(self.live_mut()?, l => set_weights(&mut l.dmp, value))
     }
 
     /// Temporal scaling tau = period / 2π, s (configured value; settable).
     #[getter]
     fn get_tau(&self) -> PyResult<f64> {
-        Ok(self.live()?.tau)
+        Ok(each!(self.live()?, l => l.tau))
     }
     #[setter]
     fn set_tau(&mut self, v: f64) -> PyResult<()> {
@@ -2408,7 +2487,7 @@ impl PyRhythmic {
     /// Period of the limit cycle = 2π·tau, s (configured value; settable).
     #[getter]
     fn get_period(&self) -> PyResult<f64> {
-        Ok(TWO_PI * self.live()?.tau)
+        Ok(TWO_PI * self.live()?.tau())
     }
     #[setter]
     fn set_period(&mut self, v: f64) -> PyResult<()> {
@@ -2421,7 +2500,7 @@ impl PyRhythmic {
     /// Anchor (centre of the oscillation) per DOF, shape (n_dims,) (settable).
     #[getter]
     fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.goal))
+        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
     }
     #[setter]
     fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -2434,7 +2513,7 @@ impl PyRhythmic {
     /// Initial position per DOF, shape (n_dims,) (settable).
     #[getter]
     fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.start))
+        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
     }
     #[setter]
     fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -2447,7 +2526,7 @@ impl PyRhythmic {
     /// Forcing-term amplitude r per DOF, shape (n_dims,) (settable).
     #[getter]
     fn get_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.amplitude))
+        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.amplitude)))
     }
     #[setter]
     fn set_amplitude(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -2461,7 +2540,7 @@ impl PyRhythmic {
     /// configure(goal_filter=...). Acts on step().
     #[getter]
     fn get_goal_filter(&self) -> PyResult<Option<f64>> {
-        Ok(self.live()?.st.alpha_g)
+        Ok(self.live()?.st().alpha_g)
     }
     #[setter]
     fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
@@ -2476,7 +2555,7 @@ impl PyRhythmic {
     /// configure(amplitude_filter=...). Acts on step().
     #[getter]
     fn get_amplitude_filter(&self) -> PyResult<Option<f64>> {
-        Ok(self.live()?.st.alpha_r)
+        Ok(self.live()?.st().alpha_r)
     }
     #[setter]
     fn set_amplitude_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
@@ -2491,34 +2570,34 @@ impl PyRhythmic {
     /// the goal filter smooths a change.
     #[getter]
     fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st.goal))
+        Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
     }
     /// Amplitude r of the running state, shape (n_dims,): amplitude, or on its way there
     /// while the amplitude filter smooths a change.
     #[getter]
     fn current_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st.amplitude))
+        Ok(PyArray1::from_slice(py, &self.live()?.st().amplitude))
     }
 
     /// Position of the running state, shape (n_dims,).
     #[getter]
     fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st.y))
+        Ok(PyArray1::from_slice(py, &self.live()?.st().y))
     }
     /// Velocity of the running state, shape (n_dims,).
     #[getter]
     fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st.yd))
+        Ok(PyArray1::from_slice(py, &self.live()?.st().yd))
     }
     /// Time of the running state since reset(), s.
     #[getter]
     fn t(&self) -> PyResult<f64> {
-        Ok(self.live()?.st.t)
+        Ok(self.live()?.st().t)
     }
     /// Phase φ of the oscillator, in [0, 2π).
     #[getter]
     fn phase(&self) -> PyResult<f64> {
-        Ok(self.live()?.st.phase[0])
+        Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
     }
     /// Sets the running state's position (a measured one: the next step() integrates from
     /// it), shape (n_dims,).
@@ -2526,7 +2605,7 @@ impl PyRhythmic {
     fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let PyRhythmic { live, meas_buf, .. } = self;
         set_measured_part(
-            live.as_mut().map(|l| &mut l.st),
+            live.as_mut().map(AnyLive::st_mut),
             "RhythmicDMP",
             meas_buf,
             Some(v),
@@ -2538,7 +2617,7 @@ impl PyRhythmic {
     fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let PyRhythmic { live, meas_buf, .. } = self;
         set_measured_part(
-            live.as_mut().map(|l| &mut l.st),
+            live.as_mut().map(AnyLive::st_mut),
             "RhythmicDMP",
             meas_buf,
             None,
@@ -2548,7 +2627,7 @@ impl PyRhythmic {
     /// Sets the running state's time, s (finite, ≥ 0).
     #[setter]
     fn set_t(&mut self, t: f64) -> PyResult<()> {
-        self.live_mut()?.st.t = time_arg(t)?;
+        self.live_mut()?.st_mut().t = time_arg(t)?;
         Ok(())
     }
     /// Sets the phase φ (wrapped to [0, 2π)).
@@ -2560,7 +2639,14 @@ impl PyRhythmic {
             )));
         }
         let p = p.rem_euclid(std::f64::consts::TAU);
-        self.live_mut()?.st.phase[0] = p;
+        match self.live_mut()? {
+            // the oscillator's state (u, v) = ρ (cos φ, sin φ), at its radius ρ
+            AnyLive::Hopf(l) => {
+                let r = l.dmp.canonical().gate(l.st.phase);
+                l.st.phase = [r * p.cos(), r * p.sin()];
+            }
+            l => l.st_mut().phase[0] = p,
+        }
         Ok(())
     }
 
@@ -2590,7 +2676,7 @@ impl PyRhythmic {
         let i = parse_integrator(&v)?;
         self.opts.integrator = i;
         if let Some(l) = self.live.as_mut() {
-            l.dmp.set_integrator(i);
+            each!(l, l => l.dmp.set_integrator(i));
         }
         Ok(())
     }
@@ -2602,7 +2688,23 @@ impl PyRhythmic {
     /// start_yd: as DiscreteDMP.start_yd.
     #[getter]
     fn start_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        start_yd_array(py, self.live()?)
+        each!(self.live()?, l => start_yd_array(py, l))
+    }
+    /// The model kind (its model-file name): "rhythmic", "rhythmic_hopf" or
+    /// "rhythmic_fourier".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        kinds::kind_key(self.kind)
+    }
+    /// The canonical system: "phase" (eq. 2.5) or "hopf" (a Hopf oscillator).
+    #[getter]
+    fn oscillator(&self) -> &'static str {
+        kinds::kind_options(self.kind).0
+    }
+    /// Whether the forcing term takes the 2-D Fourier input (eqs. 2.21–2.22).
+    #[getter]
+    fn fourier(&self) -> bool {
+        kinds::kind_options(self.kind).1
     }
     /// Whether a model has been learned (imitate) or loaded (from_json).
     #[getter]
@@ -2615,7 +2717,7 @@ impl PyRhythmic {
     /// The learned model as a dmpkit model file (JSON). Holds the learned anchor and tau,
     /// not configure()'d values nor the filters (pickle keeps those).
     fn to_json(&self) -> PyResult<String> {
-        Ok(Model::Rhythmic(self.live()?.dmp.clone()).to_json())
+        self.live()?.json()
     }
 
     /// RhythmicDMP.from_json(s) -> RhythmicDMP
@@ -2623,44 +2725,23 @@ impl PyRhythmic {
     /// Loads a model file written by to_json() (or the `dmp` tool); validates it.
     #[staticmethod]
     fn from_json(s: String) -> PyResult<Self> {
-        match load_model(&s)? {
-            Loaded::Rhythmic(r) => Ok(Self::with_model(r)),
-            Loaded::Discrete(..) => Err(PyValueError::new_err(
-                "the model file holds a discrete DMP: load it with DiscreteDMP.from_json",
-            )),
+        let live = load_model(&s)?;
+        if kinds::is_discrete(live.kind()) {
+            return Err(PyValueError::new_err(format!(
+                "the model file holds a {} DMP: load it with DiscreteDMP.from_json",
+                kinds::kind_name(live.kind())
+            )));
         }
+        Ok(Self::with_loaded(live))
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let json = self
-            .live
-            .as_ref()
-            .map(|l| Model::Rhythmic(l.dmp.clone()).to_json());
-        let state = self.live.as_ref().map(|l| l.state_dict(py)).transpose()?;
-        reduce::<Self>(py, &self.opts, json, state)
+        reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (mut opts, scaling_given, model, run) = unpickle(state)?;
-        let live = match model {
-            None => None,
-            Some(s) => match load_model(&s)? {
-                Loaded::Rhythmic(r) => {
-                    same_shape(&mut opts, scaling_given, &r)?;
-                    let mut l = Live::new(r);
-                    if let Some(st) = &run {
-                        l.restore(st)?;
-                    }
-                    Some(l)
-                }
-                Loaded::Discrete(..) => {
-                    return Err(PyValueError::new_err(
-                        "pickled RhythmicDMP holds a discrete model",
-                    ))
-                }
-            },
-        };
-        if !scaling_given {
+        let (mut opts, live, kind) = kinds::unpickle_live(state, false, "RhythmicDMP")?;
+        if opts.scaling.is_none() {
             opts.scaling = Some(ForcingScale::Amplitude);
         }
         if opts.scaling != Some(ForcingScale::Amplitude) {
@@ -2673,17 +2754,28 @@ impl PyRhythmic {
         self.ct_buf = Vec::with_capacity(opts.n_dims);
         self.opts = opts;
         self.live = live;
+        self.kind = kind;
         Ok(())
     }
 
     fn __repr__(&self) -> String {
+        let r = self.repr_default();
+        if self.kind == Kind::Rhythmic {
+            return r;
+        }
+        r.replacen('(', &format!("(kind='{}', ", kinds::kind_key(self.kind)), 1)
+    }
+}
+
+impl PyRhythmic {
+    fn repr_default(&self) -> String {
         match &self.live {
             Some(l) => format!(
                 "RhythmicDMP(n_dims={}, n_basis={}, dt={}, period={}, integrator='{}')",
                 self.opts.n_dims,
                 self.opts.n_basis,
                 self.opts.dt,
-                TWO_PI * l.tau,
+                TWO_PI * l.tau(),
                 integrator_name(self.opts.integrator)
             ),
             None => format!(
@@ -2706,9 +2798,11 @@ fn from_json(py: Python<'_>, s: String) -> PyResult<Py<PyAny>> {
     if dmpkit_core::model::is_pose_file(&s) {
         return Ok(Py::new(py, pose::PyCartesian::load(&s)?)?.into_any());
     }
-    match load_model(&s)? {
-        Loaded::Discrete(d, gd) => Ok(Py::new(py, PyDiscrete::with_loaded(d, gd))?.into_any()),
-        Loaded::Rhythmic(r) => Ok(Py::new(py, PyRhythmic::with_model(r))?.into_any()),
+    let live = load_model(&s)?;
+    if kinds::is_discrete(live.kind()) {
+        Ok(Py::new(py, PyDiscrete::with_loaded(live))?.into_any())
+    } else {
+        Ok(Py::new(py, PyRhythmic::with_loaded(live))?.into_any())
     }
 }
 

@@ -30,7 +30,7 @@ struct Template {
 impl Template {
     /// The template, model and rollout options of a learned `DiscreteDMP`.
     fn of(d: &PyDiscrete) -> PyResult<(Self, DiscreteDmp, RolloutOptions)> {
-        let live = d.live()?;
+        let live = d.live()?.world_discrete("policy improvement")?;
         let t = Template {
             opts: d.opts.clone(),
             start: live.start.clone(),
@@ -57,7 +57,8 @@ impl Template {
         live.reset()?;
         Ok(PyDiscrete {
             opts: self.opts.clone(),
-            live: Some(live),
+            live: Some(crate::kinds::AnyLive::Discrete(live)),
+            kind: dmpkit_core::Kind::Discrete,
             ct_buf: Vec::with_capacity(d),
             meas_buf: (Vec::with_capacity(d), Vec::with_capacity(d)),
             learner: None,
@@ -569,7 +570,9 @@ pub fn rollout_batch<'py>(
             ))
         })?;
         let d = d.borrow();
-        let live = d.live()?;
+        let live = d
+            .live()?
+            .world_discrete(&format!("dmps[{k}]: rollout_batch"))?;
         let n = live.dims();
         if *dims.get_or_insert(n) != n {
             return Err(PyValueError::new_err(format!(

@@ -115,6 +115,7 @@ impl PySequence {
                          first (or load a model with DiscreteDMP.from_json)"
                 ))
             })?;
+            let live = live.world_discrete(&format!("dmps[{k}]: a Sequence"))?;
             let n = live.dims();
             if let Some(first) = models.first().map(|m: &dmpkit_core::DiscreteDmp| m.dims()) {
                 if n != first {
