@@ -106,18 +106,29 @@ def cli():
 
 @pytest.mark.skipif(cli() is None, reason="no dmp executable (set DMPKIT_CLI or build the CLI)")
 @pytest.mark.parametrize("kind", JOINT)
-def test_open_loop_equals_the_cli_rollout(kind, tmp_path):
+def test_the_cli_rollout_equals_python(kind, tmp_path):
     out = tmp_path / "r.csv"
     subprocess.run([cli(), "rollout", str(MODELS / f"{kind}.json"), "-o", str(out)], check=True, capture_output=True)
     with open(out) as fh:
         data = np.array(list(csv.reader(fh))[1:], dtype=float)
-    T, Y, YD, YDD = dmpkit.from_json(load(kind)).open_loop(derivatives=True)
+    m = dmpkit.from_json(load(kind))
+    T, Y, YD, YDD = m.open_loop(derivatives=True)
     d = Y.shape[1]
+    cli_arrays = [data[:, 1 + k * d : 1 + (k + 1) * d] for k in range(3)]
     # the CSV's numbers are the shortest decimal that reads back as the same double
     np.testing.assert_array_equal(data[:, 0], T)
-    np.testing.assert_array_equal(data[:, 1 : 1 + d], Y)
-    np.testing.assert_array_equal(data[:, 1 + d : 1 + 2 * d], YD)
-    np.testing.assert_array_equal(data[:, 1 + 2 * d :], YDD)
+    if kind == "discrete_local_frame":
+        # the core replays a local-frame model whole, as open_loop() does
+        for a, b in zip(cli_arrays, (Y, YD, YDD)):
+            np.testing.assert_array_equal(a, b)
+        return
+    # `dmp rollout` steps the model (Model::rollout_with): step() bit for bit, and
+    # open_loop() (the batched rollout) as closely as step() follows it
+    m.reset()
+    steps = [m.step() for _ in range(len(T) - 1)]
+    for k, (a, b) in enumerate(zip(cli_arrays, (Y, YD, YDD))):
+        np.testing.assert_array_equal(a[1:], np.array([s[k] for s in steps]))
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-11 * np.abs(b).max())
 
 
 def looped(n=1001, angle=0.6):
