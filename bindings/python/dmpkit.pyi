@@ -65,14 +65,16 @@ class DiscreteDMP:
 
     canonical, local_frame: the model kind, as `dmp learn --canonical ... --local-frame`.
     canonical="exponential" (the default, eq. 2.2) or "second_order" (eqs. 2.16-2.17:
-    the forcing term is gated by the velocity v, so it is 0 at the start; no alpha_x).
+    the forcing term is gated by the velocity v, so it is 0 at the start; its gain
+    alpha_v, beta_v = alpha_v / 4, defaults to alpha_z, and alpha_x does not apply).
     local_frame=True (exponential only): learned in a start-to-goal frame (paper section
     3.4, 2 or 3 DOFs, amplitude scaling): a new start_y/goal_y replays the movement
     rotated onto their direction and scaled by |g - y0| / L; open_loop() only (step(),
     obstacles, limits and goal_yd are a ValueError naming the kind). The combinations the
     command line tool refuses are a ValueError: second_order with local_frame or
-    alpha_x, local_frame with a scaling other than "amplitude", final_velocity with
-    either.
+    alpha_x, alpha_v without second_order, local_frame with a scaling other than
+    "amplitude", final_velocity with either. Sequence and the optimizers take the
+    exponential kind in world coordinates and name any other.
     """
 
     def __new__(
@@ -86,6 +88,7 @@ class DiscreteDMP:
         *,
         beta_z: Optional[float] = None,
         alpha_x: Optional[float] = None,
+        alpha_v: Optional[float] = None,
         ridge: float = 1e-9,
         overlap: Optional[float] = None,
         rest_kernel: bool = True,

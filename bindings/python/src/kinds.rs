@@ -353,3 +353,20 @@ pub(crate) fn unpickle_live(
     }
     Ok((opts, live, kind))
 }
+
+/// start_yd of a local-frame model: the world velocity its replay starts with (the
+/// configured one, or the learned local one rotated and scaled with the movement).
+pub(crate) fn local_start_yd<'py>(
+    py: Python<'py>,
+    frame: &dmpkit_core::frame::LocalFrameDmp,
+    live: &Live<ExponentialDecay, GaussianBasis>,
+) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let dt = live.dmp.dt();
+    let o = live.rollout_options(Some(dt), Some(dt));
+    let tr = frame
+        .rollout(o.start.as_deref(), o.goal.as_deref(), &o)
+        .map_err(crate::lib_err)?;
+    let d = live.dims();
+    let yd = tr.yd.as_deref().and_then(|v| v.get(..d)).unwrap_or(&[]);
+    Ok(numpy::PyArray1::from_slice(py, yd))
+}

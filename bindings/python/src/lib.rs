@@ -66,6 +66,8 @@ struct Options {
     alpha_z: f64,
     beta_z: Option<f64>,
     alpha_x: Option<f64>,
+    /// `α_v` of the second-order canonical system (eqs. 2.16–2.17; `None`: `α_z`).
+    alpha_v: Option<f64>,
     integrator: Integrator,
     fit: Fit,
     ridge: f64,
@@ -181,6 +183,7 @@ impl Options {
             alpha_z: positive("alpha_z", alpha_z)?,
             beta_z: beta_z.map(|v| positive("beta_z", v)).transpose()?,
             alpha_x: alpha_x.map(|v| positive("alpha_x", v)).transpose()?,
+            alpha_v: None,
             integrator: parse_integrator(integrator)?,
             fit: parse_fit(regression)?,
             ridge,
@@ -196,6 +199,7 @@ impl Options {
         o.alpha_z = self.alpha_z;
         o.beta_z = self.beta_z;
         o.alpha_x = self.alpha_x;
+        o.alpha_v = self.alpha_v;
         o.overlap = self.overlap;
         o.rest_kernel = self.rest_kernel;
         o.dt = self.dt;
@@ -220,6 +224,7 @@ impl Options {
             alpha_z: tr.alpha_z,
             beta_z: Some(tr.beta_z),
             alpha_x,
+            alpha_v: None,
             integrator: dmp.integrator(),
             fit: Fit::LeastSquares,
             ridge: dmpkit_core::learn::DEFAULT_RIDGE,
@@ -243,6 +248,7 @@ impl Options {
         d.set_item("alpha_z", self.alpha_z)?;
         d.set_item("beta_z", self.beta_z)?;
         d.set_item("alpha_x", self.alpha_x)?;
+        d.set_item("alpha_v", self.alpha_v)?;
         d.set_item("integrator", integrator_name(self.integrator))?;
         d.set_item(
             "regression",
@@ -278,7 +284,7 @@ impl Options {
             Some(v) if !v.is_none() => Some(parse_scaling(Some(&v.extract::<String>()?))?),
             _ => None,
         };
-        let o = Options::parse(
+        let mut o = Options::parse(
             &get("n_dims")?,
             Some(&get("n_basis")?),
             get("dt")?.extract()?,
@@ -297,6 +303,9 @@ impl Options {
             ),
             scaling.flatten(),
         )?;
+        o.alpha_v = opt("alpha_v")?
+            .map(|v| positive("alpha_v", v))
+            .transpose()?;
         Ok((o, scaling.is_some()))
     }
 }
@@ -1440,6 +1449,10 @@ fn options_of(live: &AnyLive) -> Options {
         AnyLive::Discrete(l) | AnyLive::LocalFrame(l, _) => {
             Options::of_model(&l.dmp, Some(l.dmp.canonical().alpha_x))
         }
+        AnyLive::SecondOrder(l) => Options {
+            alpha_v: Some(l.dmp.canonical().alpha_v),
+            ..Options::of_model(&l.dmp, None)
+        },
         l => each!(l, l => Options::of_model(&l.dmp, None)),
     };
     o.n_basis = live.n_basis();
@@ -1476,11 +1489,11 @@ impl PyDiscrete {
 impl PyDiscrete {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
-                        regression=String::from("least_squares"), *, beta_z=None, alpha_x=None, ridge=1e-9,
+                        regression=String::from("least_squares"), *, beta_z=None, alpha_x=None, alpha_v=None, ridge=1e-9,
                         overlap=None, rest_kernel=true, scaling=None, final_velocity=false,
                         canonical=String::from("exponential"), local_frame=false))]
     #[pyo3(
-        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, alpha_x=None, ridge=1e-9, overlap=None, rest_kernel=True, scaling=None, final_velocity=False, canonical='exponential', local_frame=False)"
+        text_signature = "(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator='exponential', regression='least_squares', *, beta_z=None, alpha_x=None, alpha_v=None, ridge=1e-9, overlap=None, rest_kernel=True, scaling=None, final_velocity=False, canonical='exponential', local_frame=False)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -1492,6 +1505,7 @@ impl PyDiscrete {
         regression: String,
         beta_z: Option<f64>,
         alpha_x: Option<f64>,
+        alpha_v: Option<f64>,
         ridge: f64,
         overlap: Option<f64>,
         rest_kernel: bool,
@@ -1504,8 +1518,13 @@ impl PyDiscrete {
         let kind = kinds::discrete_kind(&canonical, local_frame)?;
         if kind == Kind::DiscreteSecondOrder && alpha_x.is_some() {
             return Err(PyValueError::new_err(
-                "canonical='second_order' has no alpha_x (its constants are those of eqs. \
-                 2.16-2.17): drop alpha_x",
+                "canonical='second_order' takes alpha_v (eqs. 2.16-2.17), not alpha_x",
+            ));
+        }
+        if kind != Kind::DiscreteSecondOrder && alpha_v.is_some() {
+            return Err(PyValueError::new_err(
+                "alpha_v applies to canonical='second_order' (eqs. 2.16-2.17); the \
+                 exponential decay takes alpha_x",
             ));
         }
         let scale = parse_scaling(scaling.as_deref())?;
@@ -1520,7 +1539,7 @@ impl PyDiscrete {
                  canonical system in world coordinates",
             ));
         }
-        let opts = Options::parse(
+        let mut opts = Options::parse(
             n_dims,
             n_basis,
             dt,
@@ -1537,6 +1556,7 @@ impl PyDiscrete {
                 scale
             },
         )?;
+        opts.alpha_v = alpha_v.map(|v| positive("alpha_v", v)).transpose()?;
         Ok(PyDiscrete {
             kind,
             ct_buf: Vec::with_capacity(opts.n_dims),
@@ -2083,7 +2103,11 @@ impl PyDiscrete {
     /// the learned velocity at the demonstration's first sample, scaled with the movement.
     #[getter]
     fn start_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        each!(self.live()?, l => start_yd_array(py, l))
+        let live = self.live()?;
+        if let (Some(f), AnyLive::LocalFrame(l, _)) = (live.local_frame()?, live) {
+            return kinds::local_start_yd(py, &f, l);
+        }
+        each!(live, l => start_yd_array(py, l))
     }
     /// The model kind (its model-file name): "discrete", "discrete_second_order" or
     /// "discrete_local_frame".

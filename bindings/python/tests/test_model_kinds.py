@@ -258,7 +258,9 @@ def test_sequences_name_the_kind_they_do_not_run(kind):
     [
         (dmpkit.DiscreteDMP, {"canonical": "second_order", "local_frame": True}, "local_frame=True applies to"),
         (dmpkit.DiscreteDMP, {"canonical": "phase"}, "canonical must be 'exponential'"),
-        (dmpkit.DiscreteDMP, {"canonical": "second_order", "alpha_x": 3.0}, "no alpha_x"),
+        (dmpkit.DiscreteDMP, {"canonical": "second_order", "alpha_x": 3.0}, "takes alpha_v"),
+        (dmpkit.DiscreteDMP, {"alpha_v": 20.0}, "alpha_v applies to canonical='second_order'"),
+        (dmpkit.DiscreteDMP, {"canonical": "second_order", "alpha_v": -1.0}, "alpha_v"),
         (dmpkit.DiscreteDMP, {"local_frame": True, "scaling": "goal_offset"}, "drop scaling"),
         (dmpkit.DiscreteDMP, {"canonical": "second_order", "final_velocity": True}, "final_velocity=True applies"),
         (dmpkit.DiscreteDMP, {"local_frame": True, "final_velocity": True}, "final_velocity=True applies"),
@@ -277,3 +279,33 @@ def test_pickle_of_the_wrong_family_is_refused():
     d = dmpkit.DiscreteDMP(1)
     with pytest.raises(ValueError, match=r"pickled DiscreteDMP holds a rhythmic \(Hopf oscillator\) model"):
         d.__setstate__(state)
+
+
+def test_second_order_alpha_v_is_learned_kept_and_pickled():
+    T, Y = discrete_demo(2)
+    fast = dmpkit.DiscreteDMP(2, n_basis=30, canonical="second_order", alpha_v=40.0)
+    fast.imitate(T, Y)
+    default = learned("discrete_second_order")[0]
+    assert json.loads(fast.to_json())["constants"]["alpha_v"] == 40.0
+    assert json.loads(default.to_json())["constants"]["alpha_v"] == 25.0  # alpha_z
+    assert not np.array_equal(fast.weights, default.weights)
+    for other in (pickle.loads(pickle.dumps(fast)), dmpkit.DiscreteDMP.from_json(fast.to_json())):
+        other.imitate(T, Y)
+        np.testing.assert_array_equal(other.weights, fast.weights)
+
+
+def test_local_frame_start_yd_is_the_replay_start_velocity():
+    m, _, _ = learned("discrete_local_frame")
+    m.configure(start_y=[0.0, 0.0], goal_y=[-1.0, 2.0])
+    np.testing.assert_array_equal(m.start_yd, m.open_loop(derivatives=True)[2][0])
+    m.configure(start_yd=[0.3, -0.2])
+    np.testing.assert_allclose(m.open_loop(derivatives=True)[2][0], [0.3, -0.2], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(m.start_yd, [0.3, -0.2], rtol=0, atol=1e-12)
+
+
+def test_fourier_weights_hold_a_cosine_and_a_sine_per_kernel():
+    m = learned("rhythmic_fourier")[0]
+    assert m.n_basis == 20 and m.weights.shape == (1, 40)
+    w = m.weights
+    m.weights = 2 * w
+    np.testing.assert_array_equal(m.weights, 2 * w)
