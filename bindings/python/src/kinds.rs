@@ -118,10 +118,7 @@ impl AnyLive {
         Ok(match self {
             AnyLive::Discrete(l) => Model::Discrete(l.dmp.clone()),
             AnyLive::SecondOrder(l) => Model::SecondOrder(l.dmp.clone()),
-            AnyLive::LocalFrame(l, len) => Model::LocalFrame(
-                dmpkit_core::frame::LocalFrameDmp::from_parts(l.dmp.clone(), *len)
-                    .map_err(crate::lib_err)?,
-            ),
+            AnyLive::LocalFrame(l, len) => Model::LocalFrame(frame(l, *len)?),
             AnyLive::Rhythmic(l) => Model::Rhythmic(l.dmp.clone()),
             AnyLive::Hopf(l) => Model::Hopf(l.dmp.clone()),
             AnyLive::Fourier(l) => Model::Fourier(l.dmp.clone()),
@@ -176,11 +173,7 @@ impl AnyLive {
     /// The local-frame model (`None` for the other kinds).
     pub(crate) fn local_frame(&self) -> PyResult<Option<dmpkit_core::frame::LocalFrameDmp>> {
         match self {
-            AnyLive::LocalFrame(l, len) => {
-                dmpkit_core::frame::LocalFrameDmp::from_parts(l.dmp.clone(), *len)
-                    .map(Some)
-                    .map_err(crate::lib_err)
-            }
+            AnyLive::LocalFrame(l, len) => frame(l, *len).map(Some),
             _ => Ok(None),
         }
     }
@@ -226,6 +219,14 @@ impl AnyLive {
     pub(crate) fn learned_gd(&self) -> Option<&Vec<f64>> {
         each!(self, l => l.learned_gd.as_ref())
     }
+}
+
+/// The local-frame model of the local DMP `l` and the learned length `len`.
+fn frame(
+    l: &Live<ExponentialDecay, GaussianBasis>,
+    len: f64,
+) -> PyResult<dmpkit_core::frame::LocalFrameDmp> {
+    dmpkit_core::frame::LocalFrameDmp::from_parts(l.dmp.clone(), len).map_err(crate::lib_err)
 }
 
 /// `what` refused for a model of kind `k`, naming the kind.

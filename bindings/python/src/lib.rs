@@ -1,7 +1,8 @@
-//! Python bindings of dmpkit: `DiscreteDMP` and `RhythmicDMP`, a thin layer over the Rust
-//! core with movement_primitives-style verbs (`imitate`, `configure`, `reset`, `step`,
-//! `open_loop`). Each object keeps a Rust `State`, so `step` runs the core's
-//! allocation-free step and only creates the three numpy arrays it returns.
+//! Python bindings of dmpkit: `DiscreteDMP` and `RhythmicDMP` (each over the model kinds
+//! of `kinds::AnyLive`) and `CartesianDMP`, a thin layer over the Rust core with
+//! movement_primitives-style verbs (`imitate`, `configure`, `reset`, `step`, `open_loop`).
+//! Each object keeps a Rust `State`, so `step` runs the core's allocation-free step and
+//! only creates the three numpy arrays it returns.
 // User data crosses here: no unwrap/expect/panic and no unchecked indexing (tests may).
 #![cfg_attr(
     not(test),
@@ -1397,8 +1398,9 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 /// Discrete (point-attractor) DMP, Ijspeert et al. 2013 eqs. 2.1–2.4.
 ///
 /// DiscreteDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="exponential",
-///             regression="least_squares", *, beta_z=None, alpha_x=None, ridge=1e-9,
-///             overlap=None, rest_kernel=True, scaling=None, final_velocity=False)
+///             regression="least_squares", *, beta_z=None, alpha_x=None, alpha_v=None,
+///             ridge=1e-9, overlap=None, rest_kernel=True, scaling=None,
+///             final_velocity=False, canonical="exponential", local_frame=False)
 ///
 /// n_dims: number of degrees of freedom D. n_basis: Gaussian kernels per DOF N.
 /// dt: integration step (s); demonstrations are resampled to it. alpha_z: spring gain
@@ -1420,6 +1422,13 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 /// final_velocity=True: imitate() keeps the demonstrations' final velocity in the model
 /// (docs/MODEL.md §12): goal_yd is it, goal_y the goal reached at tau; to_json() writes it
 /// (the `goal_velocity` field), from_json() and pickle read it. Off by default.
+///
+/// canonical, local_frame: the model kind (`dmp learn --canonical ... --local-frame`).
+/// canonical="exponential" (eq. 2.2, the default) or "second_order" (eqs. 2.16–2.17,
+/// gain alpha_v, default alpha_z; no alpha_x). local_frame=True (exponential only, 2 or 3
+/// DOFs, amplitude scaling): learned in a start-to-goal frame (paper section 3.4), a new
+/// start/goal rotates and scales the movement; it runs with open_loop() only. The
+/// combinations the command line tool refuses are a ValueError.
 ///
 /// Learn with imitate(T, Y), change start/goal/duration with configure(...), then either
 /// run the whole movement with open_loop() or drive it step by step with reset() and
@@ -1557,6 +1566,12 @@ impl PyDiscrete {
             },
         )?;
         opts.alpha_v = alpha_v.map(|v| positive("alpha_v", v)).transpose()?;
+        if local_frame && !matches!(opts.n_dims, 2 | 3) {
+            return Err(PyValueError::new_err(format!(
+                "local_frame=True needs 2 or 3 DOFs (a start-to-goal frame), got n_dims={}",
+                opts.n_dims
+            )));
+        }
         Ok(PyDiscrete {
             kind,
             ct_buf: Vec::with_capacity(opts.n_dims),
@@ -2208,7 +2223,8 @@ impl PyDiscrete {
 /// Rhythmic (limit-cycle) DMP, Ijspeert et al. 2013 eqs. 2.1, 2.5–2.7.
 ///
 /// RhythmicDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="exponential",
-///             regression="least_squares", *, beta_z=None, ridge=1e-9, overlap=None)
+///             regression="least_squares", *, beta_z=None, ridge=1e-9, overlap=None,
+///             oscillator="phase", fourier=False)
 ///
 /// von Mises kernels on the phase φ ∈ [0, 2π); tau = period / 2π. imitate(T, Y) finds the
 /// period by Fourier analysis and sets the anchor goal_y = (min + max) / 2 of each DOF and
@@ -2216,6 +2232,11 @@ impl PyDiscrete {
 /// configure(period=...) or tau=... changes the frequency. configure(amplitude_filter=...,
 /// goal_filter=...) smooths amplitude and anchor changes made while step() runs (eqs.
 /// 2.20, 2.15).
+///
+/// oscillator, fourier: the model kind (`dmp learn --kind rhythmic --canonical phase|hopf
+/// --fourier`). oscillator="phase" (eq. 2.5, the default) or "hopf" (a Hopf oscillator,
+/// whose rhythm grows smoothly from rest); fourier=True (phase only): the 2-D Fourier
+/// input of eqs. 2.21–2.22, a cosine and a sine weight per kernel (weights: D × 2N).
 #[pyclass(module = "dmpkit", name = "RhythmicDMP")]
 pub struct PyRhythmic {
     opts: Options,
@@ -2831,7 +2852,9 @@ fn from_json(py: Python<'_>, s: String) -> PyResult<Py<PyAny>> {
 }
 
 /// Dynamical Movement Primitives (Ijspeert, Nakanishi, Hoffmann, Pastor & Schaal 2013) on
-/// the Rust core of dmpkit: DiscreteDMP (point attractor) and RhythmicDMP (limit cycle).
+/// the Rust core of dmpkit: DiscreteDMP (point attractor: exponential or second-order
+/// canonical system, or a local frame) and RhythmicDMP (limit cycle: phase or Hopf
+/// oscillator, or the Fourier input), CartesianDMP (position and orientation).
 #[pymodule]
 fn dmpkit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyDiscrete>()?;

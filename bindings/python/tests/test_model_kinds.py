@@ -265,12 +265,14 @@ def test_sequences_name_the_kind_they_do_not_run(kind):
         (dmpkit.DiscreteDMP, {"canonical": "second_order", "final_velocity": True}, "final_velocity=True applies"),
         (dmpkit.DiscreteDMP, {"local_frame": True, "final_velocity": True}, "final_velocity=True applies"),
         (dmpkit.RhythmicDMP, {"oscillator": "hopf", "fourier": True}, "fourier=True applies to"),
+        (dmpkit.DiscreteDMP, {"local_frame": True, "n_dims": 4}, "needs 2 or 3 DOFs"),
         (dmpkit.RhythmicDMP, {"oscillator": "exponential"}, "oscillator must be 'phase'"),
     ],
 )
 def test_combinations_the_cli_refuses_are_refused(cls, kwargs, message):
+    kwargs = {"n_dims": 2, **kwargs}
     with pytest.raises(ValueError, match=message):
-        cls(2, **kwargs)
+        cls(**kwargs)
 
 
 def test_pickle_of_the_wrong_family_is_refused():
