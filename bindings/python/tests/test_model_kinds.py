@@ -247,10 +247,14 @@ def test_local_frame_refuses_what_the_core_runs_in_world_coordinates_only():
 
 
 @pytest.mark.parametrize("kind", ["discrete_second_order", "discrete_local_frame"])
-def test_sequences_name_the_kind_they_do_not_run(kind):
+def test_sequences_and_optimizers_name_the_kind_they_do_not_run(kind):
     m, _, _ = learned(kind)
     with pytest.raises(ValueError, match=r"dmps\[0\]: a Sequence is not available for a discrete \("):
         dmpkit.Sequence([m])
+    with pytest.raises(ValueError, match=r"dmps\[0\]: rollout_batch is not available for a discrete \("):
+        dmpkit.rollout_batch([m])
+    with pytest.raises(ValueError, match=r"policy improvement is not available for a discrete \("):
+        dmpkit.Optimizer(m)
 
 
 @pytest.mark.parametrize(
