@@ -885,23 +885,14 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     }
     let alpha_g = goal_filter_gain(a);
     let dt_run = opts.dt.unwrap_or(model.dt());
-    let mut switches = a.goal_at.clone();
-    switches.sort_by(|x, y| x.t.total_cmp(&y.t));
+    let mut switches = dmpkit_serve::api::GoalSwitches::new(
+        a.goal_at.iter().map(|g| (g.t, g.goal.clone())),
+        alpha_g,
+    );
     let mut terms = coupling_terms(&mut avoid, &mut plant);
-    let mut next = 0;
     let tr = model
         .rollout_with(&opts, &mut terms, |k, st| {
-            if k == 0 {
-                st.alpha_g = alpha_g;
-            }
-            let t = k as f64 * dt_run;
-            while let Some(s) = switches.get(next).filter(|s| s.t <= t + 1e-12) {
-                st.goal_target.copy_from_slice(&s.goal);
-                if alpha_g.is_none() {
-                    st.goal.copy_from_slice(&s.goal);
-                }
-                next += 1;
-            }
+            switches.apply(k, k as f64 * dt_run, st);
         })
         .map_err(|e| e.to_string())?;
     drop(terms);

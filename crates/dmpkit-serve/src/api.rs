@@ -657,6 +657,42 @@ pub fn check_goal_at<'a>(
     Ok(())
 }
 
+/// The `--goal-at` switches of a rollout in time order, applied to the running state as
+/// its time passes them: the goal filter's target moves (eq. 2.15), or the goal itself
+/// when the filter is off. The command line's and the API's rollouts share it.
+pub struct GoalSwitches {
+    switches: Vec<(f64, Vec<f64>)>,
+    next: usize,
+    alpha_g: Option<f64>,
+}
+
+impl GoalSwitches {
+    /// Switches `(T, goal)` in any order, with the goal filter gain `alpha_g`.
+    pub fn new(switches: impl IntoIterator<Item = (f64, Vec<f64>)>, alpha_g: Option<f64>) -> Self {
+        let mut switches: Vec<(f64, Vec<f64>)> = switches.into_iter().collect();
+        switches.sort_by(|x, y| x.0.total_cmp(&y.0));
+        GoalSwitches {
+            switches,
+            next: 0,
+            alpha_g,
+        }
+    }
+    /// Before step `k` at time `t`: sets the filter gain (step 0) and applies the
+    /// switches due by `t`.
+    pub fn apply(&mut self, k: usize, t: f64, st: &mut State) {
+        if k == 0 {
+            st.alpha_g = self.alpha_g;
+        }
+        while let Some((_, goal)) = self.switches.get(self.next).filter(|s| s.0 <= t + 1e-12) {
+            st.goal_target.copy_from_slice(goal);
+            if self.alpha_g.is_none() {
+                st.goal.copy_from_slice(goal);
+            }
+            self.next += 1;
+        }
+    }
+}
+
 /// α_g of `--goal-filter` (eq. 2.15): the value given (0 = off), else α_z/2 = 12.5 when
 /// the goal switches (`--goal-at`), else off.
 pub fn goal_filter_gain(goal_filter: Option<f64>, switches: bool) -> Option<f64> {
@@ -812,8 +848,7 @@ fn run_rollout(
         Mode::Full | Mode::Csv => None,
     };
 
-    let mut switches = a.goal_at.clone();
-    switches.sort_by(|x, y| x.t.total_cmp(&y.t));
+    let mut switches = GoalSwitches::new(a.goal_at.iter().map(|g| (g.t, g.goal.clone())), alpha_g);
     let mut terms: Vec<&mut dyn CouplingTerm> = Vec::new();
     if let Some(o) = avoid.as_mut() {
         terms.push(o);
@@ -831,23 +866,12 @@ fn run_rollout(
     } else {
         None
     };
-    let mut next = 0;
     let tr = model
         .rollout_with(&opts, &mut terms, |k, st| {
             if let Some(p) = probe.as_mut() {
                 p(k, st);
             }
-            if k == 0 {
-                st.alpha_g = alpha_g;
-            }
-            let t = k as f64 * dt_run;
-            while let Some(s) = switches.get(next).filter(|s| s.t <= t + 1e-12) {
-                st.goal_target.copy_from_slice(&s.goal);
-                if alpha_g.is_none() {
-                    st.goal.copy_from_slice(&s.goal);
-                }
-                next += 1;
-            }
+            switches.apply(k, k as f64 * dt_run, st);
         })
         .map_err(|e| ApiError::bad(e.to_string()))?;
     drop(terms);
