@@ -45,6 +45,17 @@ pub trait CanonicalSystem {
     fn flow(&self, s: [f64; 2], h: f64, cc: f64) -> [f64; 2] {
         rk4_step(self, s, h, cc)
     }
+    /// What [`CanonicalSystem::flow`] computes from `h` alone, so that a state stepping
+    /// with one `dt/τ` computes it once (default: nothing).
+    fn flow_constants(&self, h: f64) -> [f64; 2] {
+        let _ = h;
+        [0.0; 2]
+    }
+    /// [`CanonicalSystem::flow`] from `k = flow_constants(h)`: the same state, bit for bit.
+    fn flow_with(&self, s: [f64; 2], h: f64, cc: f64, k: [f64; 2]) -> [f64; 2] {
+        let _ = k;
+        self.flow(s, h, cc)
+    }
     /// Phases and gates of `n` uncoupled steps of `h = dt/τ` from `s` (of the state
     /// before each step), appended to `x` and `g`; returns the state after them. Learning
     /// sweeps the phase of a whole demonstration with it. Default: step by step.
@@ -157,8 +168,17 @@ impl CanonicalSystem for ExponentialDecay {
     /// Exact: `x(h) = x e^{−α_x h} + (C_c/α_x)(1 − e^{−α_x h})`.
     #[inline]
     fn flow(&self, s: [f64; 2], h: f64, cc: f64) -> [f64; 2] {
+        self.flow_with(s, h, cc, self.flow_constants(h))
+    }
+    /// `[e^{−α_x h}, α_x h]`.
+    #[inline]
+    fn flow_constants(&self, h: f64) -> [f64; 2] {
         let z = self.alpha_x * h;
-        let x = s[0] * libm::exp(-z);
+        [libm::exp(-z), z]
+    }
+    #[inline]
+    fn flow_with(&self, s: [f64; 2], _h: f64, cc: f64, [e, z]: [f64; 2]) -> [f64; 2] {
+        let x = s[0] * e;
         if cc == 0.0 {
             [x, s[1]]
         } else {

@@ -185,8 +185,11 @@ pub struct State {
     fk: Vec<f64>,
     fk_phase: [f64; 2],
     fk_id: u64,
-    /// The exact step of the transformation system for the last `dt/τ`.
+    /// The exact step of the transformation system and the canonical flow's constants
+    /// for the last `dt/τ`, computed by model `exact_id`.
     exact: ExactStep,
+    flow: [f64; 2],
+    exact_id: u64,
 }
 
 impl PartialEq for State {
@@ -737,6 +740,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             fk_phase: [f64::NAN; 2],
             fk_id: 0,
             exact: ExactStep::default(),
+            flow: [0.0; 2],
+            exact_id: 0,
         };
         self.refresh_state(&mut st, &Coupling::default());
         st
@@ -1141,11 +1146,17 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             }
             Integrator::Exponential => {
                 let theta = dt * inv_tau;
-                if st.exact.theta.to_bits() != theta.to_bits() {
+                if self.id == 0
+                    || st.exact_id != self.id
+                    || st.exact.theta.to_bits() != theta.to_bits()
+                {
                     st.exact = ExactStep::new(tr.alpha_z, tr.beta_z, theta);
+                    st.flow = self.canonical.flow_constants(theta);
+                    st.exact_id = self.id;
                 }
                 let ab = tr.alpha_z * tr.beta_z;
-                // u = α_z β_z g + f + C_t at the start of the step, into `rest`
+                // u = α_z β_z g + f + C_t at the start of the step, into `rest`; the scale
+                // factors into the third piece
                 let (u0, rest) = rest.split_at_mut(d);
                 let sc = &mut rest[..d];
                 self.scales(&st.goal, &st.start, &st.amplitude, sc);
@@ -1154,7 +1165,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 for ((((u, &fk), &g), &s), ct) in parts.zip(ctv()) {
                     *u = ab * g + fk * s + ct;
                 }
-                st.phase = self.canonical.flow(st.phase, theta, c.cc);
+                st.phase = self.canonical.flow_with(st.phase, theta, c.cc, st.flow);
                 self.canonical.wrap(&mut st.phase);
                 filter(st.alpha_g, &mut st.goal, &st.goal_target);
                 filter(st.alpha_r, &mut st.amplitude, &st.amplitude_target);
@@ -1175,8 +1186,12 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         st.fk.copy_from_slice(fk1);
         st.fk_phase = st.phase;
         st.fk_id = self.id;
-        let sc = &mut st.scratch[..d];
-        self.scales(&st.goal, &st.start, &st.amplitude, sc);
+        // the scale factors at the step's end: the exponential branch left them in the
+        // third scratch piece
+        let sc = &mut st.scratch[2 * d..3 * d];
+        if integrator != Integrator::Exponential {
+            self.scales(&st.goal, &st.start, &st.amplitude, sc);
+        }
         let ctv = c.ct.iter().copied().chain(core::iter::repeat(0.0));
         let (yd, ydd) = (&mut st.yd[..d], &mut st.ydd[..d]);
         let parts = yd.iter_mut().zip(ydd.iter_mut()).zip(&st.y).zip(&st.z);

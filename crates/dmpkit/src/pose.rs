@@ -138,28 +138,72 @@ const SERIES: [[f64; 10]; 4] = {
 /// the closed forms cancel.
 fn jacobian_coeffs(t: f64) -> (f64, f64, f64, f64) {
     if t < 1.0 {
-        series_coeffs(t)
+        series_coeffs(t * t)
     } else {
         let c = libm::cos(t);
         closed_coeffs(t, libm::sin(t), c, 1.0 - c)
     }
 }
 
-/// The series of [`jacobian_coeffs`] (θ < 1), by Estrin's scheme in `x = θ²` (short
-/// dependency chains: the step's latency).
-#[inline]
-fn series_coeffs(t: f64) -> (f64, f64, f64, f64) {
-    let x = t * t;
-    let (x2, x4) = (x * x, x * x * x * x);
-    let x8 = x4 * x4;
-    let estrin = |c: &[f64; 10]| {
+/// Terms of the series of `cos(θ/2)` and `sin(θ/2)/θ` in `x = θ²` (10 of each; the 11th
+/// is below 10⁻²⁴ at θ = 1): `cos(θ/2) = Σ (−1)^k x^k / (4^k (2k)!)`,
+/// `sin(θ/2)/θ = ½ Σ (−1)^k x^k / (4^k (2k+1)!)`.
+#[allow(clippy::indexing_slicing)] // constant evaluation: an index out of range does not compile
+const HALF_ANGLE: [[f64; 10]; 2] = {
+    let mut out = [[0.0; 10]; 2];
+    let (mut f2, mut f3, mut p4) = (1.0, 1.0, 1.0); // (2k)!, (2k+1)!, 4^k
+    let mut k = 0;
+    while k < 10 {
+        let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+        out[0][k] = s / (p4 * f2);
+        out[1][k] = 0.5 * s / (p4 * f3);
+        let kf = k as f64;
+        f2 *= (2.0 * kf + 1.0) * (2.0 * kf + 2.0);
+        f3 *= (2.0 * kf + 2.0) * (2.0 * kf + 3.0);
+        p4 *= 4.0;
+        k += 1;
+    }
+    out
+};
+
+/// Powers of `x` for Estrin's scheme (short dependency chains: the step's latency).
+#[derive(Clone, Copy)]
+struct Powers {
+    x: f64,
+    x2: f64,
+    x4: f64,
+    x8: f64,
+}
+
+impl Powers {
+    #[inline]
+    fn new(x: f64) -> Self {
+        let x2 = x * x;
+        let x4 = x2 * x2;
+        Powers {
+            x,
+            x2,
+            x4,
+            x8: x4 * x4,
+        }
+    }
+    /// `Σ_k c_k x^k`.
+    #[inline]
+    fn estrin(self, c: &[f64; 10]) -> f64 {
+        let Powers { x, x2, x4, x8 } = self;
         let [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9] = *c;
         let low = (c0 + c1 * x) + x2 * (c2 + c3 * x);
         let mid = (c4 + c5 * x) + x2 * (c6 + c7 * x);
         low + x4 * mid + x8 * (c8 + c9 * x)
-    };
+    }
+}
+
+/// The series of [`jacobian_coeffs`] (θ < 1) at `x = θ²`.
+#[inline]
+fn series_coeffs(x: f64) -> (f64, f64, f64, f64) {
+    let p = Powers::new(x);
     let [a, b, da, db] = &SERIES;
-    (estrin(a), estrin(b), estrin(da), estrin(db))
+    (p.estrin(a), p.estrin(b), p.estrin(da), p.estrin(db))
 }
 
 /// The closed forms of [`jacobian_coeffs`] (θ ≥ 1) from `sin θ`, `cos θ` and `1 − cos θ`.
@@ -191,16 +235,18 @@ pub fn left_jacobian(v: [f64; 3], w: [f64; 3]) -> [f64; 3] {
 /// `d/dt (J_l(v) v̇) = J_l(v) v̈ + ȧ (v × v̇) + ḃ (v × (v × v̇)) + b (v̇ × (v × v̇))`, with
 /// `ȧ = (a'/θ)(v · v̇)`, `ḃ = (b'/θ)(v · v̇)`: the angular acceleration.
 pub fn left_jacobian_rate(v: [f64; 3], vd: [f64; 3], vdd: [f64; 3]) -> [f64; 3] {
-    jacobian_rate_with(jacobian_coeffs(norm3(v)), v, vd, vdd)
+    jacobian_with(jacobian_coeffs(norm3(v)), v, vd, vdd).1
 }
 
-/// [`left_jacobian_rate`] with the coefficients of [`jacobian_coeffs`] given.
-fn jacobian_rate_with(
+/// `J_l(v) v̇` and [`left_jacobian_rate`] with the coefficients of [`jacobian_coeffs`]
+/// given, sharing `v × v̇` and `v × (v × v̇)`.
+#[inline]
+fn jacobian_with(
     (a, b, da, db): (f64, f64, f64, f64),
     v: [f64; 3],
     vd: [f64; 3],
     vdd: [f64; 3],
-) -> [f64; 3] {
+) -> ([f64; 3], [f64; 3]) {
     let j = {
         let c1 = cross(v, vdd);
         let c2 = cross(v, c1);
@@ -215,11 +261,17 @@ fn jacobian_rate_with(
     let c2 = cross(v, c1);
     let c3 = cross(vd, c1);
     let (ad, bd) = (da * vv, db * vv);
-    [
+    let jw = [
+        vd[0] + a * c1[0] + b * c2[0],
+        vd[1] + a * c1[1] + b * c2[1],
+        vd[2] + a * c1[2] + b * c2[2],
+    ];
+    let rate = [
         j[0] + ad * c1[0] + bd * c2[0] + b * c3[0],
         j[1] + ad * c1[1] + bd * c2[1] + b * c3[1],
         j[2] + ad * c1[2] + bd * c2[2] + b * c3[2],
-    ]
+    ];
+    (jw, rate)
 }
 
 /// `J_l(v)⁻¹ w = w − ½ v × w + c (v × (v × w))`, `c = (1 − (θ/2) cot(θ/2))/θ²` (its
@@ -375,7 +427,7 @@ impl Orientation {
                 )
             }
         };
-        let pm = m.to_matrix().map(|row| scale3(s, row));
+        let pm = Columns::of(m.to_matrix().map(|row| scale3(s, row)));
         Frame {
             goal: g,
             start: q0,
@@ -383,16 +435,32 @@ impl Orientation {
             m,
             e0,
             pm,
-            gm: g.to_matrix(),
+            gm: Columns::of(g.to_matrix()),
         }
     }
 }
 
-/// `m v` for a row-major 3 × 3 matrix.
-#[inline]
-fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    let [r0, r1, r2] = m;
-    [dot(*r0, v), dot(*r1, v), dot(*r2, v)]
+/// A 3 × 3 matrix by its columns, each padded to four lanes (so that `m v` is three
+/// vector products and sums).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Columns([[f64; 4]; 3]);
+
+impl Columns {
+    /// From a row-major matrix.
+    fn of(rows: [[f64; 3]; 3]) -> Self {
+        let [[a, b, c], [d, e, f], [g, h, i]] = rows;
+        Columns([[a, d, g, 0.0], [b, e, h, 0.0], [c, f, i, 0.0]])
+    }
+    /// `m v`: per row `m_0 v_0 + m_1 v_1 + m_2 v_2`, the sum of a row-by-vector dot product.
+    #[inline]
+    fn apply(&self, v: [f64; 3]) -> [f64; 3] {
+        let [c0, c1, c2] = &self.0;
+        let mut out = [0.0; 4];
+        for (o, ((a, b), c)) in out.iter_mut().zip(c0.iter().zip(c1).zip(c2)) {
+            *o = a * v[0] + b * v[1] + c * v[2];
+        }
+        [out[0], out[1], out[2]]
+    }
 }
 
 /// The map from the orientation coordinates `u` to the error `ε = s M u` and the frame it
@@ -404,15 +472,15 @@ struct Frame {
     s: f64,
     m: Quaternion,
     e0: [f64; 3],
-    /// `P = s M` as a matrix (row-major): `ε = P u`.
-    pm: [[f64; 3]; 3],
+    /// `P = s M` as a matrix: `ε = P u`.
+    pm: Columns,
     /// `R(g)`, the goal's rotation matrix.
-    gm: [[f64; 3]; 3],
+    gm: Columns,
 }
 
 impl Frame {
     fn error_of(&self, u: [f64; 3]) -> [f64; 3] {
-        mat_vec(&self.pm, u)
+        self.pm.apply(u)
     }
     fn coords_of(&self, e: [f64; 3]) -> [f64; 3] {
         scale3(1.0 / self.s, self.m.conj().rotate(e))
@@ -423,38 +491,32 @@ impl Frame {
         bits(self.goal) == bits(goal) && bits(self.start) == bits(start)
     }
     /// Orientation, angular velocity and acceleration from `u`, `u̇`, `ü`: `ε = P u`,
-    /// `q = g ∗ exp(ε/2)`, `ω = R(g) J_l(ε) ε̇`, `ω̇ = R(g) d/dt (J_l(ε) ε̇)`. One `sincos`
-    /// of θ/2 gives the exponential and (θ ≥ 1) the Jacobian's coefficients, by
-    /// `sin θ = 2 sin(θ/2) cos(θ/2)`, `1 − cos θ = 2 sin²(θ/2)`; `P` and `R(g)` are
-    /// matrices of the frame. The product of the two unit quaternions is unit to rounding
-    /// and is not renormalised.
+    /// `q = g ∗ exp(ε/2)`, `ω = R(g) J_l(ε) ε̇`, `ω̇ = R(g) d/dt (J_l(ε) ε̇)`. Below θ = 1
+    /// every coefficient (`cos(θ/2)`, `sin(θ/2)/θ`, the Jacobian's) is a series in
+    /// `θ² = ε·ε`: no square root, sine or division. Above, one `sincos` of θ/2 gives the
+    /// exponential and the Jacobian's coefficients, by `sin θ = 2 sin(θ/2) cos(θ/2)`,
+    /// `1 − cos θ = 2 sin²(θ/2)`. `P` and `R(g)` are matrices of the frame. The product of
+    /// the two unit quaternions is unit to rounding and is not renormalised.
     fn outputs(&self, u: [f64; 3], ud: [f64; 3], udd: [f64; 3]) -> ([f64; 4], [f64; 3], [f64; 3]) {
         let e = self.error_of(u);
         let ed = self.error_of(ud);
         let edd = self.error_of(udd);
-        let t = norm3(e);
-        let (sh, ch) = libm::sincos(0.5 * t);
-        // exp(ε/2) = (cos(θ/2), (sin(θ/2)/θ) ε); below 2·10⁻⁴ the series of `sinc`
-        let k = if t < 2e-4 {
-            0.5 * (1.0 - t * t / 24.0)
+        let x = dot(e, e);
+        let (ch, k, kc) = if x < 1.0 {
+            let p = Powers::new(x);
+            let [c, s] = &HALF_ANGLE;
+            (p.estrin(c), p.estrin(s), series_coeffs(x))
         } else {
-            sh / t
-        };
-        let q = self.goal * Quaternion::new(ch, k * e[0], k * e[1], k * e[2]);
-        let kc = if t < 1.0 {
-            series_coeffs(t)
-        } else {
+            let t = libm::sqrt(x);
+            let (sh, ch) = libm::sincos(0.5 * t);
             let omc = 2.0 * sh * sh;
-            closed_coeffs(t, 2.0 * sh * ch, 1.0 - omc, omc)
+            (ch, sh / t, closed_coeffs(t, 2.0 * sh * ch, 1.0 - omc, omc))
         };
-        let (c1, c2) = (cross(e, ed), cross(e, cross(e, ed)));
-        let jw = [
-            ed[0] + kc.0 * c1[0] + kc.1 * c2[0],
-            ed[1] + kc.0 * c1[1] + kc.1 * c2[1],
-            ed[2] + kc.0 * c1[2] + kc.1 * c2[2],
-        ];
-        let w = mat_vec(&self.gm, jw);
-        let wd = mat_vec(&self.gm, jacobian_rate_with(kc, e, ed, edd));
+        // exp(ε/2) = (cos(θ/2), (sin(θ/2)/θ) ε)
+        let q = self.goal * Quaternion::new(ch, k * e[0], k * e[1], k * e[2]);
+        let (jw, jr) = jacobian_with(kc, e, ed, edd);
+        let w = self.gm.apply(jw);
+        let wd = self.gm.apply(jr);
         (q.to_array(), w, wd)
     }
 }
@@ -1204,9 +1266,14 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
         if st.ct.len() != 6 || st.state.dims() != 6 {
             return Err(Error::ForeignState);
         }
-        positive("dt", dt)?;
-        positive("tau", st.state.tau)?;
-        if !st.frame.same(st.goal_orientation, st.start_orientation) {
+        // (the 6-DOF step checks dt and τ too; here first where a reframe or a coupling
+        // term would use them)
+        let same = st.frame.same(st.goal_orientation, st.start_orientation);
+        if !same || !terms.is_empty() {
+            positive("dt", dt)?;
+            positive("tau", st.state.tau)?;
+        }
+        if !same {
             self.reframe(st, st.state.tau)?;
         }
         if let Some(alpha) = st.state.alpha_g {
@@ -1257,15 +1324,16 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
         st.state.tau = tau0;
         st.ct = ct;
         r?;
+        // only the goal filter moves the goal orientation within the step
         if let Some(alpha) = st.state.alpha_g {
             let k = 1.0 - crate::kernels::exp_nonpositive(-(alpha * dt / tau_step).abs());
             let target = st.goal_orientation_target.normalized();
             if st.goal_orientation.angle_to(target) > 0.0 {
                 st.goal_orientation = st.goal_orientation.slerp(target, k);
             }
-        }
-        if !st.frame.same(st.goal_orientation, st.start_orientation) {
-            self.reframe(st, tau_step)?;
+            if !st.frame.same(st.goal_orientation, st.start_orientation) {
+                self.reframe(st, tau_step)?;
+            }
         }
         self.refresh_outputs(st);
         Ok(())
@@ -1535,6 +1603,26 @@ mod tests {
         let (a, b, da, db) = jacobian_coeffs(0.0);
         assert!((a - 0.5).abs() < 1e-16 && (b - 1.0 / 6.0).abs() < 1e-16);
         assert!((da + 1.0 / 12.0).abs() < 1e-16 && (db + 1.0 / 60.0).abs() < 1e-16);
+    }
+
+    #[test]
+    fn half_angle_series_match_sin_and_cos() {
+        // both series converge to rounding below θ = 1 (the 11th term is < 10⁻²⁴)
+        let [c, s] = &HALF_ANGLE;
+        for i in 0..=1000 {
+            let t = f64::from(i) / 1000.0 * 0.999_999_9;
+            let p = Powers::new(t * t);
+            let (cos_h, sinc_h) = (
+                libm::cos(0.5 * t),
+                if t == 0.0 {
+                    0.5
+                } else {
+                    libm::sin(0.5 * t) / t
+                },
+            );
+            assert!((p.estrin(c) - cos_h).abs() < 3e-16, "θ = {t}");
+            assert!((p.estrin(s) - sinc_h).abs() < 3e-16, "θ = {t}");
+        }
     }
 
     /// The readable form of [`Frame::outputs`]: quaternion rotations, the exponential and

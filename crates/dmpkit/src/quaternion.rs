@@ -1,5 +1,9 @@
-//! Unit quaternions for orientations (docs/MODEL.md §14): a small hand-written type, so
-//! that the core stays `no_std` + `alloc` without a linear-algebra dependency.
+//! Unit quaternions for orientations (docs/MODEL.md §14, "Quaternions"): the library's own
+//! small type, because the pose DMP's error lives on the unit sphere S³, where `q` and
+//! `−q` have different logarithms, while nalgebra's `UnitQuaternion::ln` works on the
+//! rotation group (it folds `−q` onto `q`) and `Quaternion::ln` loses small angles to its
+//! `acos` (`tests/quaternion_nalgebra.rs` measures both). `From` converts to and from
+//! nalgebra's `Quaternion` and `UnitQuaternion` without rounding.
 //!
 //! Conventions: scalar first, `q = (w, x, y, z)`; the Hamilton product; a unit quaternion
 //! `q` rotates a vector `v` by `q v q̄`. The quaternion exponential of a pure quaternion
@@ -339,6 +343,32 @@ impl Neg for Quaternion {
     type Output = Quaternion;
     fn neg(self) -> Quaternion {
         Quaternion::new(-self.w, -self.x, -self.y, -self.z)
+    }
+}
+
+impl From<Quaternion> for nalgebra::Quaternion<f64> {
+    fn from(q: Quaternion) -> Self {
+        nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)
+    }
+}
+
+impl From<nalgebra::Quaternion<f64>> for Quaternion {
+    fn from(q: nalgebra::Quaternion<f64>) -> Self {
+        Quaternion::new(q.w, q.i, q.j, q.k)
+    }
+}
+
+/// As it is: the caller's quaternion is taken to be unit (nalgebra's
+/// `UnitQuaternion::new_unchecked`); [`Quaternion::unit`] first checks and normalises.
+impl From<Quaternion> for nalgebra::UnitQuaternion<f64> {
+    fn from(q: Quaternion) -> Self {
+        nalgebra::UnitQuaternion::new_unchecked(q.into())
+    }
+}
+
+impl From<nalgebra::UnitQuaternion<f64>> for Quaternion {
+    fn from(q: nalgebra::UnitQuaternion<f64>) -> Self {
+        q.into_inner().into()
     }
 }
 

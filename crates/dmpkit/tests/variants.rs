@@ -429,6 +429,36 @@ fn options_that_do_not_apply_are_errors() {
     );
 }
 
+/// A state of the same sizes that first stepped with another model (other α_z, α_x) steps
+/// with this one exactly as a fresh state: the exact step's cached constants belong to the
+/// model that computed them.
+#[test]
+fn reused_state_takes_the_stepping_models_constants() {
+    let demo = [fig1_demo(0.001)];
+    let a = DiscreteDmp::learn(&demo, &LearnOptions::default()).unwrap();
+    let b = DiscreteDmp::learn(
+        &demo,
+        &LearnOptions {
+            alpha_z: 20.0,
+            alpha_x: Some(3.0),
+            ..LearnOptions::default()
+        },
+    )
+    .unwrap();
+    let c = Coupling::default();
+    let mut reused = a.start();
+    a.step(&mut reused, 0.001, &c).unwrap();
+    b.start_at(&mut reused, &RolloutOptions::default()).unwrap();
+    let mut fresh = b.start();
+    for _ in 0..500 {
+        b.step(&mut reused, 0.001, &c).unwrap();
+        b.step(&mut fresh, 0.001, &c).unwrap();
+    }
+    assert_eq!(reused.y, fresh.y);
+    assert_eq!(reused.yd, fresh.yd);
+    assert_eq!(reused.phase, fresh.phase);
+}
+
 /// A model file whose normalized-offset `offset_norm` is below the scaling's ε: the step,
 /// the batched rollout and `Dmp::forcing` use the same factor.
 #[test]
