@@ -1,8 +1,7 @@
 //! `step` allocates nothing: a counting global allocator over 10⁴ steps.
 use dmpkit::*;
 mod counting;
-use counting::ALLOCS;
-use std::sync::atomic::Ordering;
+use counting::allocs;
 
 #[test]
 fn step_allocates_nothing() {
@@ -38,7 +37,7 @@ fn step_allocates_nothing() {
     let mut limits = Limits::new(3, vec![0.5; 3], vec![5.0; 3], 0.001).unwrap();
     let mut sd = d.start();
     let mut sr = r.start();
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for k in 0..10_000 {
         let c = Coupling { ct: &ct, cc: 0.0 };
         let integrator = match k % 3 {
@@ -55,7 +54,7 @@ fn step_allocates_nothing() {
         // errors allocate nothing either
         assert!(d.step(&mut sd, -1.0, &c).is_err());
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs();
     assert_eq!(
         after - before,
         0,
@@ -64,5 +63,5 @@ fn step_allocates_nothing() {
     );
     // and the check can fail: a rollout allocates
     let _ = d.rollout(&RolloutOptions::default()).unwrap();
-    assert!(ALLOCS.load(Ordering::SeqCst) > after);
+    assert!(allocs() > after);
 }

@@ -2,8 +2,7 @@
 //! (§11) allocates nothing: a counting global allocator over every step of each.
 use dmpkit::*;
 mod counting;
-use counting::ALLOCS;
-use std::sync::atomic::Ordering;
+use counting::allocs;
 
 fn reach(a: f64, b: f64) -> DiscreteDmp {
     let demo = Trajectory::from_fn(2, 0.002, 1.0, |t, y| {
@@ -29,7 +28,7 @@ fn motion_steps_allocate_nothing() {
     let mut limits = Limits::new(2, vec![0.8, 0.8], vec![6.0, 6.0], 0.002).unwrap();
     let mut sl = p.start_limited(&o, &mut limits).unwrap();
     let gd = [[0.5, -0.5], [0.2, 0.0]];
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     let mut steps = 0;
     for k in 0..2000 {
         // a goal velocity changed mid-run re-anchors in place
@@ -43,10 +42,10 @@ fn motion_steps_allocate_nothing() {
         // errors allocate nothing either
         assert!(p.step_moving_goal(&mut moving, -1.0, &gd[0]).is_err());
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs();
     assert!(ss.finished() && limits.finished() && steps > 750, "{steps}");
     assert_eq!(after - before, 0, "{} allocations", after - before);
     // and the check can fail: a rollout allocates
     let _ = seq.rollout(None, Some(0.002)).unwrap();
-    assert!(ALLOCS.load(Ordering::SeqCst) > after);
+    assert!(allocs() > after);
 }

@@ -5,8 +5,7 @@
 use dmpkit::coupling::{Holding, Obstacle, ObstacleAvoidance};
 use dmpkit::*;
 mod counting;
-use counting::ALLOCS;
-use std::sync::atomic::Ordering;
+use counting::allocs;
 
 fn demo(periodic: bool) -> Trajectory {
     let w = std::f64::consts::TAU;
@@ -47,7 +46,7 @@ fn pose_step_allocates_nothing() {
     let mut hold = Holding::new(sd.position());
     sd.state.alpha_g = Some(12.5);
     let other = Quaternion::from_axis_angle([1.0, 0.0, 0.0], 0.5).unwrap();
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for k in 0..10_000 {
         if k == 300 {
             sd.goal_orientation_target = other; // filtered: a new frame every step
@@ -65,7 +64,7 @@ fn pose_step_allocates_nothing() {
         assert!(r.step(&mut sr, 0.001).is_err());
         sr.goal_orientation = good;
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs();
     assert_eq!(
         after - before,
         0,
@@ -79,5 +78,5 @@ fn pose_step_allocates_nothing() {
     }
     // and the check can fail: a rollout allocates
     let _ = d.rollout(&Default::default()).unwrap();
-    assert!(ALLOCS.load(Ordering::SeqCst) > after);
+    assert!(allocs() > after);
 }
