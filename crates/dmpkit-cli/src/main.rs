@@ -56,8 +56,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use dmpkit::coupling::{CouplingTerm, ObstacleAvoidance};
 use dmpkit::model::Kind;
 use dmpkit::{
-    DiscreteDmp, Error, ForcingScale, Integrator, LearnOptions, Model, RhythmicDmp, RolloutOptions,
-    Trajectory,
+    DiscreteDmp, Error, ForcingScale, Integrator, LearnOptions, Model, Primitive, RhythmicDmp,
+    RolloutOptions, Trajectory,
 };
 use dmpkit_serve::api::HeldPlant;
 
@@ -595,10 +595,7 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
         rest_kernel: base.rest_kernel && !a.no_rest_kernel,
         ..base
     };
-    let named = |e: Error| match (e.demo_index().and_then(|i| a.demos.get(i)), e.demo_reason()) {
-        (Some(p), Some(reason)) => format!("{}: {reason}", p.display()),
-        _ => e.to_string(),
-    };
+    let named = |e: Error| demo_error(&a.demos, e);
     let canonical = a.canonical.unwrap_or(if a.kind.rhythmic() {
         CanonicalArg::Phase
     } else {
@@ -612,44 +609,83 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
         }),
         ..opts
     };
-    if matches!(a.kind, KindArg::Cartesian | KindArg::CartesianRhythmic) {
-        return pose::learn(a, &demos, &opts, canonical, &cleaning);
-    }
-    if a.local_frame && (a.kind != KindArg::Discrete || canonical != CanonicalArg::Exponential) {
-        return Err(
-            "--local-frame applies to discrete models with the exponential canonical system".into(),
-        );
-    }
-    if a.fourier && (a.kind != KindArg::Rhythmic || canonical != CanonicalArg::Phase) {
-        return Err("--fourier applies to rhythmic models with the phase canonical system".into());
-    }
-    if a.local_frame && a.scaling.is_some_and(|s| s != ScalingArg::Amplitude) {
-        return Err("--local-frame uses amplitude scaling; drop --scaling".into());
-    }
-    if a.final_velocity {
-        if a.kind != KindArg::Discrete || canonical != CanonicalArg::Exponential || a.local_frame {
-            return Err("--final-velocity applies to discrete models with the exponential canonical system in world coordinates".into());
+    let kind = if matches!(a.kind, KindArg::Cartesian | KindArg::CartesianRhythmic) {
+        pose::kind(a, canonical)?
+    } else {
+        if a.local_frame && (a.kind != KindArg::Discrete || canonical != CanonicalArg::Exponential)
+        {
+            return Err(
+                "--local-frame applies to discrete models with the exponential canonical system"
+                    .into(),
+            );
         }
-        return motion::learn_final_velocity(a, &demos, &opts, &cleaning);
-    }
-    let kind = match (a.kind, canonical) {
-        (KindArg::Discrete, CanonicalArg::Exponential) if a.local_frame => Kind::DiscreteLocalFrame,
-        (KindArg::Discrete, CanonicalArg::Exponential) => Kind::Discrete,
-        (KindArg::Discrete, CanonicalArg::SecondOrder) => Kind::DiscreteSecondOrder,
-        (KindArg::Rhythmic, CanonicalArg::Phase) if a.fourier => Kind::RhythmicFourier,
-        (KindArg::Rhythmic, CanonicalArg::Phase) => Kind::Rhythmic,
-        (KindArg::Rhythmic, CanonicalArg::Hopf) => Kind::RhythmicHopf,
-        (kind, c) => {
-            return Err(format!(
-                "--canonical {}: not a {} canonical system (discrete: exponential, second-order; rhythmic: phase, hopf)",
-                c.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default(),
-                if kind.rhythmic() { "rhythmic" } else { "discrete" }
-            ))
+        if a.fourier && (a.kind != KindArg::Rhythmic || canonical != CanonicalArg::Phase) {
+            return Err(
+                "--fourier applies to rhythmic models with the phase canonical system".into(),
+            );
+        }
+        if a.local_frame && a.scaling.is_some_and(|s| s != ScalingArg::Amplitude) {
+            return Err("--local-frame uses amplitude scaling; drop --scaling".into());
+        }
+        if a.final_velocity {
+            if a.kind != KindArg::Discrete
+                || canonical != CanonicalArg::Exponential
+                || a.local_frame
+            {
+                return Err("--final-velocity applies to discrete models with the exponential canonical system in world coordinates".into());
+            }
+            return motion::learn_final_velocity(a, &demos, &opts, &cleaning);
+        }
+        match (a.kind, canonical) {
+            (KindArg::Discrete, CanonicalArg::Exponential) if a.local_frame => Kind::DiscreteLocalFrame,
+            (KindArg::Discrete, CanonicalArg::Exponential) => Kind::Discrete,
+            (KindArg::Discrete, CanonicalArg::SecondOrder) => Kind::DiscreteSecondOrder,
+            (KindArg::Rhythmic, CanonicalArg::Phase) if a.fourier => Kind::RhythmicFourier,
+            (KindArg::Rhythmic, CanonicalArg::Phase) => Kind::Rhythmic,
+            (KindArg::Rhythmic, CanonicalArg::Hopf) => Kind::RhythmicHopf,
+            (kind, c) => {
+                return Err(format!(
+                    "--canonical {}: not a {} canonical system (discrete: exponential, second-order; rhythmic: phase, hopf)",
+                    c.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default(),
+                    if kind.rhythmic() { "rhythmic" } else { "discrete" }
+                ))
+            }
         }
     };
-    let model = Model::learn(kind, &demos, &opts).map_err(named)?;
+    let demos = if kind.is_pose() {
+        pose::demos(a, &demos)?
+    } else {
+        demos
+    };
+    match Primitive::learn(kind, &demos, &opts).map_err(named)? {
+        Primitive::Joint(model) => learned(a, &model, &demos, &opts, &cleaning),
+        Primitive::Pose(model) => pose::learned(a, &model, &demos, &cleaning),
+        other => Err(format!(
+            "--kind: a {} model is not written by dmp learn",
+            other.kind_name()
+        )),
+    }
+}
+
+/// A learning error; one that names a demonstration (by index) gets its file name.
+fn demo_error(files: &[PathBuf], e: Error) -> String {
+    match (e.demo_index().and_then(|i| files.get(i)), e.demo_reason()) {
+        (Some(p), Some(reason)) => format!("{}: {reason}", p.display()),
+        _ => e.to_string(),
+    }
+}
+
+/// Writes a learned joint-space model and prints its summary line and fit warning.
+fn learned(
+    a: &LearnArgs,
+    model: &Model,
+    demos: &[Trajectory],
+    opts: &LearnOptions,
+    cleaning: &[String],
+) -> CliResult<()> {
+    let named = |e: Error| demo_error(&a.demos, e);
     let first = demos.first().ok_or("no demonstration given")?;
-    let reference = reference_demo(first, &opts).map_err(named)?;
+    let reference = reference_demo(first, opts).map_err(named)?;
     let replay = model.rollout(&RolloutOptions::default()).map_err(|e| {
         format!(
             "{}: not written: the default rollout of the learned model fails: {e}",
@@ -657,12 +693,12 @@ fn learn(a: &LearnArgs) -> CliResult<()> {
         )
     })?;
     let err = rmse_common(&reference, &replay);
-    let report = dmpkit::report::FitReport::of_learning(first, &replay, &opts).ok();
-    write_model(&a.out, &model)?;
-    for c in &cleaning {
+    let report = dmpkit::report::FitReport::of_learning(first, &replay, opts).ok();
+    write_model(&a.out, model)?;
+    for c in cleaning {
         say!("{c}");
     }
-    say!("{}", summary(&model, err, report.as_ref(), &a.out));
+    say!("{}", summary(model, err, report.as_ref(), &a.out));
     if let Some(r) = &report {
         if let Some(w) = r.warning() {
             eprintln!(
@@ -839,19 +875,28 @@ fn load_model(path: &Path) -> CliResult<Model> {
 
 fn rollout(a: &RolloutArgs) -> CliResult<()> {
     let text = read_model_text(&a.model)?;
-    if dmpkit::model::is_pose_file(&text) {
-        return pose::rollout(a, &text);
-    }
     if dmpkit::model::is_final_velocity_file(&text) {
         return motion::rollout_final_velocity(a, &text);
     }
-    let model = Model::from_json(&text).map_err(|e| model_error(&a.model, e))?;
+    match Primitive::from_json(&text).map_err(|e| model_error(&a.model, e))? {
+        Primitive::Joint(model) => joint_rollout(a, &model),
+        Primitive::Pose(model) => pose::rollout(a, &model),
+        other => Err(format!(
+            "{}: dmp rollout does not run a {} model",
+            a.model.display(),
+            other.kind_name()
+        )),
+    }
+}
+
+/// `dmp rollout` of a joint-space model.
+fn joint_rollout(a: &RolloutArgs, model: &Model) -> CliResult<()> {
     let names = model.names().to_vec();
     let start = check_len("--start", &a.start, &names)?;
     let goal = check_len("--goal", &a.goal, &names)?;
     let amplitude = check_len("--amplitude", &a.amplitude, &names)?;
     if amplitude.is_some() {
-        dmpkit_serve::api::amplitude_applies(&model)?;
+        dmpkit_serve::api::amplitude_applies(model)?;
     }
     let start_velocity = check_len("--start-velocity", &a.start_velocity, &names)?;
     let d = names.len();
@@ -867,7 +912,7 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
     };
     // coupling terms
     let lists: Vec<&[f64]> = a.obstacle.iter().map(|Values(v)| v.as_slice()).collect();
-    let mut avoid = dmpkit_serve::api::obstacle_term(&model, d, &lists)?;
+    let mut avoid = dmpkit_serve::api::obstacle_term(model, d, &lists)?;
     dmpkit_serve::api::check_goal_at(a.goal_at.iter().map(|g| (g.t, g.goal.as_slice())), &names)?;
     if a.motion.any() {
         if !a.goal_at.is_empty() || a.hold.is_some() {
@@ -876,7 +921,7 @@ fn rollout(a: &RolloutArgs) -> CliResult<()> {
         if a.motion.goal_velocity.is_some() && avoid.is_some() {
             return Err("--goal-velocity does not combine with --obstacle: the moving goal runs a drift-free DMP (docs/MODEL.md §12), whose positions are not the robot's".into());
         }
-        return motion::rollout(&model, &opts, &a.motion, &a.out, avoid.as_mut());
+        return motion::rollout(model, &opts, &a.motion, &a.out, avoid.as_mut());
     }
     let start_y = opts.start.clone().unwrap_or_else(|| model.y0().to_vec());
     let mut plant = a.hold.map(|(t0, t1)| HeldPlant::new(&start_y, t0, t1));

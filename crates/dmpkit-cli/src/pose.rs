@@ -11,13 +11,13 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use dmpkit::coupling::{CouplingTerm, Obstacle, ObstacleAvoidance};
-use dmpkit::model::PoseModel;
+use dmpkit::model::{Kind, PoseModel};
 use dmpkit::pose::{Pose, PoseRolloutOptions, PoseTrajectory, ANGULAR_COLUMNS, QUATERNION_COLUMNS};
-use dmpkit::{CartesianDmp, Error, LearnOptions, Limits, RhythmicCartesianDmp, Trajectory};
+use dmpkit::{Limits, Trajectory};
 
 use crate::{
-    coupling_terms, fmt_num, goal_filter_gain, model_error, write_rollout, CanonicalArg, CliResult,
-    HeldPlant, KindArg, LearnArgs, RolloutArgs, Values,
+    coupling_terms, fmt_num, goal_filter_gain, write_rollout, CanonicalArg, CliResult, HeldPlant,
+    KindArg, LearnArgs, RolloutArgs, Values,
 };
 
 /// Prints a line on stdout; a closed stdout is not an error.
@@ -100,14 +100,9 @@ fn pose_columns(path: &Path, tr: &Trajectory) -> CliResult<Trajectory> {
     })
 }
 
-/// `dmp learn --kind cartesian|cartesian-rhythmic`.
-pub fn learn(
-    a: &LearnArgs,
-    demos: &[Trajectory],
-    opts: &LearnOptions,
-    canonical: CanonicalArg,
-    cleaning: &[String],
-) -> CliResult<()> {
+/// The model kind of `dmp learn --kind cartesian|cartesian-rhythmic`, after the checks of
+/// the flags that do not apply to poses.
+pub fn kind(a: &LearnArgs, canonical: CanonicalArg) -> CliResult<Kind> {
     let rhythmic = a.kind == KindArg::CartesianRhythmic;
     let wanted = if rhythmic {
         CanonicalArg::Phase
@@ -128,23 +123,38 @@ pub fn learn(
     if a.local_frame || a.fourier {
         return Err("--local-frame and --fourier do not apply to Cartesian pose models".into());
     }
-    let pose_demos = a
-        .demos
+    if a.final_velocity {
+        return Err(
+            "--final-velocity applies to discrete joint-space models, not to Cartesian pose models"
+                .into(),
+        );
+    }
+    Ok(if rhythmic {
+        Kind::CartesianRhythmic
+    } else {
+        Kind::Cartesian
+    })
+}
+
+/// The demonstrations as 7-column pose demonstrations `p0, p1, p2, qw, qx, qy, qz`.
+pub fn demos(a: &LearnArgs, demos: &[Trajectory]) -> CliResult<Vec<Trajectory>> {
+    a.demos
         .iter()
         .zip(demos)
         .map(|(p, d)| pose_columns(p, d))
-        .collect::<CliResult<Vec<_>>>()?;
-    let named = |e: Error| match (e.demo_index().and_then(|i| a.demos.get(i)), e.demo_reason()) {
-        (Some(p), Some(reason)) => format!("{}: {reason}", p.display()),
-        _ => e.to_string(),
-    };
-    let model = if rhythmic {
-        PoseModel::Rhythmic(RhythmicCartesianDmp::learn(&pose_demos, opts).map_err(named)?)
-    } else {
-        PoseModel::Discrete(CartesianDmp::learn(&pose_demos, opts).map_err(named)?)
-    };
+        .collect()
+}
+
+/// Writes a learned pose model and prints its summary line (`pose_demos` as [`demos`]
+/// returned them).
+pub fn learned(
+    a: &LearnArgs,
+    model: &PoseModel,
+    pose_demos: &[Trajectory],
+    cleaning: &[String],
+) -> CliResult<()> {
     let first = pose_demos.first().ok_or("no demonstration given")?;
-    let err = match &model {
+    let err = match model {
         PoseModel::Discrete(m) => m.reproduction_error(first),
         PoseModel::Rhythmic(m) => m.reproduction_error(first),
     }
@@ -192,9 +202,8 @@ fn pose_flag(flag: &'static str, v: &Option<Values>) -> CliResult<Option<Pose>> 
     }
 }
 
-/// `dmp rollout` of a pose model file (`text`).
-pub fn rollout(a: &RolloutArgs, text: &str) -> CliResult<()> {
-    let model = PoseModel::from_json(text).map_err(|e| model_error(&a.model, e))?;
+/// `dmp rollout` of a pose model.
+pub fn rollout(a: &RolloutArgs, model: &PoseModel) -> CliResult<()> {
     if a.start_velocity.is_some() {
         return Err("--start-velocity does not apply to Cartesian pose models".into());
     }
@@ -296,7 +305,7 @@ pub fn rollout(a: &RolloutArgs, text: &str) -> CliResult<()> {
         let tr = run.trajectory;
         let names = model.position_names().to_vec();
         write_rollout(&a.out, &tr.to_trajectory(), None, &names)?;
-        say(&rollout_summary(&model, &tr, &a.out));
+        say(&rollout_summary(model, &tr, &a.out));
         return Ok(());
     }
     let mut terms = coupling_terms(&mut avoid, &mut plant);
@@ -325,7 +334,7 @@ pub fn rollout(a: &RolloutArgs, text: &str) -> CliResult<()> {
     drop(terms);
     let names = model.position_names().to_vec();
     write_rollout(&a.out, &tr.to_trajectory(), plant.as_ref(), &names)?;
-    say(&rollout_summary(&model, &tr, &a.out));
+    say(&rollout_summary(model, &tr, &a.out));
     Ok(())
 }
 

@@ -20,7 +20,7 @@
 //! | demonstrations and rollouts, preprocessing | [`trajectory`] |
 //! | local coordinate frames (section 3.4) | [`frame`] |
 //! | Cartesian pose DMPs: position and unit-quaternion orientation on one phase | [`pose`], [`quaternion`] |
-//! | model files | [`model`] |
+//! | model files; [`Primitive`], the one type any of them loads into | [`model`], [`primitive`] |
 //! | the equations in plain code, which the fast paths are tested against | [`reference`](mod@reference) |
 //! | CSV files (`std`) | [`io`] |
 //!
@@ -75,6 +75,7 @@ mod lsq;
 mod lwr;
 pub mod model;
 pub mod pose;
+pub mod primitive;
 pub mod quaternion;
 #[cfg(feature = "std")]
 pub mod recognize;
@@ -107,6 +108,7 @@ pub use learn::{DiscreteLearner, FitStats, LearnOptions, Regression};
 pub use limits::{LimitedPoseRollout, LimitedRollout, Limits};
 pub use model::{Kind, Model, ModelFile};
 pub use pose::{CartesianDmp, Pose, PoseDmp, PoseState, PoseTrajectory, RhythmicCartesianDmp};
+pub use primitive::Primitive;
 pub use quaternion::Quaternion;
 pub use rls::Rls;
 pub use sequence::{Sequence, SequenceState};

@@ -52,6 +52,13 @@ pub enum Kind {
     CartesianRhythmic,
 }
 
+impl Kind {
+    /// Whether the kind is a Cartesian pose kind ([`PoseModel`]).
+    pub fn is_pose(self) -> bool {
+        matches!(self, Kind::Cartesian | Kind::CartesianRhythmic)
+    }
+}
+
 /// Constants of the differential equations.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -361,6 +368,15 @@ impl PoseModel {
     /// Period `2πτ` of a rhythmic model.
     pub fn period(&self) -> Option<f64> {
         matches!(self, PoseModel::Rhythmic(_)).then(|| core::f64::consts::TAU * self.tau())
+    }
+    /// Duration of a rollout when none is given, at `tau` (default: the learned τ): τ
+    /// for the discrete model, two periods for the rhythmic one.
+    pub fn default_duration(&self, tau: Option<f64>) -> f64 {
+        use crate::canonical::CanonicalSystem;
+        match self {
+            PoseModel::Discrete(p) => p.dmp().canonical().default_duration(tau.unwrap_or(p.tau())),
+            PoseModel::Rhythmic(p) => p.dmp().canonical().default_duration(tau.unwrap_or(p.tau())),
+        }
     }
     /// The whole movement (see [`PoseDmp::rollout`]).
     pub fn rollout(
@@ -1120,11 +1136,12 @@ impl Header {
     }
 }
 
-/// Whether `text` is a model file with a final velocity (the `goal_velocity` field,
-/// [`crate::FinalVelocityDmp`]; read from its header only, `false` for anything else).
+/// Whether `text` is a joint-space model file with a final velocity (the `goal_velocity`
+/// field, [`crate::FinalVelocityDmp`]; read from its header only, `false` for anything
+/// else, including a pose file, which [`PoseModel::from_json`] refuses with the field).
 #[cfg(feature = "std")]
 pub fn is_final_velocity_file(text: &str) -> bool {
-    serde_json::from_str::<Header>(text).is_ok_and(|h| h.goal_velocity.is_some())
+    serde_json::from_str::<Header>(text).is_ok_and(|h| h.goal_velocity.is_some() && !h.is_pose())
 }
 
 /// Whether `text` is a model file of a Cartesian pose kind (read from its header only;
