@@ -59,7 +59,7 @@ use dmpkit::{
     DiscreteDmp, Error, ForcingScale, Integrator, LearnOptions, Model, Primitive, RhythmicDmp,
     RolloutOptions, Trajectory,
 };
-use dmpkit_serve::api::HeldPlant;
+use dmpkit_serve::api::{fmt_num, HeldPlant};
 
 /// A spinner on stderr for long-running work; indicatif draws nothing when stderr is not
 /// a terminal.
@@ -982,12 +982,6 @@ fn write_rollout(
     };
     let text = dmpkit_serve::api::held_csv(tr, p, names);
     std::fs::write(out, text).map_err(|e| format!("{}: cannot write: {e}", out.display()))
-}
-
-fn fmt_num(v: f64) -> String {
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    s.to_string()
 }
 
 // ---------------------------------------------------------------------------------------

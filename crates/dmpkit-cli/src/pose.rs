@@ -3,7 +3,8 @@
 //!
 //! A pose demonstration has a column `t`, three position columns (any names) and the unit
 //! quaternion in columns named `qw`, `qx`, `qy`, `qz` (scalar first; any column order).
-//! Quaternion rows are normalised when their norm is within [`NORM_TOLERANCE`] of 1 (the
+//! Quaternion rows are normalised when their norm is within
+//! [`dmpkit_serve::api::NORM_TOLERANCE`] of 1 (the
 //! rounding of printed values); a row farther from unit, zero or not finite is refused
 //! with its sample, time and columns.
 
@@ -12,8 +13,10 @@ use std::path::Path;
 
 use dmpkit::coupling::{CouplingTerm, Obstacle, ObstacleAvoidance};
 use dmpkit::model::{Kind, PoseModel};
-use dmpkit::pose::{Pose, PoseRolloutOptions, PoseTrajectory, ANGULAR_COLUMNS, QUATERNION_COLUMNS};
+use dmpkit::pose::{Pose, PoseRolloutOptions, PoseTrajectory, ANGULAR_COLUMNS};
 use dmpkit::{Limits, Trajectory};
+
+use dmpkit_serve::api::{pose_amplitude, pose_demo, pose_option};
 
 use crate::{
     coupling_terms, fmt_num, goal_filter_gain, write_rollout, CanonicalArg, CliResult, HeldPlant,
@@ -24,80 +27,6 @@ use crate::{
 fn say(line: &str) {
     use std::io::Write as _;
     let _ = writeln!(std::io::stdout().lock(), "{line}");
-}
-
-/// Largest `| |q| − 1 |` of a demonstration's quaternion row that is normalised rather
-/// than refused: 10⁻² covers quaternions printed with three or more digits.
-pub const NORM_TOLERANCE: f64 = 1e-2;
-
-/// The 7 columns `p0, p1, p2, qw, qx, qy, qz` of a pose demonstration read from `path`.
-fn pose_columns(path: &Path, tr: &Trajectory) -> CliResult<Trajectory> {
-    let name = path.display();
-    let find = |c: &str| tr.names.iter().position(|n| n == c);
-    let mut quat = [0usize; 4];
-    for (slot, c) in quat.iter_mut().zip(QUATERNION_COLUMNS) {
-        *slot = find(c).ok_or_else(|| {
-            format!(
-                "{name}: no column '{c}' (a Cartesian pose demonstration has t, three position \
-                 columns and the unit quaternion qw, qx, qy, qz, scalar first)"
-            )
-        })?;
-    }
-    let position: Vec<usize> = (0..tr.dims()).filter(|j| !quat.contains(j)).collect();
-    if position.len() != 3 {
-        let names: Vec<&str> = position
-            .iter()
-            .filter_map(|&j| tr.names.get(j).map(String::as_str))
-            .collect();
-        return Err(format!(
-            "{name}: a Cartesian pose demonstration has three position columns besides qw, qx, \
-             qy, qz; found {} ({})",
-            names.len(),
-            names.join(", ")
-        ));
-    }
-    if tr.yd.is_some() || tr.ydd.is_some() {
-        return Err(format!(
-            "{name}: derivative columns (<name>_d, <name>_dd) are not read for a Cartesian pose \
-             demonstration; drop them"
-        ));
-    }
-    let d = tr.dims();
-    let order: Vec<usize> = position.iter().chain(&quat).copied().collect();
-    let mut y = Vec::with_capacity(7 * tr.len());
-    for (k, row) in tr.y.chunks_exact(d).enumerate() {
-        let t = tr.t.get(k).copied().unwrap_or(f64::NAN);
-        let get = |j: usize| row.get(j).copied().unwrap_or(f64::NAN);
-        let q: Vec<f64> = quat.iter().map(|&j| get(j)).collect();
-        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if !(norm.is_finite() && (norm - 1.0).abs() <= NORM_TOLERANCE) {
-            return Err(format!(
-                "{name}: sample {} (t = {}), columns qw, qx, qy, qz: the quaternion ({}) has \
-                 norm {} — not a unit quaternion (rows within {NORM_TOLERANCE} of unit norm \
-                 are normalised, others refused)",
-                k + 1,
-                fmt_num(t),
-                q.iter()
-                    .map(|v| v.to_string())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                fmt_num(norm)
-            ));
-        }
-        y.extend(order.iter().map(|&j| get(j)));
-    }
-    let mut names: Vec<String> = position
-        .iter()
-        .filter_map(|&j| tr.names.get(j).cloned())
-        .collect();
-    names.extend(QUATERNION_COLUMNS.iter().map(|s| s.to_string()));
-    Ok(Trajectory {
-        names,
-        t: tr.t.clone(),
-        y,
-        yd: None,
-        ydd: None,
-    })
 }
 
 /// The model kind of `dmp learn --kind cartesian|cartesian-rhythmic`, after the checks of
@@ -141,7 +70,7 @@ pub fn demos(a: &LearnArgs, demos: &[Trajectory]) -> CliResult<Vec<Trajectory>> 
     a.demos
         .iter()
         .zip(demos)
-        .map(|(p, d)| pose_columns(p, d))
+        .map(|(p, d)| pose_demo(&p.display().to_string(), d))
         .collect()
 }
 
@@ -192,14 +121,9 @@ pub fn learned(
     Ok(())
 }
 
-/// A 7-value pose flag.
-fn pose_flag(flag: &'static str, v: &Option<Values>) -> CliResult<Option<Pose>> {
-    match v {
-        None => Ok(None),
-        Some(Values(v)) => Pose::from_slice(v, flag)
-            .map(Some)
-            .map_err(|e| format!("--{flag}: {e} (a pose is x,y,z,qw,qx,qy,qz)")),
-    }
+/// The values of a vector flag.
+fn values(v: &Option<Values>) -> Option<&[f64]> {
+    v.as_ref().map(|Values(v)| v.as_slice())
 }
 
 /// `dmp rollout` of a pose model.
@@ -217,24 +141,12 @@ pub fn rollout(a: &RolloutArgs, model: &PoseModel) -> CliResult<()> {
     if limited && (!a.goal_at.is_empty() || a.hold.is_some()) {
         return Err("--max-velocity and --max-acceleration do not combine with --goal-at or --hold: the limits plan the slowing-down along the movement as it would run without them (docs/MODEL.md §11)".into());
     }
-    let amplitude = match &a.amplitude {
-        None => None,
-        Some(Values(v)) => match v.as_slice() {
-            [r] => Some(*r),
-            _ => {
-                return Err(format!(
-                    "--amplitude: a pose model takes one amplitude r (position and orientation \
-                     alike), got {} values",
-                    v.len()
-                ))
-            }
-        },
-    };
+    let amplitude = pose_amplitude(values(&a.amplitude))?;
     let opts = PoseRolloutOptions {
         dt: a.dt,
         duration: a.duration,
-        start: pose_flag("start", &a.start)?,
-        goal: pose_flag("goal", &a.goal)?,
+        start: pose_option("start", values(&a.start))?,
+        goal: pose_option("goal", values(&a.goal))?,
         tau: a.tau,
         amplitude,
         integrator: a.integrator.map(Into::into),

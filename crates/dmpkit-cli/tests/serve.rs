@@ -209,6 +209,86 @@ fn the_served_model_and_rollout_csv_are_what_the_command_line_writes() {
     }
 }
 
+/// A pose demonstration as CSV: a reach with a turn about z (columns t, px, py, pz, qw,
+/// qx, qy, qz), or a periodic wipe.
+fn pose_csv(periodic: bool) -> String {
+    let mut csv = String::from("t,px,py,pz,qw,qx,qy,qz\n");
+    let (n, dt) = if periodic {
+        (2000, 0.001)
+    } else {
+        (800, 0.001)
+    };
+    for k in 0..=n {
+        let t = k as f64 * dt;
+        let (p, angle) = if periodic {
+            let w = 2.0 * std::f64::consts::PI * t;
+            ([0.5 + 0.1 * w.cos(), 0.1 * w.sin(), 0.2], 0.3 * w.sin())
+        } else {
+            let s = t / 0.8;
+            let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            ([0.2 + 0.4 * m, 0.1 * m, 0.3 - 0.2 * m], 1.2 * m)
+        };
+        let (sn, c) = (0.5 * angle).sin_cos();
+        csv += &format!("{t},{},{},{},{c},0,0,{sn}\n", p[0], p[1], p[2]);
+    }
+    csv
+}
+
+#[test]
+fn a_served_pose_model_and_rollout_csv_are_what_the_command_line_writes() {
+    let server = Server::start(&[]);
+    let dir = scratch("same-pose-files");
+    for kind in ["cartesian", "cartesian-rhythmic"] {
+        let periodic = kind == "cartesian-rhythmic";
+        let req = json!({ "csv": pose_csv(periodic), "file": "pose.csv", "kind": kind,
+                          "basis": 25, "rollout": {} });
+        let learned = server.json("/api/learn", &req);
+        fs::write(dir.join("pose.csv"), learned["demo_csv"].as_str().unwrap()).unwrap();
+        let command = learned["command"].as_str().unwrap();
+        assert!(command.contains(&format!("--kind {kind}")), "{command}");
+        let (ok, err) = run_command(&dir, command);
+        assert!(ok, "{command}: {err}");
+        let written = fs::read_to_string(dir.join("model.json")).unwrap();
+        assert_eq!(written, learned["model"].as_str().unwrap(), "{command}");
+        assert!(learned["fit"]["orientation"].as_f64().unwrap() < 1e-3);
+        assert_eq!(learned["goal"].as_array().unwrap().len(), 7);
+        assert_eq!(
+            learned["rollout"]["names"][3], "qw",
+            "{}",
+            learned["rollout"]["names"]
+        );
+        let cases = if periodic {
+            vec![
+                json!({}),
+                json!({ "amplitude": [0.5], "tau": 0.2, "integrator": "rk4" }),
+            ]
+        } else {
+            vec![
+                json!({}),
+                json!({ "goal": [0.7, 0.2, 0.1, 0.8, 0.6, 0, 0], "tau": 1.2, "dt": 0.002,
+                        "start": [0.1, 0.1, 0.3, 1, 0, 0, 0] }),
+            ]
+        };
+        for opts in cases {
+            let mut body = json!({ "model": learned["model"] });
+            for (k, v) in opts.as_object().unwrap() {
+                body[k] = v.clone();
+            }
+            let shown = server.json("/api/rollout", &body);
+            let (s, csv) = server.post("/api/rollout/csv", &body);
+            assert_eq!(s, 200, "{csv}");
+            let command = shown["command"].as_str().unwrap();
+            let (ok, err) = run_command(&dir, command);
+            assert!(ok, "{command}: {err}");
+            let written = fs::read_to_string(dir.join("rollout.csv")).unwrap();
+            assert!(written == csv, "{command}: the CSVs differ");
+            let header: Vec<&str> = written.lines().next().unwrap().split(',').collect();
+            assert_eq!(header.len(), 20);
+            assert_eq!(&header[1..], shown["names"].as_array().unwrap());
+        }
+    }
+}
+
 #[test]
 fn bad_requests_carry_the_command_lines_messages() {
     let server = Server::start(&[]);

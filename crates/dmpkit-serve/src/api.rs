@@ -8,10 +8,11 @@
 use std::fmt::Write as _;
 
 use dmpkit::coupling::{CouplingTerm, Holding, Obstacle, ObstacleAvoidance, PointMass};
-use dmpkit::model::Kind;
+use dmpkit::model::{Kind, PoseModel};
+use dmpkit::pose::{Pose, PoseRolloutOptions};
 use dmpkit::{
-    Basis, CanonicalSystem, Dmp, Error, Integrator, LearnOptions, Model, RolloutOptions, State,
-    Trajectory,
+    Basis, CanonicalSystem, Dmp, Error, Integrator, LearnOptions, Model, Primitive, RolloutOptions,
+    State, Trajectory,
 };
 use serde::Deserialize;
 use serde_json::{json, Map, Value};
@@ -197,16 +198,33 @@ struct LearnFields {
     overlap: Option<f64>,
 }
 
+/// `--kind` of `dmp learn`.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum LearnKind {
     Discrete,
     Rhythmic,
+    Cartesian,
+    CartesianRhythmic,
 }
 
-/// `POST /api/learn`: learns a discrete or rhythmic model from one demonstration (arrays
-/// `demo: {t, y, names}` or CSV text `csv`) and answers the model file's text, the fit
-/// report, the demonstration as CSV, the equivalent `dmp learn` command and, when the
-/// request has a `rollout` object, that rollout of the new model.
+impl LearnKind {
+    /// The model-file kind and the flag's value.
+    fn parts(self) -> (Kind, &'static str) {
+        match self {
+            LearnKind::Discrete => (Kind::Discrete, "discrete"),
+            LearnKind::Rhythmic => (Kind::Rhythmic, "rhythmic"),
+            LearnKind::Cartesian => (Kind::Cartesian, "cartesian"),
+            LearnKind::CartesianRhythmic => (Kind::CartesianRhythmic, "cartesian-rhythmic"),
+        }
+    }
+}
+
+/// `POST /api/learn`: learns a discrete, rhythmic or Cartesian pose model from one
+/// demonstration (arrays `demo: {t, y, names}` or CSV text `csv`; a pose demonstration has
+/// three position columns and `qw, qx, qy, qz`, as for `dmp learn --kind cartesian`) and
+/// answers the model file's text, the fit report, the demonstration as CSV, the equivalent
+/// `dmp learn` command and, when the request has a `rollout` object, that rollout of the
+/// new model.
 pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
     let started = std::time::Instant::now();
     let mut m = object(body)?;
@@ -220,9 +238,11 @@ pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
     let kind = match f.kind.as_deref() {
         None | Some("discrete") => LearnKind::Discrete,
         Some("rhythmic") => LearnKind::Rhythmic,
+        Some("cartesian") => LearnKind::Cartesian,
+        Some("cartesian-rhythmic") => LearnKind::CartesianRhythmic,
         Some(other) => {
             return Err(ApiError::bad(format!(
-                "invalid value '{other}' for '--kind <KIND>' [possible values: discrete, rhythmic]"
+                "invalid value '{other}' for '--kind <KIND>' [possible values: discrete, rhythmic, cartesian, cartesian-rhythmic]"
             )))
         }
     };
@@ -263,7 +283,7 @@ pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
             ));
         }
     }
-    if f.trim && kind == LearnKind::Rhythmic {
+    if f.trim && kind != LearnKind::Discrete {
         return Err(ApiError::bad("--trim applies only to --kind discrete"));
     }
 
@@ -323,23 +343,60 @@ pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
         Error::Demo { reason, .. } => ApiError::bad(format!("{file}: {reason}")),
         other => ApiError::bad(other.to_string()),
     };
-    let demos = std::slice::from_ref(&demo);
-    let kind = match kind {
-        LearnKind::Discrete => Kind::Discrete,
-        LearnKind::Rhythmic => Kind::Rhythmic,
+    let (kind, kind_arg) = kind.parts();
+    let learned_from = if kind.is_pose() {
+        pose_demo(&file, &demo).map_err(ApiError::bad)?
+    } else {
+        demo.clone()
     };
-    let model = Model::learn(kind, demos, &opts).map_err(named)?;
-    let replay = model.rollout(&RolloutOptions::default()).map_err(|e| {
+    let model =
+        Primitive::learn(kind, std::slice::from_ref(&learned_from), &opts).map_err(named)?;
+    let not_written = |e: Error| {
         ApiError::bad(format!(
             "model.json: not written: the default rollout of the learned model fails: {e}"
         ))
-    })?;
-    let report = dmpkit::report::FitReport::of_learning(&demo, &replay, &opts).ok();
+    };
+    // the fit report and the learned start and goal
+    let (fit, start, goal) = match &model {
+        Primitive::Joint(m) => {
+            let replay = m.rollout(&RolloutOptions::default()).map_err(not_written)?;
+            let report = dmpkit::report::FitReport::of_learning(&demo, &replay, &opts).ok();
+            let fit = report.as_ref().map(|r| {
+                json!({
+                    "position": r.position,
+                    "velocity": r.velocity,
+                    "acceleration": r.acceleration,
+                    "warning": r.warning(),
+                })
+            });
+            (fit, m.y0().to_vec(), m.goal().to_vec())
+        }
+        Primitive::Pose(m) => {
+            let e = match m {
+                PoseModel::Discrete(p) => p.reproduction_error(&learned_from),
+                PoseModel::Rhythmic(p) => p.reproduction_error(&learned_from),
+            }
+            .map_err(not_written)?;
+            let fit = json!({
+                "position": e.position,
+                "orientation": e.orientation,
+                "orientation_max": e.orientation_max,
+            });
+            let (s, g) = m.poses();
+            (Some(fit), s.to_array().to_vec(), g.to_array().to_vec())
+        }
+        other => {
+            return Err(ApiError::bad(format!(
+                "--kind: this server does not learn a {} model",
+                other.kind_name()
+            )))
+        }
+    };
     let model_text = model.to_json() + "\n";
 
     let mut command = format!("dmp learn {} -o model.json", shell_word(&file));
-    if kind == Kind::Rhythmic {
-        command.push_str(" --kind rhythmic");
+    if kind != Kind::Discrete {
+        let _ = write!(command, " --kind {kind_arg}");
     }
     let _ = write!(command, " --basis {basis}");
     if f.dt.is_some() {
@@ -368,23 +425,18 @@ pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
         "tau": model.tau(),
         "period": model.period(),
         "dt": model.dt(),
-        "start": model.y0().to_vec(),
-        "goal": model.goal().to_vec(),
+        "start": start,
+        "goal": goal,
         "demo": columns_of(&demo),
         "demo_csv": dmpkit::io::to_csv(&demo),
         "command": command,
-        "fit": report.as_ref().map(|r| json!({
-            "position": r.position,
-            "velocity": r.velocity,
-            "acceleration": r.acceleration,
-            "warning": r.warning(),
-        })),
+        "fit": fit,
     });
     if let Some(r) = rollout_request {
         let Value::Object(rm) = r else {
             return Err(ApiError::bad("request: \"rollout\" must be a JSON object"));
         };
-        let rolled = run_rollout(&model, "model.json", rm, limits, Mode::Full)?;
+        let rolled = run_primitive(&model, "model.json", rm, limits, Mode::Full)?;
         put(&mut out, "rollout", rolled);
     }
     put(
@@ -443,6 +495,93 @@ fn demo_from_arrays(v: Value, file: &str) -> ApiResult<Trajectory> {
     let text = dmpkit::io::to_csv(&tr);
     dmpkit::io::parse_csv(file, &text).map_err(|e| ApiError::bad(e.to_string()))?;
     Ok(tr)
+}
+
+/// Largest `| |q| − 1 |` of a demonstration's quaternion row that is normalised rather
+/// than refused: 10⁻² covers quaternions printed with three or more digits.
+pub const NORM_TOLERANCE: f64 = 1e-2;
+
+/// The 7 columns `p0, p1, p2, qw, qx, qy, qz` of a pose demonstration (the file `name`;
+/// any column order, `dmp learn --kind cartesian`): three position columns and the unit
+/// quaternion `qw, qx, qy, qz`, scalar first. Rows within [`NORM_TOLERANCE`] of unit norm
+/// are normalised by the learner, others refused with their sample, time and columns.
+pub fn pose_demo(name: &str, tr: &Trajectory) -> Result<Trajectory, String> {
+    let find = |c: &str| tr.names.iter().position(|n| n == c);
+    let mut quat = [0usize; 4];
+    for (slot, c) in quat.iter_mut().zip(dmpkit::pose::QUATERNION_COLUMNS) {
+        *slot = find(c).ok_or_else(|| {
+            format!(
+                "{name}: no column '{c}' (a Cartesian pose demonstration has t, three position \
+                 columns and the unit quaternion qw, qx, qy, qz, scalar first)"
+            )
+        })?;
+    }
+    let position: Vec<usize> = (0..tr.dims()).filter(|j| !quat.contains(j)).collect();
+    if position.len() != 3 {
+        let names: Vec<&str> = position
+            .iter()
+            .filter_map(|&j| tr.names.get(j).map(String::as_str))
+            .collect();
+        return Err(format!(
+            "{name}: a Cartesian pose demonstration has three position columns besides qw, qx, \
+             qy, qz; found {} ({})",
+            names.len(),
+            names.join(", ")
+        ));
+    }
+    if tr.yd.is_some() || tr.ydd.is_some() {
+        return Err(format!(
+            "{name}: derivative columns (<name>_d, <name>_dd) are not read for a Cartesian pose \
+             demonstration; drop them"
+        ));
+    }
+    let d = tr.dims();
+    let order: Vec<usize> = position.iter().chain(&quat).copied().collect();
+    let mut y = Vec::with_capacity(7 * tr.len());
+    for (k, row) in tr.y.chunks_exact(d).enumerate() {
+        let t = tr.t.get(k).copied().unwrap_or(f64::NAN);
+        let get = |j: usize| row.get(j).copied().unwrap_or(f64::NAN);
+        let q: Vec<f64> = quat.iter().map(|&j| get(j)).collect();
+        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(norm.is_finite() && (norm - 1.0).abs() <= NORM_TOLERANCE) {
+            return Err(format!(
+                "{name}: sample {} (t = {}), columns qw, qx, qy, qz: the quaternion ({}) has \
+                 norm {} — not a unit quaternion (rows within {NORM_TOLERANCE} of unit norm \
+                 are normalised, others refused)",
+                k + 1,
+                fmt_num(t),
+                q.iter()
+                    .map(|v| v.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                fmt_num(norm)
+            ));
+        }
+        y.extend(order.iter().map(|&j| get(j)));
+    }
+    let mut names: Vec<String> = position
+        .iter()
+        .filter_map(|&j| tr.names.get(j).cloned())
+        .collect();
+    names.extend(
+        dmpkit::pose::QUATERNION_COLUMNS
+            .iter()
+            .map(|s| s.to_string()),
+    );
+    Ok(Trajectory {
+        names,
+        t: tr.t.clone(),
+        y,
+        yd: None,
+        ydd: None,
+    })
+}
+
+/// A number as the command line prints it: six decimals, trailing zeros cut.
+pub fn fmt_num(v: f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
 }
 
 /// Bounds the work of learning: the samples on the learning grid times the DOFs.
@@ -518,14 +657,14 @@ enum Mode {
 /// activations along the movement and the equivalent command line.
 pub fn rollout(body: &[u8], limits: &Limits) -> ApiResult<Value> {
     let (model, name, m) = model_request(body, limits)?;
-    run_rollout(&model, &name, m, limits, Mode::Full)
+    run_primitive(&model, &name, m, limits, Mode::Full)
 }
 
 /// `POST /api/rollout/csv`: the rollout CSV, byte for byte what `dmp rollout` writes for
 /// the same model file and options.
 pub fn rollout_csv(body: &[u8], limits: &Limits) -> ApiResult<String> {
     let (model, name, m) = model_request(body, limits)?;
-    match run_rollout(&model, &name, m, limits, Mode::Csv)? {
+    match run_primitive(&model, &name, m, limits, Mode::Csv)? {
         Value::String(s) => Ok(s),
         _ => Err(ApiError::bad("rollout: no CSV produced")),
     }
@@ -551,12 +690,15 @@ pub fn animate(body: &[u8], limits: &Limits) -> ApiResult<Value> {
             .ok_or_else(|| ApiError::bad("request: \"until\" must be a time ≥ 0 in seconds"))?,
         None => return Err(ApiError::bad("request: \"until\" (s) is missing")),
     };
-    run_rollout(&model, &name, m, limits, Mode::Frame { from, until })
+    run_primitive(&model, &name, m, limits, Mode::Frame { from, until })
 }
 
 /// Reads the model of a rollout request and returns it, its name for messages and the
 /// remaining fields.
-fn model_request(body: &[u8], limits: &Limits) -> ApiResult<(Model, String, Map<String, Value>)> {
+fn model_request(
+    body: &[u8],
+    limits: &Limits,
+) -> ApiResult<(Primitive, String, Map<String, Value>)> {
     let mut m = object(body)?;
     let name = file_name(take_string(&mut m, "model_file")?, "model.json");
     let text = match m.remove("model") {
@@ -573,15 +715,17 @@ fn model_request(body: &[u8], limits: &Limits) -> ApiResult<(Model, String, Map<
             ))
         }
     };
-    let model = Model::from_json(&text).map_err(|e| match e {
+    let model = Primitive::from_json(&text).map_err(|e| match e {
         Error::Model(msg) => ApiError::bad(format!("{name}: {msg}")),
         other => ApiError::bad(format!("{name}: {other}")),
     })?;
-    if model.n_basis() > limits.max_kernels || model.names().len() > limits.max_dofs {
+    // a pose model integrates 6 DOFs: position and the orientation coordinates
+    let dofs = model.as_joint().map_or(6, |m| m.names().len());
+    if model.n_basis() > limits.max_kernels || dofs > limits.max_dofs {
         return Err(ApiError::too_large(format!(
             "{name}: {} kernels × {} DOFs, more than this server runs (at most {} kernels, {} DOFs)",
             model.n_basis(),
-            model.names().len(),
+            dofs,
             limits.max_kernels,
             limits.max_dofs
         )));
@@ -720,16 +864,13 @@ fn check_len(flag: &str, v: &Option<Vec<f64>>, names: &[String]) -> ApiResult<Op
     }
 }
 
-fn run_rollout(
-    model: &Model,
-    name: &str,
+/// The fields of a rollout request through the command line's flag parsers, and the
+/// integrator they name.
+fn rollout_fields(
     m: Map<String, Value>,
     limits: &Limits,
-    mode: Mode,
-) -> ApiResult<Value> {
-    let started = std::time::Instant::now();
+) -> ApiResult<(RolloutFields, Option<Integrator>)> {
     let a: RolloutFields = fields(m)?;
-    // the flag parsers
     if let Some(v) = a.tau {
         positive("--tau <S>", v)?;
     }
@@ -787,7 +928,216 @@ fn run_rollout(
         }
     }
 
-    // from here on: `dmp rollout`
+    Ok((a, integ))
+}
+
+/// Checks the size of a rollout's answer before any work: `samples × d` values of the
+/// `duration` up to the frame's end (`Mode::Frame`), which the rollout's `duration` is
+/// cut to. Returns the first sample answered and whether the movement is done, for a
+/// frame.
+fn plan_rollout(
+    mode: Mode,
+    full_duration: f64,
+    dt_run: f64,
+    (d, per_sample): (usize, &str),
+    duration: &mut Option<f64>,
+    limits: &Limits,
+) -> ApiResult<(f64, Option<(usize, bool)>)> {
+    let computed = match mode {
+        Mode::Frame { until, .. } => until.min(full_duration),
+        Mode::Full | Mode::Csv => full_duration,
+    };
+    let samples = (computed / dt_run).round() + 1.0;
+    if samples.is_nan() || samples * d as f64 > limits.max_rollout_values as f64 {
+        return Err(ApiError::too_large(format!(
+            "rollout: {samples:.0} samples × {d} {per_sample}, more than this server computes \
+             (at most {} values; a longer --dt or a shorter --duration)",
+            limits.max_rollout_values
+        )));
+    }
+    let frame = match mode {
+        Mode::Frame { from, until } => {
+            let done = until >= full_duration;
+            if !done {
+                *duration = Some(until.max(dt_run));
+            }
+            Some((from, done))
+        }
+        Mode::Full | Mode::Csv => None,
+    };
+    Ok((samples, frame))
+}
+
+/// The columns of a rollout answer, from sample `from` on (`names`: the position columns).
+fn rollout_answer(
+    names: &[String],
+    kind: &str,
+    dt_run: f64,
+    full_duration: f64,
+    tr: &Trajectory,
+    from: usize,
+) -> Value {
+    let d = names.len();
+    json!({
+        "names": names,
+        "kind": kind,
+        "dt": dt_run,
+        "duration": full_duration,
+        "samples": tr.len(),
+        "from": from,
+        "t": tr.t.get(from..).unwrap_or(&[]),
+        "y": columns(&tr.y, d, from),
+        "yd": tr.yd.as_ref().map(|v| columns(v, d, from)),
+        "ydd": tr.ydd.as_ref().map(|v| columns(v, d, from)),
+    })
+}
+
+/// The rollout of either kind of primitive.
+fn run_primitive(
+    p: &Primitive,
+    name: &str,
+    m: Map<String, Value>,
+    limits: &Limits,
+    mode: Mode,
+) -> ApiResult<Value> {
+    match p {
+        Primitive::Joint(model) => run_rollout(model, name, m, limits, mode),
+        Primitive::Pose(model) => run_pose_rollout(model, name, m, limits, mode),
+        other => Err(ApiError::bad(format!(
+            "{name}: this server does not run a {} model",
+            other.kind_name()
+        ))),
+    }
+}
+
+/// A 7-value pose option `--{flag}` (`x,y,z,qw,qx,qy,qz`), with the command line's
+/// message.
+pub fn pose_option(flag: &'static str, v: Option<&[f64]>) -> Result<Option<Pose>, String> {
+    v.map(|v| {
+        Pose::from_slice(v, flag)
+            .map_err(|e| format!("--{flag}: {e} (a pose is x,y,z,qw,qx,qy,qz)"))
+    })
+    .transpose()
+}
+
+/// `--amplitude` of a pose model: one value `r` for position and orientation alike.
+pub fn pose_amplitude(v: Option<&[f64]>) -> Result<Option<f64>, String> {
+    match v {
+        None => Ok(None),
+        Some([r]) => Ok(Some(*r)),
+        Some(v) => Err(format!(
+            "--amplitude: a pose model takes one amplitude r (position and orientation alike), \
+             got {} values",
+            v.len()
+        )),
+    }
+}
+
+/// The options of `dmp rollout` that this server does not run on a Cartesian pose model,
+/// and the first of them `a` gives.
+fn pose_refused(a: &RolloutFields) -> Option<&'static str> {
+    [
+        ("--obstacle", !a.obstacle.is_empty()),
+        ("--goal-at", !a.goal_at.is_empty()),
+        ("--goal-filter", a.goal_filter.is_some()),
+        ("--hold", a.hold.is_some()),
+    ]
+    .into_iter()
+    .find_map(|(flag, given)| given.then_some(flag))
+}
+
+/// The rollout of a Cartesian pose model (docs/MODEL.md §14): start and goal are 7-vectors
+/// `x,y,z,qw,qx,qy,qz`; the columns are those `dmp rollout` writes
+/// ([`dmpkit::PoseTrajectory::columns`]), the rollout is the command line's (stepped, no
+/// coupling terms).
+fn run_pose_rollout(
+    model: &PoseModel,
+    name: &str,
+    m: Map<String, Value>,
+    limits: &Limits,
+    mode: Mode,
+) -> ApiResult<Value> {
+    let started = std::time::Instant::now();
+    let (a, integ) = rollout_fields(m, limits)?;
+    if a.start_velocity.is_some() {
+        return Err(ApiError::bad(
+            "--start-velocity does not apply to Cartesian pose models",
+        ));
+    }
+    if let Some(flag) = pose_refused(&a) {
+        return Err(ApiError::bad(format!(
+            "{flag}: this server does not run it on a Cartesian pose model (dmp rollout does); \
+             a pose rollout here takes start, goal, tau, dt, duration, amplitude and integrator"
+        )));
+    }
+    let mut opts = PoseRolloutOptions {
+        dt: a.dt,
+        duration: a.duration,
+        start: pose_option("start", a.start.as_deref()).map_err(ApiError::bad)?,
+        goal: pose_option("goal", a.goal.as_deref()).map_err(ApiError::bad)?,
+        tau: a.tau,
+        amplitude: pose_amplitude(a.amplitude.as_deref()).map_err(ApiError::bad)?,
+        integrator: integ,
+    };
+    let names = model.columns();
+    let dt_run = opts.dt.unwrap_or(model.dt());
+    let full_duration = opts
+        .duration
+        .unwrap_or_else(|| model.default_duration(opts.tau));
+    let (_, frame) = plan_rollout(
+        mode,
+        full_duration,
+        dt_run,
+        (names.len(), "columns"),
+        &mut opts.duration,
+        limits,
+    )?;
+    let tr = model
+        .rollout_with(&opts, &mut [], |_, _| {})
+        .map_err(|e| ApiError::bad(e.to_string()))?
+        .to_trajectory();
+    if mode == Mode::Csv {
+        tr.validate()
+            .map_err(|e| ApiError::bad(format!("rollout.csv: not written: {e}")))?;
+        return Ok(Value::String(dmpkit::io::to_csv(&tr)));
+    }
+    let from = frame.map_or(0, |(f, _)| f.min(tr.len()));
+    let mut out = rollout_answer(&names, model.kind_name(), dt_run, full_duration, &tr, from);
+    match frame {
+        Some((_, done)) => put(&mut out, "done", json!(done)),
+        None => {
+            let (start, goal) = model.poses();
+            put(
+                &mut out,
+                "start",
+                json!(opts.start.unwrap_or(start).to_array()),
+            );
+            put(
+                &mut out,
+                "goal",
+                json!(opts.goal.unwrap_or(goal).to_array()),
+            );
+            put(&mut out, "tau", json!(opts.tau.unwrap_or(model.tau())));
+            put(&mut out, "command", json!(rollout_command(name, &a)));
+        }
+    }
+    put(
+        &mut out,
+        "compute_ms",
+        json!(started.elapsed().as_secs_f64() * 1e3),
+    );
+    Ok(out)
+}
+
+fn run_rollout(
+    model: &Model,
+    name: &str,
+    m: Map<String, Value>,
+    limits: &Limits,
+    mode: Mode,
+) -> ApiResult<Value> {
+    let started = std::time::Instant::now();
+    let (a, integ) = rollout_fields(m, limits)?;
     let names = model.names().to_vec();
     let start = check_len("--start", &a.start, &names)?;
     let goal = check_len("--goal", &a.goal, &names)?;
@@ -825,28 +1175,14 @@ fn run_rollout(
     let full_duration = opts
         .duration
         .unwrap_or_else(|| model.default_duration(opts.tau));
-    let computed = match mode {
-        Mode::Frame { until, .. } => until.min(full_duration),
-        Mode::Full | Mode::Csv => full_duration,
-    };
-    let samples = (computed / dt_run).round() + 1.0;
-    if samples.is_nan() || samples * d as f64 > limits.max_rollout_values as f64 {
-        return Err(ApiError::too_large(format!(
-            "rollout: {samples:.0} samples × {d} DOFs, more than this server computes \
-             (at most {} values; a longer --dt or a shorter --duration)",
-            limits.max_rollout_values
-        )));
-    }
-    let frame = match mode {
-        Mode::Frame { from, until } => {
-            let done = until >= full_duration;
-            if !done {
-                opts.duration = Some(until.max(dt_run));
-            }
-            Some((from, done))
-        }
-        Mode::Full | Mode::Csv => None,
-    };
+    let (samples, frame) = plan_rollout(
+        mode,
+        full_duration,
+        dt_run,
+        (d, "DOFs"),
+        &mut opts.duration,
+        limits,
+    )?;
 
     let mut switches = GoalSwitches::new(a.goal_at.iter().map(|g| (g.t, g.goal.clone())), alpha_g);
     let mut terms: Vec<&mut dyn CouplingTerm> = Vec::new();
@@ -890,18 +1226,7 @@ fn run_rollout(
     }
 
     let from = frame.map_or(0, |(f, _)| f.min(tr.len()));
-    let mut out = json!({
-        "names": names,
-        "kind": model.kind_name(),
-        "dt": dt_run,
-        "duration": full_duration,
-        "samples": tr.len(),
-        "from": from,
-        "t": tr.t.get(from..).unwrap_or(&[]),
-        "y": columns(&tr.y, d, from),
-        "yd": tr.yd.as_ref().map(|v| columns(v, d, from)),
-        "ydd": tr.ydd.as_ref().map(|v| columns(v, d, from)),
-    });
+    let mut out = rollout_answer(&names, model.kind_name(), dt_run, full_duration, &tr, from);
     if let Some(p) = &plant {
         // the held point mass at each sample (the CSV's `<name>_a` columns)
         let actual: Vec<Vec<f64>> = (0..d)

@@ -6,7 +6,10 @@ use std::net::{SocketAddr, TcpStream};
 
 use axum::body::Body;
 use axum::http::Request;
-use dmpkit::{DiscreteDmp, LearnOptions, Model, Trajectory};
+use dmpkit::model::PoseModel;
+use dmpkit::{
+    CartesianDmp, DiscreteDmp, LearnOptions, Model, Quaternion, RhythmicCartesianDmp, Trajectory,
+};
 use dmpkit_serve::{router, Limits};
 use serde_json::{json, Value};
 use tower::ServiceExt;
@@ -351,6 +354,197 @@ async fn animation_frames_make_up_the_final_rollout() {
     );
 }
 
+/// A pose demonstration: a reach with a bump and a turn, 1 s at 1 kHz (columns x, y, z,
+/// qw, qx, qy, qz).
+fn pose_demo() -> Trajectory {
+    let mut tr = Trajectory::from_fn(7, 0.001, 1.0, |t, y| {
+        let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let b = (std::f64::consts::PI * t).sin();
+        y[0] = 0.3 + 0.4 * s;
+        y[1] = -0.2 + 0.1 * s + 0.15 * b;
+        y[2] = 0.5 - 0.3 * s;
+        let q = Quaternion::from_rotation_vector([0.9 * s + 0.25 * b, -0.5 * s, 1.3 * s]);
+        y[3..7].copy_from_slice(&q.to_array());
+    })
+    .unwrap();
+    tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
+        .map(String::from)
+        .to_vec();
+    tr
+}
+
+fn pose_model() -> String {
+    let dmp = CartesianDmp::learn(&[pose_demo()], &LearnOptions::with_basis(30)).unwrap();
+    PoseModel::Discrete(dmp).to_json()
+}
+
+/// Column `name` of a rollout answer.
+fn column<'a>(v: &'a Value, name: &str) -> &'a Value {
+    let names = v["names"].as_array().unwrap();
+    let j = names.iter().position(|n| n == name).unwrap();
+    &v["y"][j]
+}
+
+#[tokio::test]
+async fn a_pose_model_rolls_out_to_its_new_goal_pose() {
+    let model = pose_model();
+    let turn = Quaternion::from_rotation_vector([0.3, -1.1, 0.4]);
+    let goal = [0.5, 0.1, 0.2, turn.w, turn.x, turn.y, turn.z];
+    let start = [0.2, -0.1, 0.4, 1.0, 0.0, 0.0, 0.0];
+    let (s, v) = post(
+        "/api/rollout",
+        &json!({ "model": model, "model_file": "pose.json", "start": start, "goal": goal,
+                 "tau": 1.5, "dt": 0.002 }),
+    )
+    .await;
+    assert_eq!(s, 200, "{v}");
+    assert_eq!(v["kind"], "cartesian pose");
+    // the columns `dmp rollout` writes, by name
+    let names: Vec<&str> = v["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "x", "y", "z", "qw", "qx", "qy", "qz", "x_d", "y_d", "z_d", "x_dd", "y_dd", "z_dd",
+            "wx", "wy", "wz", "wx_d", "wy_d", "wz_d"
+        ]
+    );
+    assert_eq!(v["y"].as_array().unwrap().len(), names.len());
+    assert_eq!(v["samples"], 751);
+    assert!((last(&v["t"]) - 1.5).abs() < 1e-9);
+    assert_eq!(v["start"], json!(start));
+    assert_eq!(v["goal"], json!(goal));
+    assert_eq!(v["tau"], 1.5);
+    let c = v["command"].as_str().unwrap();
+    assert!(
+        c.starts_with("dmp rollout pose.json -o rollout.csv --start 0.2,-0.1,0.4,1,0,0,0 --goal"),
+        "{c}"
+    );
+    // it starts at the start and ends at the goal pose
+    for (j, n) in ["x", "y", "z"].iter().enumerate() {
+        assert_eq!(column(&v, n)[0].as_f64().unwrap(), start[j], "{n}");
+        let end = last(column(&v, n));
+        assert!((end - goal[j]).abs() < 1e-3, "{n}: {end} vs {}", goal[j]);
+    }
+    let q = |k: usize| {
+        let c = |n: &str| column(&v, n)[k].as_f64().unwrap();
+        Quaternion::new(c("qw"), c("qx"), c("qy"), c("qz"))
+    };
+    let p = names.len();
+    let samples = v["samples"].as_u64().unwrap() as usize;
+    let end = q(samples - 1);
+    assert!(end.angle_to(turn) < 1e-3, "{} rad", end.angle_to(turn));
+    // unit quaternions at every sample
+    let worst = (0..samples)
+        .map(|k| (q(k).norm() - 1.0).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "norm error {worst} ({p} columns)");
+    // the CSV download has the same columns and numbers
+    let (s, csv) = call(
+        "POST",
+        "/api/rollout/csv",
+        json!({ "model": model, "goal": goal }).to_string(),
+    )
+    .await;
+    assert_eq!(s, 200, "{csv}");
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), format!("t,{}", names.join(",")));
+    assert_eq!(lines.count(), 1001);
+    // a rhythmic pose model takes one amplitude and rolls out two periods by default
+    let mut wipe = Trajectory::from_fn(7, 0.002, 2.0, |t, y| {
+        let w = 2.0 * std::f64::consts::PI * t;
+        y[0] = 0.5 + 0.1 * w.cos();
+        y[1] = 0.1 * w.sin();
+        y[2] = 0.2;
+        let q = Quaternion::from_rotation_vector([0.3 * w.sin(), 0.2 * (w + 0.5).cos(), 0.1]);
+        y[3..7].copy_from_slice(&q.to_array());
+    })
+    .unwrap();
+    wipe.names = pose_demo().names;
+    let r = RhythmicCartesianDmp::learn(&[wipe], &LearnOptions::default()).unwrap();
+    let (s, v) = post(
+        "/api/rollout",
+        &json!({ "model": PoseModel::Rhythmic(r).to_json(), "amplitude": [0.5] }),
+    )
+    .await;
+    assert_eq!(s, 200, "{v}");
+    assert_eq!(v["kind"], "cartesian pose (rhythmic)");
+    assert!((last(&v["t"]) - 2.0).abs() < 1e-2, "{}", last(&v["t"]));
+    // and animation frames of a pose model
+    let (s, f) = post(
+        "/api/animate",
+        &json!({ "model": model, "from": 0, "until": 0.5 }),
+    )
+    .await;
+    assert_eq!(s, 200, "{f}");
+    assert_eq!(f["done"], false);
+    assert_eq!(f["samples"], 501);
+}
+
+#[tokio::test]
+async fn joint_space_options_on_a_pose_model_are_refused_by_name() {
+    let model = pose_model();
+    let cases = [
+        (json!({ "obstacle": [[0.5, 0.0, 0.3]] }), "--obstacle"),
+        (json!({ "hold": [0.2, 0.4] }), "--hold"),
+        (
+            json!({ "goal_at": [{ "t": 0.3, "goal": [0.5, 0.1, 0.2, 1, 0, 0, 0] }] }),
+            "--goal-at",
+        ),
+        (json!({ "goal_filter": 10 }), "--goal-filter"),
+        (json!({ "start_velocity": [0, 0, 0] }), "--start-velocity"),
+        (json!({ "amplitude": [1, 2] }), "--amplitude"),
+        (json!({ "goal": [0.5, 0.1, 0.2] }), "--goal"),
+        (json!({ "start": [0.5, 0.1, 0.2, 0, 0, 0, 0] }), "--start"),
+    ];
+    for (opts, flag) in cases {
+        let mut body = json!({ "model": model });
+        for (k, v) in opts.as_object().unwrap() {
+            body[k] = v.clone();
+        }
+        for path in ["/api/rollout", "/api/rollout/csv", "/api/animate"] {
+            if path == "/api/animate" {
+                body["until"] = json!(0.5);
+            }
+            let (s, v) = post(path, &body).await;
+            assert_eq!(s, 400, "{path} {opts}: {v}");
+            let m = error_of(&v);
+            assert!(m.starts_with(flag), "{path} {opts}: {m}");
+        }
+    }
+    // a pose kind learns from pose columns only
+    let (s, v) = post(
+        "/api/learn",
+        &json!({ "demo": stroke(), "file": "stroke.csv", "kind": "cartesian" }),
+    )
+    .await;
+    assert_eq!(s, 400, "{v}");
+    assert!(
+        error_of(&v).starts_with("stroke.csv: no column 'qw'"),
+        "{v}"
+    );
+    let (s, v) = post(
+        "/api/learn",
+        &json!({ "demo": stroke(), "kind": "cartesian", "trim": true }),
+    )
+    .await;
+    assert_eq!(s, 400, "{v}");
+    assert_eq!(error_of(&v), "--trim applies only to --kind discrete");
+    // a broken pose model file is a bad request naming the file
+    let broken = model.replacen("\"orientation\"", "\"orientation_\"", 1);
+    let (s, v) = post(
+        "/api/rollout",
+        &json!({ "model": broken, "model_file": "pose.json" }),
+    )
+    .await;
+    assert_eq!(s, 400, "{v}");
+    assert!(error_of(&v).starts_with("pose.json: "), "{v}");
+}
+
 #[tokio::test]
 async fn bad_requests_get_one_line_messages() {
     let model = learned_model().await;
@@ -408,7 +602,7 @@ async fn bad_requests_get_one_line_messages() {
             "/api/learn",
             json!({"demo": stroke(), "kind": "jump"}).to_string(),
             400,
-            "invalid value 'jump' for '--kind <KIND>' [possible values: discrete, rhythmic]",
+            "invalid value 'jump' for '--kind <KIND>' [possible values: discrete, rhythmic, cartesian, cartesian-rhythmic]",
         ),
         (
             "/api/learn",

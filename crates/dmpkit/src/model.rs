@@ -365,6 +365,14 @@ impl PoseModel {
             PoseModel::Rhythmic(p) => p.position_names(),
         }
     }
+    /// The columns of its rollout table ([`crate::pose::PoseTrajectory::columns`]).
+    pub fn columns(&self) -> Vec<String> {
+        crate::pose::PoseTrajectory {
+            names: self.position_names().to_vec(),
+            ..Default::default()
+        }
+        .columns()
+    }
     /// Period `2πτ` of a rhythmic model.
     pub fn period(&self) -> Option<f64> {
         matches!(self, PoseModel::Rhythmic(_)).then(|| core::f64::consts::TAU * self.tau())

@@ -6,7 +6,6 @@ use alloc::vec::Vec;
 
 use crate::error::Result;
 use crate::model::{Kind, Model, ModelFile, PoseModel};
-use crate::pose::PoseTrajectory;
 
 /// A learned movement primitive of any kind: the six joint-space kinds of [`Model`]
 /// (eqs. 2.1–2.7, 2.16–2.22, section 3.4) or the two pose kinds of [`PoseModel`]
@@ -124,16 +123,12 @@ impl Primitive {
     }
     /// The position columns of a rollout: the DOF names of a joint-space model (its
     /// rollout adds `<name>_d`, `<name>_dd`); all columns of a pose rollout
-    /// ([`PoseTrajectory::columns`]: position, `qw … qz`, linear velocity and
+    /// ([`PoseModel::columns`]: position, `qw … qz`, linear velocity and
     /// acceleration, `wx … wz`, `wx_d … wz_d`).
     pub fn names(&self) -> Vec<String> {
         match self {
             Primitive::Joint(m) => m.names().to_vec(),
-            Primitive::Pose(m) => PoseTrajectory {
-                names: m.position_names().to_vec(),
-                ..PoseTrajectory::default()
-            }
-            .columns(),
+            Primitive::Pose(m) => m.columns(),
         }
     }
 }
