@@ -103,6 +103,24 @@ fn run_command(dir: &Path, command: &str) -> (bool, String) {
     )
 }
 
+/// The rollout of `model` with the options `opts` as the server shows it, and its CSV,
+/// checked to be the file its `dmp rollout` command line writes in `dir`.
+fn served_rollout(server: &Server, dir: &Path, model: &Value, opts: &Value) -> (String, Value) {
+    let mut body = json!({ "model": model });
+    for (k, v) in opts.as_object().unwrap() {
+        body[k] = v.clone();
+    }
+    let shown = server.json("/api/rollout", &body);
+    let (s, csv) = server.post("/api/rollout/csv", &body);
+    assert_eq!(s, 200, "{csv}");
+    let command = shown["command"].as_str().unwrap();
+    let (ok, err) = run_command(dir, command);
+    assert!(ok, "{command}: {err}");
+    let written = fs::read_to_string(dir.join("rollout.csv")).unwrap();
+    assert!(written == csv, "{command}: the CSVs differ");
+    (written, shown)
+}
+
 /// A drawn stroke with uneven time stamps.
 fn stroke() -> Value {
     let mut t = Vec::new();
@@ -182,18 +200,7 @@ fn the_served_model_and_rollout_csv_are_what_the_command_line_writes() {
             ]
         };
         for opts in cases {
-            let mut body = json!({ "model": model });
-            for (k, v) in opts.as_object().unwrap() {
-                body[k] = v.clone();
-            }
-            let shown = server.json("/api/rollout", &body);
-            let (s, csv) = server.post("/api/rollout/csv", &body);
-            assert_eq!(s, 200, "{csv}");
-            let command = shown["command"].as_str().unwrap();
-            let (ok, err) = run_command(&dir, command);
-            assert!(ok, "{command}: {err}");
-            let written = fs::read_to_string(dir.join("rollout.csv")).unwrap();
-            assert!(written == csv, "{command}: the CSVs differ");
+            let (written, shown) = served_rollout(&server, &dir, &json!(model), &opts);
             // and the JSON columns are the CSV's numbers
             let second_row: Vec<f64> = written
                 .lines()
@@ -270,18 +277,7 @@ fn a_served_pose_model_and_rollout_csv_are_what_the_command_line_writes() {
             ]
         };
         for opts in cases {
-            let mut body = json!({ "model": learned["model"] });
-            for (k, v) in opts.as_object().unwrap() {
-                body[k] = v.clone();
-            }
-            let shown = server.json("/api/rollout", &body);
-            let (s, csv) = server.post("/api/rollout/csv", &body);
-            assert_eq!(s, 200, "{csv}");
-            let command = shown["command"].as_str().unwrap();
-            let (ok, err) = run_command(&dir, command);
-            assert!(ok, "{command}: {err}");
-            let written = fs::read_to_string(dir.join("rollout.csv")).unwrap();
-            assert!(written == csv, "{command}: the CSVs differ");
+            let (written, shown) = served_rollout(&server, &dir, &learned["model"], &opts);
             let header: Vec<&str> = written.lines().next().unwrap().split(',').collect();
             assert_eq!(header.len(), 20);
             assert_eq!(&header[1..], shown["names"].as_array().unwrap());

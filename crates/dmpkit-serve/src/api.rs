@@ -932,17 +932,16 @@ fn rollout_fields(
 }
 
 /// Checks the size of a rollout's answer before any work: `samples × d` values of the
-/// `duration` up to the frame's end (`Mode::Frame`), which the rollout's `duration` is
-/// cut to. Returns the first sample answered and whether the movement is done, for a
-/// frame.
+/// `duration` (default `default_duration`) at step `dt_run`, up to the frame's end
+/// (`Mode::Frame`), which the rollout's `duration` is cut to.
 fn plan_rollout(
     mode: Mode,
-    full_duration: f64,
-    dt_run: f64,
+    (dt_run, default_duration): (f64, f64),
     (d, per_sample): (usize, &str),
     duration: &mut Option<f64>,
     limits: &Limits,
-) -> ApiResult<(f64, Option<(usize, bool)>)> {
+) -> ApiResult<Plan> {
+    let full_duration = duration.unwrap_or(default_duration);
     let computed = match mode {
         Mode::Frame { until, .. } => until.min(full_duration),
         Mode::Full | Mode::Csv => full_duration,
@@ -965,7 +964,21 @@ fn plan_rollout(
         }
         Mode::Full | Mode::Csv => None,
     };
-    Ok((samples, frame))
+    Ok(Plan {
+        full_duration,
+        samples,
+        frame,
+    })
+}
+
+/// What [`plan_rollout`] found.
+struct Plan {
+    /// The whole movement's duration, s.
+    full_duration: f64,
+    /// Samples computed.
+    samples: f64,
+    /// For an animation frame: the first sample answered and whether the movement is done.
+    frame: Option<(usize, bool)>,
 }
 
 /// The columns of a rollout answer, from sample `from` on (`names`: the position columns).
@@ -1000,14 +1013,22 @@ fn run_primitive(
     limits: &Limits,
     mode: Mode,
 ) -> ApiResult<Value> {
-    match p {
-        Primitive::Joint(model) => run_rollout(model, name, m, limits, mode),
-        Primitive::Pose(model) => run_pose_rollout(model, name, m, limits, mode),
+    let started = std::time::Instant::now();
+    let (a, integ) = rollout_fields(m, limits)?;
+    let mut out = match p {
+        Primitive::Joint(model) => run_rollout(model, name, &a, integ, limits, mode),
+        Primitive::Pose(model) => run_pose_rollout(model, name, &a, integ, limits, mode),
         other => Err(ApiError::bad(format!(
             "{name}: this server does not run a {} model",
             other.kind_name()
         ))),
-    }
+    }?;
+    put(
+        &mut out,
+        "compute_ms",
+        json!(started.elapsed().as_secs_f64() * 1e3),
+    );
+    Ok(out)
 }
 
 /// A 7-value pose option `--{flag}` (`x,y,z,qw,qx,qy,qz`), with the command line's
@@ -1053,18 +1074,17 @@ fn pose_refused(a: &RolloutFields) -> Option<&'static str> {
 fn run_pose_rollout(
     model: &PoseModel,
     name: &str,
-    m: Map<String, Value>,
+    a: &RolloutFields,
+    integ: Option<Integrator>,
     limits: &Limits,
     mode: Mode,
 ) -> ApiResult<Value> {
-    let started = std::time::Instant::now();
-    let (a, integ) = rollout_fields(m, limits)?;
     if a.start_velocity.is_some() {
         return Err(ApiError::bad(
             "--start-velocity does not apply to Cartesian pose models",
         ));
     }
-    if let Some(flag) = pose_refused(&a) {
+    if let Some(flag) = pose_refused(a) {
         return Err(ApiError::bad(format!(
             "{flag}: this server does not run it on a Cartesian pose model (dmp rollout does); \
              a pose rollout here takes start, goal, tau, dt, duration, amplitude and integrator"
@@ -1081,13 +1101,13 @@ fn run_pose_rollout(
     };
     let names = model.columns();
     let dt_run = opts.dt.unwrap_or(model.dt());
-    let full_duration = opts
-        .duration
-        .unwrap_or_else(|| model.default_duration(opts.tau));
-    let (_, frame) = plan_rollout(
-        mode,
+    let Plan {
         full_duration,
-        dt_run,
+        frame,
+        ..
+    } = plan_rollout(
+        mode,
+        (dt_run, model.default_duration(opts.tau)),
         (names.len(), "columns"),
         &mut opts.duration,
         limits,
@@ -1118,26 +1138,20 @@ fn run_pose_rollout(
                 json!(opts.goal.unwrap_or(goal).to_array()),
             );
             put(&mut out, "tau", json!(opts.tau.unwrap_or(model.tau())));
-            put(&mut out, "command", json!(rollout_command(name, &a)));
+            put(&mut out, "command", json!(rollout_command(name, a)));
         }
     }
-    put(
-        &mut out,
-        "compute_ms",
-        json!(started.elapsed().as_secs_f64() * 1e3),
-    );
     Ok(out)
 }
 
 fn run_rollout(
     model: &Model,
     name: &str,
-    m: Map<String, Value>,
+    a: &RolloutFields,
+    integ: Option<Integrator>,
     limits: &Limits,
     mode: Mode,
 ) -> ApiResult<Value> {
-    let started = std::time::Instant::now();
-    let (a, integ) = rollout_fields(m, limits)?;
     let names = model.names().to_vec();
     let start = check_len("--start", &a.start, &names)?;
     let goal = check_len("--goal", &a.goal, &names)?;
@@ -1172,13 +1186,13 @@ fn run_rollout(
     let dt_run = opts.dt.unwrap_or(model.dt());
 
     // the size of the answer, before any work
-    let full_duration = opts
-        .duration
-        .unwrap_or_else(|| model.default_duration(opts.tau));
-    let (samples, frame) = plan_rollout(
-        mode,
+    let Plan {
         full_duration,
-        dt_run,
+        samples,
+        frame,
+    } = plan_rollout(
+        mode,
+        (dt_run, model.default_duration(opts.tau)),
         (d, "DOFs"),
         &mut opts.duration,
         limits,
@@ -1258,7 +1272,7 @@ fn run_rollout(
                 json!(opts.goal.clone().unwrap_or_else(|| model.goal().to_vec())),
             );
             put(&mut out, "tau", json!(opts.tau.unwrap_or(model.tau())));
-            put(&mut out, "command", json!(rollout_command(name, &a)));
+            put(&mut out, "command", json!(rollout_command(name, a)));
             if !record.t.is_empty() {
                 let f: Vec<Vec<f64>> = (0..d)
                     .map(|j| record.f.iter().skip(j).step_by(d).copied().collect())
@@ -1271,11 +1285,6 @@ fn run_rollout(
             }
         }
     }
-    put(
-        &mut out,
-        "compute_ms",
-        json!(started.elapsed().as_secs_f64() * 1e3),
-    );
     Ok(out)
 }
 

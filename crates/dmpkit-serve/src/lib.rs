@@ -12,6 +12,10 @@
 //! GET  /api/limits        the server's size limits
 //! ```
 //!
+//! Any model file loads as a [`dmpkit::Primitive`]: a Cartesian pose model is learned
+//! (`kind` `cartesian`, `cartesian-rhythmic`) and rolled out with 7-value `start`/`goal`
+//! (`x,y,z,qw,qx,qy,qz`), answering the columns `dmp rollout` writes by name.
+//!
 //! Errors answer `{"error": "<one line>"}` with status 400 (bad input; the message is the
 //! command line's), 413 (over a size limit), 404 or 405.
 
