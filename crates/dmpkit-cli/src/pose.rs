@@ -4,9 +4,9 @@
 //! A pose demonstration has a column `t`, three position columns (any names) and the unit
 //! quaternion in columns named `qw`, `qx`, `qy`, `qz` (scalar first; any column order).
 //! Quaternion rows are normalised when their norm is within
-//! [`dmpkit_serve::api::NORM_TOLERANCE`] of 1 (the
-//! rounding of printed values); a row farther from unit, zero or not finite is refused
-//! with its sample, time and columns.
+//! [`dmpkit_serve::api::NORM_TOLERANCE`] of 1 (the rounding of printed values); a row
+//! farther from unit, zero or not finite is refused with its sample, time and columns
+//! (`dmpkit_serve::api::pose_demo`, which `dmp serve` shares).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -83,11 +83,7 @@ pub fn learned(
     cleaning: &[String],
 ) -> CliResult<()> {
     let first = pose_demos.first().ok_or("no demonstration given")?;
-    let err = match model {
-        PoseModel::Discrete(m) => m.reproduction_error(first),
-        PoseModel::Rhythmic(m) => m.reproduction_error(first),
-    }
-    .map_err(|e| {
+    let err = model.reproduction_error(first).map_err(|e| {
         format!(
             "{}: not written: the default rollout of the learned model fails: {e}",
             a.out.display()

@@ -372,11 +372,7 @@ pub fn learn(body: &[u8], limits: &Limits) -> ApiResult<Value> {
             (fit, m.y0().to_vec(), m.goal().to_vec())
         }
         Primitive::Pose(m) => {
-            let e = match m {
-                PoseModel::Discrete(p) => p.reproduction_error(&learned_from),
-                PoseModel::Rhythmic(p) => p.reproduction_error(&learned_from),
-            }
-            .map_err(not_written)?;
+            let e = m.reproduction_error(&learned_from).map_err(not_written)?;
             let fit = json!({
                 "position": e.position,
                 "orientation": e.orientation,
@@ -1144,6 +1140,7 @@ fn run_pose_rollout(
     Ok(out)
 }
 
+/// The rollout of a joint-space model: `dmp rollout` with every option.
 fn run_rollout(
     model: &Model,
     name: &str,

@@ -408,6 +408,14 @@ impl PoseModel {
             PoseModel::Rhythmic(p) => p.rollout_with(o, terms, before_step),
         }
     }
+    /// Errors of the default rollout against a demonstration (see
+    /// [`PoseDmp::reproduction_error`]).
+    pub fn reproduction_error(&self, demo: &crate::Trajectory) -> Result<crate::pose::PoseError> {
+        match self {
+            PoseModel::Discrete(p) => p.reproduction_error(demo),
+            PoseModel::Rhythmic(p) => p.reproduction_error(demo),
+        }
+    }
     /// The learned start and goal (anchor) poses.
     pub fn poses(&self) -> (crate::pose::Pose, crate::pose::Pose) {
         match self {
