@@ -52,6 +52,13 @@ pub enum Kind {
     CartesianRhythmic,
 }
 
+impl Kind {
+    /// Whether the kind is a Cartesian pose kind ([`PoseModel`]).
+    pub fn is_pose(self) -> bool {
+        matches!(self, Kind::Cartesian | Kind::CartesianRhythmic)
+    }
+}
+
 /// Constants of the differential equations.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -358,9 +365,26 @@ impl PoseModel {
             PoseModel::Rhythmic(p) => p.position_names(),
         }
     }
+    /// The columns of its rollout table ([`crate::pose::PoseTrajectory::columns`]).
+    pub fn columns(&self) -> Vec<String> {
+        crate::pose::PoseTrajectory {
+            names: self.position_names().to_vec(),
+            ..Default::default()
+        }
+        .columns()
+    }
     /// Period `2πτ` of a rhythmic model.
     pub fn period(&self) -> Option<f64> {
         matches!(self, PoseModel::Rhythmic(_)).then(|| core::f64::consts::TAU * self.tau())
+    }
+    /// Duration of a rollout when none is given, at `tau` (default: the learned τ): τ
+    /// for the discrete model, two periods for the rhythmic one.
+    pub fn default_duration(&self, tau: Option<f64>) -> f64 {
+        use crate::canonical::CanonicalSystem;
+        match self {
+            PoseModel::Discrete(p) => p.dmp().canonical().default_duration(tau.unwrap_or(p.tau())),
+            PoseModel::Rhythmic(p) => p.dmp().canonical().default_duration(tau.unwrap_or(p.tau())),
+        }
     }
     /// The whole movement (see [`PoseDmp::rollout`]).
     pub fn rollout(
@@ -382,6 +406,14 @@ impl PoseModel {
         match self {
             PoseModel::Discrete(p) => p.rollout_with(o, terms, before_step),
             PoseModel::Rhythmic(p) => p.rollout_with(o, terms, before_step),
+        }
+    }
+    /// Errors of the default rollout against a demonstration (see
+    /// [`PoseDmp::reproduction_error`]).
+    pub fn reproduction_error(&self, demo: &crate::Trajectory) -> Result<crate::pose::PoseError> {
+        match self {
+            PoseModel::Discrete(p) => p.reproduction_error(demo),
+            PoseModel::Rhythmic(p) => p.reproduction_error(demo),
         }
     }
     /// The learned start and goal (anchor) poses.
@@ -1120,11 +1152,12 @@ impl Header {
     }
 }
 
-/// Whether `text` is a model file with a final velocity (the `goal_velocity` field,
-/// [`crate::FinalVelocityDmp`]; read from its header only, `false` for anything else).
+/// Whether `text` is a joint-space model file with a final velocity (the `goal_velocity`
+/// field, [`crate::FinalVelocityDmp`]; read from its header only, `false` for anything
+/// else, including a pose file, which [`PoseModel::from_json`] refuses with the field).
 #[cfg(feature = "std")]
 pub fn is_final_velocity_file(text: &str) -> bool {
-    serde_json::from_str::<Header>(text).is_ok_and(|h| h.goal_velocity.is_some())
+    serde_json::from_str::<Header>(text).is_ok_and(|h| h.goal_velocity.is_some() && !h.is_pose())
 }
 
 /// Whether `text` is a model file of a Cartesian pose kind (read from its header only;
