@@ -662,7 +662,7 @@ impl PoseTrajectory {
         c.extend(ANGULAR_COLUMNS.iter().map(|n| alloc::format!("{n}_d")));
         c
     }
-    /// All columns of [`PoseTrajectory::columns`] as a 20-column [`Trajectory`] of
+    /// All columns of [`PoseTrajectory::columns`] (19 besides `t`) as a [`Trajectory`] of
     /// positions only (for writing CSV).
     pub fn to_trajectory(&self) -> Trajectory {
         let p = self.len();
