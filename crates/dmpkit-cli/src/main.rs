@@ -950,15 +950,12 @@ fn fmt_num(v: f64) -> String {
 
 /// Figure 1: minimum jerk 0 → 1 in 1 s with a negative Gaussian bump at 0.5 s.
 fn fig1(t: f64) -> f64 {
-    let s = t.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-        - 0.3 * (-(t - 0.5).powi(2) / (2.0 * 0.08 * 0.08)).exp()
+    dmpkit::demos::figure1(t).0
 }
 
 /// Figure 3: a periodic signal of period 1 s with three harmonics.
 fn fig3(t: f64) -> f64 {
-    use std::f64::consts::PI;
-    (2.0 * PI * t).sin() + 0.25 * (4.0 * PI * t + 0.77).cos() + 0.1 * (6.0 * PI * t + 3.0).sin()
+    dmpkit::demos::figure3(t).0
 }
 
 /// One line of the demo's summary table.

@@ -78,8 +78,7 @@ fn fails1(dir: &Path, args: &[&str], want: &[&str]) -> String {
 }
 
 fn min_jerk_dip(t: f64) -> f64 {
-    t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
-        - 0.3 * (-(t - 0.5) * (t - 0.5) / (2.0 * 0.08 * 0.08)).exp()
+    dmpkit::demos::figure1(t).0
 }
 
 /// A discrete 2-DOF demo (1 s at 1 kHz): x goes 0 → 1 with a dip, y goes 2 → 1.5.
@@ -88,7 +87,7 @@ fn write_discrete_demo(dir: &Path) -> PathBuf {
     for k in 0..=1000 {
         let t = k as f64 * 0.001;
         let x = min_jerk_dip(t);
-        let y = 2.0 - 0.5 * t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let y = 2.0 - 0.5 * dmpkit::demos::min_jerk(t);
         s.push_str(&format!("{t},{x},{y}\n"));
     }
     let p = dir.join("reach.csv");
@@ -98,13 +97,10 @@ fn write_discrete_demo(dir: &Path) -> PathBuf {
 
 /// A rhythmic demo: 3 s of the Figure 3 signal (period 1 s) sampled at 1 kHz.
 fn write_rhythmic_demo(dir: &Path) -> PathBuf {
-    use std::f64::consts::PI;
     let mut s = String::from("t,q\n");
     for k in 0..=3000 {
         let t = k as f64 * 0.001;
-        let q = (2.0 * PI * t).sin()
-            + 0.25 * (4.0 * PI * t + 0.77).cos()
-            + 0.1 * (6.0 * PI * t + 3.0).sin();
+        let q = dmpkit::demos::figure3(t).0;
         s.push_str(&format!("{t},{q}\n"));
     }
     let p = dir.join("beat.csv");
@@ -999,7 +995,7 @@ fn recognize_command() {
             for i in 0..=n {
                 let t = i as f64 * 0.001;
                 let u = t / dur;
-                let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+                let s = dmpkit::demos::min_jerk(u);
                 let (x, y) = f(s);
                 text.push_str(&format!(
                     "{t},{},{}\n",

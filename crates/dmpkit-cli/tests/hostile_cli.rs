@@ -242,7 +242,7 @@ fn reach_csv(dir: &Path) -> String {
     let mut s = String::from("t,x,y\n");
     for k in 0..=1000 {
         let t = k as f64 * 0.001;
-        let p = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let p = dmpkit::demos::min_jerk(t);
         s.push_str(&format!("{t},{p},{}\n", 1.0 - 0.5 * p));
     }
     fs::write(dir.join("reach.csv"), s).unwrap();
@@ -389,7 +389,7 @@ fn two_thousand_columns_round_trip() {
     s.push('\n');
     for k in 0..=250 {
         let t = k as f64 * 0.004;
-        let p = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let p = dmpkit::demos::min_jerk(t);
         s.push_str(&t.to_string());
         for j in 0..d {
             s.push_str(&format!(",{}", p + (j % 5) as f64));

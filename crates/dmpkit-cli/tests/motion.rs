@@ -51,7 +51,7 @@ fn write_demo(dir: &Path, name: &str, a: [f64; 2], b: [f64; 2]) {
     let mut s = String::from("t,x,y\n");
     for k in 0..=500 {
         let t = k as f64 / 500.0;
-        let m = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let m = dmpkit::demos::min_jerk(t);
         s += &format!(
             "{t},{},{}\n",
             a[0] + m * (b[0] - a[0]),
@@ -223,7 +223,7 @@ fn write_moving_demo(dir: &Path, name: &str, v: [f64; 2]) {
     let mut s = String::from("t,x,y\n");
     for k in 0..=500 {
         let t = k as f64 / 500.0;
-        let m = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let m = dmpkit::demos::min_jerk(t);
         let c = t * t * t / 3.0;
         s += &format!("{t},{},{}\n", 0.5 * m + v[0] * c, 0.4 * m + v[1] * c);
     }

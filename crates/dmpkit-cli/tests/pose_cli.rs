@@ -65,7 +65,7 @@ fn learn_fails(dir: &Path, csv: &str, want: &[&str]) {
 
 /// The demonstrated orientation at `t` of a 1 s movement.
 fn orientation(t: f64) -> Quaternion {
-    let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+    let s = dmpkit::demos::min_jerk(t);
     let b = (PI * t).sin();
     Quaternion::from_rotation_vector([0.9 * s + 0.25 * b, -0.5 * s + 0.3 * b, 1.3 * s - 0.1 * b])
 }
@@ -88,7 +88,7 @@ fn write_demo(path: &Path, header: &str, row: impl Fn(f64, bool) -> Vec<f64>) {
 }
 
 fn position(t: f64) -> [f64; 3] {
-    let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+    let s = dmpkit::demos::min_jerk(t);
     [0.3 + 0.4 * s, -0.2 + 0.15 * (PI * t).sin(), 0.5 - 0.3 * s]
 }
 

@@ -111,7 +111,7 @@ fn stroke() -> Value {
     let mut k = 0;
     while tk < 0.9 {
         let s: f64 = tk / 0.9;
-        let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+        let m = dmpkit::demos::min_jerk(s);
         t.push(tk);
         y.push(vec![
             0.15 + 0.7 * m,

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use dmpkit::coupling::{
     wrap_pi, AdaptiveFrequency, BeatTracker, Holding, Obstacle, ObstacleAvoidance, PointMass,
 };
+use dmpkit::demos::{figure1, figure1_demo, figure3, figure3_demo, min_jerk};
 use dmpkit::frame::LocalFrameDmp;
 use dmpkit::pose::PoseRolloutOptions;
 use dmpkit::recognize::{
@@ -272,39 +273,9 @@ fn rmse(a: &[f64], b: &[f64]) -> f64 {
     (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / n as f64).sqrt()
 }
 
-fn min_jerk(t: f64) -> f64 {
-    t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
-}
-
-/// Figure 1: fifth-order polynomial 0 → 1 in 1 s plus a negative bump (`tests/common.rs`).
-fn fig1_signal(t: f64) -> (f64, f64, f64) {
-    let s = t;
-    let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-    let pd = 30.0 * s * s * (1.0 - s) * (1.0 - s);
-    let pdd = 60.0 * s * (1.0 - 3.0 * s + 2.0 * s * s);
-    let (c, w) = (0.5, 0.08);
-    let e = (-(t - c) * (t - c) / (2.0 * w * w)).exp();
-    let b = -0.3 * e;
-    let bd = b * (-(t - c) / (w * w));
-    let bdd = b * (((t - c) / (w * w)).powi(2) - 1.0 / (w * w));
-    (p + b, pd + bd, pdd + bdd)
-}
-
-/// Figure 3: `sin(2πt) + 0.25 cos(4πt + 0.77) + 0.1 sin(6πt + 3)`.
-fn fig3_signal(t: f64) -> (f64, f64, f64) {
-    let w = 2.0 * PI;
-    let y = (w * t).sin() + 0.25 * (2.0 * w * t + 0.77).cos() + 0.1 * (3.0 * w * t + 3.0).sin();
-    let yd = w * (w * t).cos() - 0.5 * w * (2.0 * w * t + 0.77).sin()
-        + 0.3 * w * (3.0 * w * t + 3.0).cos();
-    let ydd = -w * w * (w * t).sin()
-        - w * w * (2.0 * w * t + 0.77).cos()
-        - 0.9 * w * w * (3.0 * w * t + 3.0).sin();
-    (y, yd, ydd)
-}
-
 /// The Figure 1 demonstration and its DMP with the default fit (20 kernels).
 fn fig1_model() -> Res<(Trajectory, DiscreteDmp)> {
-    let demo = Trajectory::from_fn(1, 0.001, 1.0, |t, y| y[0] = fig1_signal(t).0)?;
+    let demo = figure1_demo(0.001)?;
     let dmp = DiscreteDmp::learn(std::slice::from_ref(&demo), &LearnOptions::with_basis(20))?;
     Ok((demo, dmp))
 }
@@ -353,7 +324,7 @@ fn fig1() -> Res<Made> {
     )?;
     let rp = paper.rollout(&RolloutOptions::default())?;
     let t = &demo.t;
-    let want: Vec<(f64, f64, f64)> = t.iter().map(|&t| fig1_signal(t)).collect();
+    let want: Vec<(f64, f64, f64)> = t.iter().map(|&t| figure1(t)).collect();
     let (wy, wv, wa): (Vec<f64>, Vec<f64>, Vec<f64>) = (
         want.iter().map(|w| w.0).collect(),
         want.iter().map(|w| w.1).collect(),
@@ -442,7 +413,7 @@ fn fig1() -> Res<Made> {
 
 fn fig2() -> Res<Made> {
     let demo = Trajectory::from_fn(2, 0.001, 1.0, |t, y| {
-        y[0] = fig1_signal(t).0;
+        y[0] = figure1(t).0;
         y[1] = min_jerk(t);
     })?;
     let dmp = DiscreteDmp::learn(std::slice::from_ref(&demo), &LearnOptions::default())?;
@@ -609,7 +580,7 @@ impl Color3 {
 // Figure 3
 
 fn fig3() -> Res<Made> {
-    let demo = Trajectory::from_fn(1, 0.001, 3.0, |t, y| y[0] = fig3_signal(t).0)?;
+    let demo = figure3_demo(0.001, 3.0)?;
     let dmp = RhythmicDmp::learn(&[demo], &LearnOptions::default())?;
     let period = dmp.period();
     // the paper's experiment: started at rest (not from the learned start velocity)
@@ -624,7 +595,7 @@ fn fig3() -> Res<Made> {
         ..Default::default()
     })?;
     let t = &r.t;
-    let want: Vec<(f64, f64, f64)> = t.iter().map(|&t| fig3_signal(t)).collect();
+    let want: Vec<(f64, f64, f64)> = t.iter().map(|&t| figure3(t)).collect();
     let wy: Vec<f64> = want.iter().map(|w| w.0).collect();
     let wv: Vec<f64> = want.iter().map(|w| w.1).collect();
     let wa: Vec<f64> = want.iter().map(|w| w.2).collect();
@@ -778,7 +749,7 @@ fn fig4() -> Res<Made> {
     pos_a.x_range = Some((0.0, 1.45));
     vel_a.x_range = pos_a.x_range;
     // (b): τ with RK4 and dt ∝ τ, as the temporal-invariance test does
-    let demo = Trajectory::from_fn(1, 0.001, 1.0, |t, y| y[0] = fig1_signal(t).0)?;
+    let demo = figure1_demo(0.001)?;
     let rk = DiscreteDmp::learn(
         &[demo],
         &LearnOptions {
@@ -937,7 +908,7 @@ fn fig5() -> Res<Made> {
 // Figure 8
 
 fn fig8() -> Res<Made> {
-    let demo = Trajectory::from_fn(3, 0.001, 1.0, |t, y| y.fill(min_jerk(t)))?;
+    let demo = dmpkit::demos::reach(&[0.0; 3], &[1.0; 3], 0.001, 1.0)?;
     let dmp = DiscreteDmp::learn(&[demo], &LearnOptions::default())?;
     let (center, radius) = ([0.5, 0.5, 0.5], 0.1);
     let dist = |p: &[f64]| {

@@ -9,12 +9,7 @@ use crate::chart::{color, Figure, Legend, Line, Panel, Row, GREY};
 
 /// A 2-D minimum-jerk reach from `a` to `b` with a sideways bump, 1 s at 500 Hz.
 fn primitive(a: [f64; 2], b: [f64; 2], bump: f64) -> Res<DiscreteDmp> {
-    let demo = Trajectory::from_fn(2, 0.002, 1.0, |t, y| {
-        let s = super::min_jerk(t);
-        let e = bump * (std::f64::consts::PI * t).sin().powi(2);
-        y[0] = a[0] + s * (b[0] - a[0]) - e * (b[1] - a[1]);
-        y[1] = a[1] + s * (b[1] - a[1]) + e * (b[0] - a[0]);
-    })?;
+    let demo = dmpkit::demos::sideways_reach(a, b, bump, 0.002)?;
     DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(20))
 }
 
@@ -110,12 +105,7 @@ pub(super) fn fig15() -> Res<Made> {
 /// Figure 16: velocity and acceleration limits by temporal coupling against clipping.
 pub(super) fn fig16() -> Res<Made> {
     let dt = 0.002;
-    let demo = Trajectory::from_fn(2, dt, 1.0, |t, y| {
-        let mj = super::min_jerk(t);
-        let e = (-(t - 0.5) * (t - 0.5) / (2.0 * 0.1 * 0.1)).exp();
-        y[0] = mj + 0.3 * e;
-        y[1] = -mj + 0.3 * e * (t - 0.5) * 10.0;
-    })?;
+    let demo = dmpkit::demos::bumped_reach([1.0, -1.0], [0.3, 0.3], 0.5, dt)?;
     let dmp = DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(20))?;
     let o = RolloutOptions {
         dt: Some(dt),

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use dmpkit::demos::{min_jerk, reach};
 use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions, Trajectory};
 use dmpkit_plot::plot::{plot_files, plot_trajectories, with_derivatives};
 
@@ -10,10 +11,6 @@ fn temp_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn min_jerk(t: f64) -> f64 {
-    t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
 }
 
 /// A demo on a non-uniform grid without derivative columns, and the rollout of its DMP.
@@ -72,7 +69,7 @@ fn plots_png_and_svg_for_one_two_and_three_dofs() {
 
 #[test]
 fn figure_layout_follows_the_dofs() {
-    let tr = Trajectory::from_fn(3, 0.01, 1.0, |t, y| y.fill(min_jerk(t))).unwrap();
+    let tr = reach(&[0.0; 3], &[1.0; 3], 0.01, 1.0).unwrap();
     let f = plot_trajectories(&tr, None, "c").unwrap();
     assert_eq!(f.rows.len(), 4);
     assert!(f.rows[..3].iter().all(|r| r.panels.len() == 3));

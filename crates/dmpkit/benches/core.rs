@@ -43,10 +43,9 @@ fn dof_scale(i: usize, d: usize) -> f64 {
     }
 }
 
-/// Minimum-jerk reach 0 → 1 with a dip, in normalized time `s ∈ [0, 1]`.
+/// Minimum-jerk reach 0 → 1 with a dip (Figure 1), in normalized time `s ∈ [0, 1]`.
 fn reach(s: f64) -> f64 {
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-        - 0.3 * (-(s - 0.5) * (s - 0.5) / (2.0 * 0.08 * 0.08)).exp()
+    dmpkit::demos::figure1(s).0
 }
 
 /// The discrete demonstration: `d` DOFs, `duration` seconds at 1 kHz.
@@ -62,12 +61,7 @@ fn discrete_demo(d: usize, duration: f64) -> Trajectory {
 
 /// The rhythmic demonstration: 1 DOF, two periods of 1 s at 1 kHz.
 fn rhythmic_demo() -> Trajectory {
-    Trajectory::from_fn(1, DT, 2.0, |t, y| {
-        y[0] = (2.0 * PI * t).sin()
-            + 0.25 * (4.0 * PI * t + 0.77).cos()
-            + 0.1 * (6.0 * PI * t + 3.0).sin();
-    })
-    .expect("valid rhythmic demo")
+    dmpkit::demos::figure3_demo(DT, 2.0).expect("valid rhythmic demo")
 }
 
 fn options(n_basis: usize) -> LearnOptions {
@@ -298,11 +292,6 @@ mod pose {
     use super::*;
     use dmpkit::CanonicalSystem;
 
-    /// Minimum jerk over `s ∈ [0, 1]`.
-    fn mj(s: f64) -> f64 {
-        s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-    }
-
     fn pose_names(tr: &mut Trajectory) {
         tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
             .map(String::from)
@@ -313,7 +302,7 @@ mod pose {
     fn pose_demo() -> Trajectory {
         let r0 = Quaternion::from_axis_angle([0.2, 1.0, -0.3], 0.7).expect("axis");
         let mut tr = Trajectory::from_fn(7, DT, 1.0, |t, y| {
-            let (m, b) = (mj(t), (PI * t).sin());
+            let (m, b) = (dmpkit::demos::min_jerk(t), (PI * t).sin());
             for (v, k) in y.iter_mut().zip([0.3, 0.2, -0.4]) {
                 *v = k * m;
             }
@@ -399,9 +388,7 @@ mod pose {
     #[divan::bench(sample_count = 200, sample_size = 1000)]
     fn w6_anchor_rhythmic_6dof_50k(bencher: Bencher) {
         let demo = Trajectory::from_fn(6, DT, 2.0, |t, y| {
-            let r = (2.0 * PI * t).sin()
-                + 0.25 * (4.0 * PI * t + 0.77).cos()
-                + 0.1 * (6.0 * PI * t + 3.0).sin();
+            let r = dmpkit::demos::figure3(t).0;
             for (i, v) in y.iter_mut().enumerate() {
                 *v = dof_scale(i, 6) * r;
             }

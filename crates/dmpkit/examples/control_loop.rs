@@ -46,7 +46,7 @@ impl Noise {
 
 fn demo() -> Trajectory {
     Trajectory::from_fn(DOFS, DT, 1.0, |t, y| {
-        let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let s = dmpkit::demos::min_jerk(t);
         let bump = (-(t - 0.5) * (t - 0.5) / (2.0 * 0.1 * 0.1)).exp();
         y[0] = 0.8 * s + 0.2 * bump;
         y[1] = -0.5 * s;

@@ -657,10 +657,8 @@ impl DiscreteDmp {
     /// of eq. 2.14. The model keeps the first demonstration's `y0`, `g`, `τ`.
     ///
     /// ```
-    /// use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions, Trajectory};
-    /// let demo = Trajectory::from_fn(1, 0.001, 1.0, |t, y| {
-    ///     y[0] = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t); // minimum jerk 0 → 1
-    /// })?;
+    /// use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions};
+    /// let demo = dmpkit::demos::reach(&[0.0], &[1.0], 0.001, 1.0)?; // minimum jerk 0 → 1
     /// let dmp = DiscreteDmp::learn(&[demo], &LearnOptions::default())?;
     /// let out = dmp.rollout(&RolloutOptions { goal: Some(vec![2.0]), ..Default::default() })?;
     /// assert!((out.y.last().unwrap() - 2.0).abs() < 0.01);

@@ -18,6 +18,7 @@
 //! | learning: options, high-level parameters, the learners | [`learn`] |
 //! | incremental learning: recursive least squares with forgetting | [`rls`] |
 //! | demonstrations and rollouts, preprocessing | [`trajectory`] |
+//! | demonstrations for examples, tests and figures: minimum jerk, Figures 1 and 3 | [`demos`] |
 //! | local coordinate frames (section 3.4) | [`frame`] |
 //! | Cartesian pose DMPs: position and unit-quaternion orientation on one phase | [`pose`], [`quaternion`] |
 //! | model files | [`model`] |
@@ -27,12 +28,9 @@
 //! The numeric core builds without `std` (`default-features = false`, needs `alloc`).
 //!
 //! ```
-//! use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions, Trajectory};
-//! // A minimum-jerk reach with a dip, 1 s at 1 kHz.
-//! let demo = Trajectory::from_fn(1, 0.001, 1.0, |t, y| {
-//!     y[0] = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
-//!         - 0.3 * (-(t - 0.5) * (t - 0.5) / (2.0 * 0.08 * 0.08)).exp();
-//! })?;
+//! use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions};
+//! // A minimum-jerk reach with a dip, 1 s at 1 kHz (the paper's Figure 1).
+//! let demo = dmpkit::demos::figure1_demo(0.001)?;
 //! let dmp = DiscreteDmp::learn(&[demo.clone()], &LearnOptions::with_basis(30))?;
 //! let replay = dmp.rollout(&RolloutOptions::default())?;
 //! let rmse = (demo.y.iter().zip(&replay.y).map(|(a, b)| (a - b).powi(2)).sum::<f64>()
@@ -61,6 +59,7 @@ extern crate alloc;
 
 pub mod canonical;
 pub mod coupling;
+pub mod demos;
 pub mod dmp;
 pub mod error;
 pub mod final_velocity;

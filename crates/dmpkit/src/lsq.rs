@@ -936,7 +936,7 @@ mod tests {
         let mut y = vec![0.0; p * d];
         for k in 0..p {
             let s = k as f64 / (p - 1) as f64;
-            let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            let m = crate::demos::min_jerk(s);
             y[k * d] = m;
             y[k * d + 1] = -2.0 * m + 0.3 * (5.0 * s).sin() * s;
             y[k * d + 2] = 0.5 + 0.7 * m * m;

@@ -1352,12 +1352,7 @@ mod tests {
     fn period_of_figure_3_signal() {
         let dt = 0.001;
         for dur in [1.5, 2.0, 3.0, 3.3, 5.0] {
-            let tr = Trajectory::from_fn(1, dt, dur, |t, y| {
-                y[0] = libm::sin(2.0 * PI * t)
-                    + 0.25 * libm::cos(4.0 * PI * t + 0.77)
-                    + 0.1 * libm::sin(6.0 * PI * t + 3.0);
-            })
-            .unwrap();
+            let tr = crate::demos::figure3_demo(dt, dur).unwrap();
             let p = tr.dominant_period(dt).unwrap();
             assert!((p - 1.0).abs() < 0.005 * 1.0, "duration {dur}: period {p}");
         }
@@ -1411,11 +1406,7 @@ mod tests {
 
     // ---- resampling across gaps -------------------------------------------------------
 
-    /// Minimum-jerk profile from 0 to 1 on `[0, 1]`, held outside.
-    fn min_jerk(x: f64) -> f64 {
-        let x = x.clamp(0.0, 1.0);
-        x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)
-    }
+    use crate::demos::min_jerk;
 
     /// The samples `t`, `f(t)` as a 1-DOF trajectory.
     fn sampled(t: &[f64], f: impl Fn(f64) -> f64) -> Trajectory {

@@ -7,7 +7,7 @@ use std::sync::atomic::Ordering;
 
 fn reach(a: f64, b: f64) -> DiscreteDmp {
     let demo = Trajectory::from_fn(2, 0.002, 1.0, |t, y| {
-        let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let s = demos::min_jerk(t);
         y[0] = a + s * (b - a);
         y[1] = a - s * (b - a) + 0.1 * (std::f64::consts::PI * t).sin();
     })

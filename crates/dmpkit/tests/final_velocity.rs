@@ -1,5 +1,6 @@
 //! Discrete DMPs that end in motion (moving goal, docs/MODEL.md §12): `ġ = 0` is the
 //! ordinary DMP, the final velocity is reached, the invariance laws hold.
+use dmpkit::demos::{min_jerk, min_jerk_derivatives};
 use dmpkit::{DiscreteDmp, Error, FinalVelocityDmp, LearnOptions, RolloutOptions, Trajectory};
 
 const DT: f64 = 0.001;
@@ -8,16 +9,16 @@ const DT: f64 = 0.001;
 /// accelerations, 1 s.
 fn demo(v: f64) -> Trajectory {
     let mut tr = Trajectory::from_fn(1, DT, 1.0, |t, y| {
-        y[0] = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t) + v * t * t * t / 3.0;
+        y[0] = min_jerk(t) + v * t * t * t / 3.0;
     })
     .unwrap();
     let yd =
         tr.t.iter()
-            .map(|&t| 30.0 * t * t * (1.0 - t).powi(2) + v * t * t)
+            .map(|&t| min_jerk_derivatives(t).1 + v * t * t)
             .collect();
     let ydd =
         tr.t.iter()
-            .map(|&t| 60.0 * t * (1.0 - 3.0 * t + 2.0 * t * t) + 2.0 * v * t)
+            .map(|&t| min_jerk_derivatives(t).2 + 2.0 * v * t)
             .collect();
     tr.yd = Some(yd);
     tr.ydd = Some(ydd);

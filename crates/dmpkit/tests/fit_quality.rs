@@ -75,7 +75,7 @@ fn a_movement_that_begins_in_motion_is_reproduced() {
     .unwrap();
     let dmp = DiscreteDmp::learn(std::slice::from_ref(&demo), &LearnOptions::default()).unwrap();
     let v0 = dmp.start_velocity().to_vec();
-    let want = |s: f64| 2.0 * 30.0 * s * s * (1.0 - s) * (1.0 - s) / 1.4;
+    let want = |s: f64| 2.0 * dmpkit::demos::min_jerk_derivatives(s).1 / 1.4;
     assert!((v0[0] - want(0.4 / 1.4)).abs() < 1e-4, "{v0:?}");
     let r = dmp.rollout(&RolloutOptions::default()).unwrap();
     assert_eq!(&r.yd.as_ref().unwrap()[..2], &v0[..]);

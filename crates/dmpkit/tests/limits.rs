@@ -10,13 +10,7 @@ const DT: f64 = 0.002;
 
 /// A 2-DOF reach with a bump in each DOF: `amp` and `bump` per DOF, bump centre `c`.
 fn demo(amp: [f64; 2], bump: [f64; 2], c: f64) -> Trajectory {
-    Trajectory::from_fn(2, DT, 1.0, |t, y| {
-        let mj = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
-        let e = (-(t - c) * (t - c) / (2.0 * 0.1 * 0.1)).exp();
-        y[0] = amp[0] * mj + bump[0] * e;
-        y[1] = amp[1] * mj + bump[1] * e * (t - c) * 10.0;
-    })
-    .unwrap()
+    dmpkit::demos::bumped_reach(amp, bump, c, DT).unwrap()
 }
 
 fn learn(tr: &Trajectory) -> DiscreteDmp {

@@ -20,7 +20,7 @@ const STEPS: usize = 10_000_000;
 const DT: f64 = 0.001;
 
 fn fig3(t: f64) -> f64 {
-    (TAU * t).sin() + 0.25 * (2.0 * TAU * t + 0.77).cos() + 0.1 * (3.0 * TAU * t + 3.0).sin()
+    dmpkit::demos::figure3(t).0
 }
 
 /// Largest difference between `late` samples `(φ, y)` and the early orbit at the same

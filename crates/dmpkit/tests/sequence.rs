@@ -6,13 +6,7 @@ const DT: f64 = 0.002;
 
 /// A 2-D minimum-jerk reach from `a` to `b` with a sideways bump, 1 s.
 fn primitive(a: [f64; 2], b: [f64; 2], bump: f64) -> DiscreteDmp {
-    let demo = Trajectory::from_fn(2, DT, 1.0, |t, y| {
-        let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
-        let e = bump * (std::f64::consts::PI * t).sin().powi(2);
-        y[0] = a[0] + s * (b[0] - a[0]) - e * (b[1] - a[1]);
-        y[1] = a[1] + s * (b[1] - a[1]) + e * (b[0] - a[0]);
-    })
-    .unwrap();
+    let demo = dmpkit::demos::sideways_reach(a, b, bump, DT).unwrap();
     DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(20)).unwrap()
 }
 

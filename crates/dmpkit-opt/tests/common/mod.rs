@@ -12,12 +12,7 @@ pub const VIA_SAMPLE: usize = 500;
 pub const ACC_WEIGHT: f64 = 1e-6;
 
 pub fn reach() -> DiscreteDmp {
-    let demo = Trajectory::from_fn(2, 0.001, 1.0, |t, y| {
-        let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
-        y[0] = s;
-        y[1] = s;
-    })
-    .unwrap();
+    let demo = dmpkit::demos::reach(&[0.0; 2], &[1.0; 2], 0.001, 1.0).unwrap();
     DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(10)).unwrap()
 }
 
