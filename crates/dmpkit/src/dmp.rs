@@ -1260,7 +1260,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     /// Equal to calling [`Dmp::step`] at every sample (to rounding), but batched: the
     /// canonical system does not depend on the transformation systems, so the phases of a
     /// block of steps are integrated first, their forcing terms come from one
-    /// [`Basis::weighted_rows`] call per integrator stage, and then the transformation
+    /// `Batched::weighted_rows` call per integrator stage, and then the transformation
     /// systems are integrated through the block, all DOFs of a sample side by side.
     pub fn rollout(&self, o: &RolloutOptions) -> Result<Trajectory> {
         let mut out = Trajectory {

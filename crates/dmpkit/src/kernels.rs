@@ -1,8 +1,10 @@
 //! The function approximator: normalized kernels driven by the phase (eqs. 2.3, 2.4, 2.6, 2.7).
 //!
-//! [`Basis`] is the paper's "any other choice is possible" point for the kernels; the two
-//! implementations are Gaussian kernels in `x` ([`GaussianBasis`], eq. 2.4) and von Mises
-//! kernels on the circle ([`VonMisesBasis`], eq. 2.7).
+//! [`Basis`] is the paper's "any other choice is possible" point for the kernels; the
+//! implementations are Gaussian kernels in `x` ([`GaussianBasis`], eq. 2.4), von Mises
+//! kernels on the circle ([`VonMisesBasis`], eq. 2.7) and their 2-D Fourier form
+//! ([`FourierBasis`], eqs. 2.21–2.22). The trait is sealed: its batched evaluations, which
+//! rollouts and learning use, sit in a crate-private supertrait.
 //!
 //! Kernels far from the current phase are skipped *exactly*: every kernel whose
 //! log-activation is provably more than [`CUTOFF`] below the largest one (or below
@@ -153,8 +155,9 @@ impl Window {
     }
 }
 
-/// A set of kernels `Ψ_i(phase)` with centres `c_i` and widths `h_i`.
-pub trait Basis {
+/// A set of kernels `Ψ_i(phase)` with centres `c_i` and widths `h_i`. Sealed: implemented
+/// by [`GaussianBasis`], [`VonMisesBasis`] and [`FourierBasis`].
+pub trait Basis: batched::Batched {
     /// Number of kernels.
     fn len(&self) -> usize;
     /// True when there are no kernels.
@@ -167,24 +170,8 @@ pub trait Basis {
     fn widths(&self) -> &[f64];
     /// `ln Ψ_i(phase)`; `i < len()`.
     fn log_activation(&self, i: usize, phase: f64) -> f64;
-    /// `(c_i, h_i)` when kernel `i` is the Gaussian `Ψ_i = exp(−h_i (phase − c_i)²)` of
-    /// eq. 2.4, with `ln Ψ_i` computed as `−h_i · d · d`, `d = phase − c_i` (so that batched
-    /// loops may compute it inline, to the same bits); `None` otherwise.
-    fn gaussian(&self, _i: usize) -> Option<(f64, f64)> {
-        None
-    }
-    /// `ln Ψ_i` of every phase into `out` (as many as both hold); `i < len()`.
-    fn log_activations(&self, i: usize, phases: &[f64], out: &mut [f64]) {
-        for (o, &p) in out.iter_mut().zip(phases) {
-            *o = self.log_activation(i, p);
-        }
-    }
     /// Index of a kernel whose centre is nearest to `phase`.
     fn nearest(&self, phase: f64) -> usize;
-    /// Upper bound of `ln Ψ_k(phase)` for the kernels strictly beyond `i` when walking
-    /// away from `nearest` (`k = i+dir, i+2dir, …`); `+∞` when no bound is known.
-    /// `dir` is `+1` or `-1`.
-    fn bound_after(&self, i: usize, dir: isize, phase: f64) -> f64;
     /// Whether indices wrap around (periodic basis).
     fn circular(&self) -> bool;
 
@@ -206,60 +193,99 @@ pub trait Basis {
         }
         w
     }
+}
 
-    /// The batched form of [`Basis::normalized`] used by rollouts: for every phase `p_e`
-    /// and DOF `j`, the normalized weighted mean `Σ_i Ψ_i(p_e) w_ji / Σ_i Ψ_i(p_e)` (the
-    /// kernel part of eqs. 2.3 and 2.6), written DOF-major into `out[j·m + e]`,
-    /// `m = phases.len()`. `weights` is `D × N` row-major. Sizes that do not fit leave `out`
-    /// zeroed. Equal to the per-phase sums to rounding.
-    fn weighted_means(&self, phases: &[f64], weights: &[f64], out: &mut [f64], sc: &mut Scratch) {
-        weighted_means_general(self, phases, weights, out, sc);
+pub(crate) use batched::{Batched, Scratch};
+
+/// The batched and internal evaluations behind [`Basis`] that rollouts and learning use:
+/// its supertrait, which only this crate can name, call or implement (so `Basis` is
+/// implemented by the crate's bases only).
+mod batched {
+    use super::*;
+
+    /// The internal part of [`Basis`].
+    pub trait Batched {
+        /// `(c_i, h_i)` when kernel `i` is the Gaussian `Ψ_i = exp(−h_i (phase − c_i)²)` of
+        /// eq. 2.4, with `ln Ψ_i` computed as `−h_i · d · d`, `d = phase − c_i` (so that batched
+        /// loops may compute it inline, to the same bits); `None` otherwise.
+        fn gaussian(&self, _i: usize) -> Option<(f64, f64)> {
+            None
+        }
+
+        /// `ln Ψ_i` of every phase into `out` (as many as both hold); `i < len()`.
+        fn log_activations(&self, i: usize, phases: &[f64], out: &mut [f64])
+        where
+            Self: Basis,
+        {
+            for (o, &p) in out.iter_mut().zip(phases) {
+                *o = self.log_activation(i, p);
+            }
+        }
+
+        /// Upper bound of `ln Ψ_k(phase)` for the kernels strictly beyond `i` when walking
+        /// away from `nearest` (`k = i+dir, i+2dir, …`); `+∞` when no bound is known.
+        /// `dir` is `+1` or `-1`.
+        fn bound_after(&self, i: usize, dir: isize, phase: f64) -> f64;
+
+        /// The batched form of [`Basis::normalized`] used by rollouts: for every phase `p_e`
+        /// and DOF `j`, the normalized weighted mean `Σ_i Ψ_i(p_e) w_ji / Σ_i Ψ_i(p_e)` (the
+        /// kernel part of eqs. 2.3 and 2.6), written DOF-major into `out[j·m + e]`,
+        /// `m = phases.len()`. `weights` is `D × N` row-major. Sizes that do not fit leave `out`
+        /// zeroed. Equal to the per-phase sums to rounding.
+        fn weighted_means(&self, phases: &[f64], weights: &[f64], out: &mut [f64], sc: &mut Scratch)
+        where
+            Self: Basis,
+        {
+            weighted_means_general(self, phases, weights, out, sc);
+        }
+
+        /// The sample-major form of [`Batched::weighted_means`] that the batched rollouts use:
+        /// `out` holds one row of `L = out.len() / phases.len()` lanes per phase, and `wt` one
+        /// row of `L` lanes per kernel (`wt[i·L + j]` the weight of kernel `i` for DOF
+        /// `j < dofs`, **ones** in lane `dofs`, zeros beyond; built by `kernel_rows`). Writes
+        /// `out[e·L + l] = Σ_i Ψ̃_i(p_e) wt[i·L + l]`, with lane `dofs` the normalizer
+        /// `Σ_i Ψ̃_i(p_e)`, where `Ψ̃_i = Ψ_i / r_e` is relative to a reference `r_e` of the
+        /// sample that keeps every `Ψ̃_i ≤ 1` and the normalizer far from underflow (≥ e⁻³⁰).
+        /// So `out[e·L + j] / out[e·L + dofs]` is the normalized mean of DOF `j`, equal to
+        /// [`Batched::weighted_means`] to rounding. Sizes that do not fit (`wt` not `N·L` long,
+        /// `dofs ≥ L`) leave `out` zeroed.
+        fn weighted_rows(
+            &self,
+            phases: &[f64],
+            dofs: usize,
+            wt: &[f64],
+            out: &mut [f64],
+            sc: &mut Scratch,
+        ) where
+            Self: Basis,
+        {
+            weighted_rows_general(self, phases, dofs, wt, out, sc);
+        }
+
+        /// For a whole sequence of phases, the samples `[first, end)` where kernel `i`'s
+        /// log-activation is at least [`CUTOFF`], into `out[i]` — the unnormalized activations
+        /// of learning, kernel by kernel. `false` (the default) when the basis cannot tell for
+        /// these phases; learning then goes sample by sample through [`Basis::activations`].
+        fn sample_ranges(&self, phases: &[f64], out: &mut [(usize, usize)]) -> bool {
+            let _ = (phases, out);
+            false
+        }
     }
 
-    /// The sample-major form of [`Basis::weighted_means`] that the batched rollouts use:
-    /// `out` holds one row of `L = out.len() / phases.len()` lanes per phase, and `wt` one
-    /// row of `L` lanes per kernel (`wt[i·L + j]` the weight of kernel `i` for DOF
-    /// `j < dofs`, **ones** in lane `dofs`, zeros beyond; built by `kernel_rows`). Writes
-    /// `out[e·L + l] = Σ_i Ψ̃_i(p_e) wt[i·L + l]`, with lane `dofs` the normalizer
-    /// `Σ_i Ψ̃_i(p_e)`, where `Ψ̃_i = Ψ_i / r_e` is relative to a reference `r_e` of the
-    /// sample that keeps every `Ψ̃_i ≤ 1` and the normalizer far from underflow (≥ e⁻³⁰).
-    /// So `out[e·L + j] / out[e·L + dofs]` is the normalized mean of DOF `j`, equal to
-    /// [`Basis::weighted_means`] to rounding. Sizes that do not fit (`wt` not `N·L` long,
-    /// `dofs ≥ L`) leave `out` zeroed.
-    fn weighted_rows(
-        &self,
-        phases: &[f64],
-        dofs: usize,
-        wt: &[f64],
-        out: &mut [f64],
-        sc: &mut Scratch,
-    ) {
-        weighted_rows_general(self, phases, dofs, wt, out, sc);
-    }
-
-    /// For a whole sequence of phases, the samples `[first, end)` where kernel `i`'s
-    /// log-activation is at least [`CUTOFF`], into `out[i]` — the unnormalized activations
-    /// of learning, kernel by kernel. `false` (the default) when the basis cannot tell for
-    /// these phases; learning then goes sample by sample through [`Basis::activations`].
-    fn sample_ranges(&self, phases: &[f64], out: &mut [(usize, usize)]) -> bool {
-        let _ = (phases, out);
-        false
+    /// Reusable buffers of `Batched::weighted_means` (grown as needed, never shrunk).
+    #[derive(Debug, Clone, Default)]
+    pub struct Scratch {
+        pub(super) f: Vec<f64>,
+        pub(super) g: Vec<f64>,
+        pub(super) idx: Vec<usize>,
+        /// kernel rows and sample rows of `GaussianBasis::weighted_means`
+        pub(super) wt: Vec<f64>,
+        pub(super) rows: Vec<f64>,
+        pub(super) tiles: Vec<usize>,
     }
 }
 
-/// Reusable buffers of [`Basis::weighted_means`] (grown as needed, never shrunk).
-#[derive(Debug, Clone, Default)]
-pub struct Scratch {
-    f: Vec<f64>,
-    g: Vec<f64>,
-    idx: Vec<usize>,
-    /// kernel rows and sample rows of [`GaussianBasis::weighted_means`]
-    wt: Vec<f64>,
-    rows: Vec<f64>,
-    tiles: Vec<usize>,
-}
-
-/// Lanes per sample of [`Basis::weighted_rows`] for `d` DOFs: the smallest of 2, 4, 8 or a
+/// Lanes per sample of [`Batched::weighted_rows`] for `d` DOFs: the smallest of 2, 4, 8 or a
 /// multiple of 8 that holds the `d` DOFs and the normalizer lane.
 pub(crate) fn row_lanes(d: usize) -> usize {
     match d + 1 {
@@ -269,7 +295,7 @@ pub(crate) fn row_lanes(d: usize) -> usize {
     }
 }
 
-/// The kernel rows of [`Basis::weighted_rows`] from `D × N` row-major `weights`: `L` lanes
+/// The kernel rows of [`Batched::weighted_rows`] from `D × N` row-major `weights`: `L` lanes
 /// per kernel, `wt[i·L + j] = weights[j·N + i]` for `j < D`, `1` in lane `D`, zeros beyond
 /// (`wt` is resized to `N·L`; `L ≤ D` leaves it empty).
 pub(crate) fn kernel_rows(weights: &[f64], n: usize, lanes: usize, wt: &mut Vec<f64>) {
@@ -303,7 +329,7 @@ fn rows_dims(n: usize, m: usize, dofs: usize, wt: &[f64], out: &[f64]) -> Option
     (dofs < l && wt.len() == n * l).then_some(l)
 }
 
-/// [`Basis::weighted_rows`] one phase at a time, through [`Basis::normalized`] (the
+/// [`Batched::weighted_rows`] one phase at a time, through [`Basis::normalized`] (the
 /// normalizer lane gets the sum it returns).
 pub(crate) fn weighted_rows_general<B: Basis + ?Sized>(
     b: &B,
@@ -381,7 +407,7 @@ fn batch_dims(n: usize, m: usize, weights: &[f64], out: &mut [f64]) -> Option<us
     Some(weights.len() / n)
 }
 
-/// [`Basis::weighted_means`] one phase at a time, through [`Basis::normalized`].
+/// [`Batched::weighted_means`] one phase at a time, through [`Basis::normalized`].
 pub(crate) fn weighted_means_general<B: Basis + ?Sized>(
     b: &B,
     phases: &[f64],
@@ -430,7 +456,7 @@ pub(crate) fn dot_window(psi: &[f64], w: &[f64], win: Window) -> f64 {
     acc
 }
 
-/// [`Basis::normalized`] for any basis, from [`Basis::bound_after`].
+/// [`Basis::normalized`] for any basis, from [`Batched::bound_after`].
 // in bounds: a non-empty window means `scan` accepted `out.len() == N ≥ 1`, so
 // `j ≤ out.len() − 1`; `get_mut` here makes `GaussianBasis::normalized`, which inlines
 // it, spill a register in its fast path (`Dmp::step` ~3 % slower)
@@ -627,7 +653,7 @@ pub struct GaussianBasis {
     centers: Vec<f64>,
     widths: Vec<f64>,
     /// Exact skipping bounds for the kernels strictly beyond `i` (up: `k > i`, down:
-    /// `k < i`): `min h_k` and `min h_k (c_k − c_i)²` (see [`Basis::bound_after`]).
+    /// `k < i`): `min h_k` and `min h_k (c_k − c_i)²` (see [`Batched::bound_after`]).
     min_up: Vec<f64>,
     min_down: Vec<f64>,
     gap_up: Vec<f64>,
@@ -991,20 +1017,6 @@ impl Basis for GaussianBasis {
         let d = x - self.centers[i];
         -self.widths[i] * d * d
     }
-    #[inline]
-    fn gaussian(&self, i: usize) -> Option<(f64, f64)> {
-        Some((*self.centers.get(i)?, *self.widths.get(i)?))
-    }
-    #[inline]
-    fn log_activations(&self, i: usize, phases: &[f64], out: &mut [f64]) {
-        let (Some(&c), Some(&h)) = (self.centers.get(i), self.widths.get(i)) else {
-            return;
-        };
-        for (o, &x) in out.iter_mut().zip(phases) {
-            let d = x - c;
-            *o = -h * d * d;
-        }
-    }
     // in bounds: `partition_point` gives `p ≤ n`, and the first two branches leave
     // `1 ≤ p < n` for `c[p]` and `c[p − 1]` (a checked form costs the real-time step ~4 %)
     #[allow(clippy::indexing_slicing)]
@@ -1034,24 +1046,6 @@ impl Basis for GaussianBasis {
         } else {
             p - 1
         }
-    }
-    /// For `k` beyond `i`, `c_k − x = (c_k − c_i) + (c_i − x)` with both parts of one sign,
-    /// so `h_k (c_k − x)² ≥ h_k (c_k − c_i)² + h_k (c_i − x)² ≥ gap_i + min h · d_i²`.
-    // in bounds: `i < len()` is the precondition (`scan` passes `i < N`), and `new` made
-    // `min_up`, `min_down`, `gap_up`, `gap_down` N long
-    #[allow(clippy::indexing_slicing)]
-    #[inline]
-    fn bound_after(&self, i: usize, dir: isize, x: f64) -> f64 {
-        if self.monotone && x >= 0.0 {
-            return self.log_activation(i, x);
-        }
-        let d = x - self.centers[i];
-        let (h, gap) = if dir > 0 {
-            (self.min_up[i], self.gap_up[i])
-        } else {
-            (self.min_down[i], self.gap_down[i])
-        };
-        -(gap + h * d * d)
     }
     fn circular(&self) -> bool {
         false
@@ -1130,7 +1124,41 @@ impl Basis for GaussianBasis {
         let (w, m) = self.walk(x, out);
         (w, window_exps(out, w, m))
     }
+}
 
+impl Batched for GaussianBasis {
+    #[inline]
+    fn gaussian(&self, i: usize) -> Option<(f64, f64)> {
+        Some((*self.centers.get(i)?, *self.widths.get(i)?))
+    }
+    #[inline]
+    fn log_activations(&self, i: usize, phases: &[f64], out: &mut [f64]) {
+        let (Some(&c), Some(&h)) = (self.centers.get(i), self.widths.get(i)) else {
+            return;
+        };
+        for (o, &x) in out.iter_mut().zip(phases) {
+            let d = x - c;
+            *o = -h * d * d;
+        }
+    }
+    /// For `k` beyond `i`, `c_k − x = (c_k − c_i) + (c_i − x)` with both parts of one sign,
+    /// so `h_k (c_k − x)² ≥ h_k (c_k − c_i)² + h_k (c_i − x)² ≥ gap_i + min h · d_i²`.
+    // in bounds: `i < len()` is the precondition (`scan` passes `i < N`), and `new` made
+    // `min_up`, `min_down`, `gap_up`, `gap_down` N long
+    #[allow(clippy::indexing_slicing)]
+    #[inline]
+    fn bound_after(&self, i: usize, dir: isize, x: f64) -> f64 {
+        if self.monotone && x >= 0.0 {
+            return self.log_activation(i, x);
+        }
+        let d = x - self.centers[i];
+        let (h, gap) = if dir > 0 {
+            (self.min_up[i], self.gap_up[i])
+        } else {
+            (self.min_down[i], self.gap_down[i])
+        };
+        -(gap + h * d * d)
+    }
     /// Through [`GaussianBasis::weighted_rows`] when the basis is
     /// [`monotone`](GaussianBasis) and the phases fall (then transposed to DOF-major and
     /// normalized); one phase at a time otherwise.
@@ -1161,7 +1189,6 @@ impl Basis for GaussianBasis {
             weighted_means_general(self, phases, weights, out, sc);
         }
     }
-
     /// Kernel-major when the basis is [`monotone`](GaussianBasis) and the phases fall
     /// (see `rows_falling`); one phase at a time otherwise.
     fn weighted_rows(
@@ -1176,7 +1203,6 @@ impl Basis for GaussianBasis {
             weighted_rows_general(self, phases, dofs, wt, out, sc);
         }
     }
-
     /// For falling phases (a decaying canonical system): `ln Ψ_i ≥ CUTOFF` exactly where
     /// `|x − c_i| ≤ (−CUTOFF / h_i)^½`, a contiguous run of samples found by bisection.
     fn sample_ranges(&self, phases: &[f64], out: &mut [(usize, usize)]) -> bool {
@@ -1199,7 +1225,7 @@ impl Basis for GaussianBasis {
 }
 
 impl GaussianBasis {
-    /// [`Basis::weighted_rows`] for a [`monotone`](GaussianBasis) basis and falling phases
+    /// [`Batched::weighted_rows`] for a [`monotone`](GaussianBasis) basis and falling phases
     /// (a decaying canonical system); `false` (and `out` untouched) otherwise. A sweep over
     /// the samples fixes each sample's reference and the run of samples each kernel
     /// reaches, hence the kernels that reach each tile of eight samples; then each tile
@@ -1618,9 +1644,6 @@ impl Basis for FourierBasis {
     fn nearest(&self, phi: f64) -> usize {
         self.inner.nearest(phi)
     }
-    fn bound_after(&self, _i: usize, _dir: isize, _phi: f64) -> f64 {
-        f64::INFINITY
-    }
     fn circular(&self) -> bool {
         true
     }
@@ -1648,6 +1671,12 @@ impl Basis for FourierBasis {
             },
             sum,
         )
+    }
+}
+
+impl Batched for FourierBasis {
+    fn bound_after(&self, _i: usize, _dir: isize, _phi: f64) -> f64 {
+        f64::INFINITY
     }
 }
 
@@ -1696,6 +1725,12 @@ impl Basis for VonMisesBasis {
             lo
         }
     }
+    fn circular(&self) -> bool {
+        true
+    }
+}
+
+impl Batched for VonMisesBasis {
     // in bounds: `i < len()` is the precondition (`scan` passes `i < N`)
     #[allow(clippy::indexing_slicing)]
     #[inline]
@@ -1707,9 +1742,6 @@ impl Basis for VonMisesBasis {
         } else {
             f64::INFINITY
         }
-    }
-    fn circular(&self) -> bool {
-        true
     }
 }
 

@@ -1383,14 +1383,17 @@ mod tests {
         fn nearest(&self, x: f64) -> usize {
             self.0.nearest(x)
         }
-        fn bound_after(&self, i: usize, dir: isize, x: f64) -> f64 {
-            self.0.bound_after(i, dir, x)
-        }
         fn circular(&self) -> bool {
             false
         }
         fn activations(&self, x: f64, out: &mut [f64]) -> Window {
             self.0.activations(x, out)
+        }
+    }
+
+    impl crate::kernels::Batched for SampleMajor {
+        fn bound_after(&self, i: usize, dir: isize, x: f64) -> f64 {
+            self.0.bound_after(i, dir, x)
         }
     }
 

@@ -596,7 +596,7 @@ impl Columns {
 const MIN_NORMALIZER: f64 = 4.5e-5; // e^-10
 
 /// The design columns of falling phases kernel by kernel: each kernel's run of samples
-/// ([`Basis::sample_ranges`]), its activations there in one vectorized loop, their sums
+/// ([`Batched::sample_ranges`](crate::kernels::Batched::sample_ranges)), its activations there in one vectorized loop, their sums
 /// per sample, then `gate / Σ` applied. `false` (and the columns unusable) when the basis
 /// cannot tell the runs or a sample is farther from every kernel than
 /// [`MIN_NORMALIZER`] allows.

@@ -1,7 +1,7 @@
 //! Batch locally weighted regression (eqs. 2.13–2.14, the paper's method) with per-kernel
 //! confidence intervals: the sums of every kernel over every sample of every
 //! demonstration, taken kernel by kernel over the runs of samples each kernel reaches
-//! (`Basis::sample_ranges`), eight DOFs at a time; `reference::lwr` is the same in plain
+//! (`Batched::sample_ranges`), eight DOFs at a time; `reference::lwr` is the same in plain
 //! code.
 // No indexing that could panic on user data (unit tests may index); the hot loops that
 // index say beside their `allow` why every index is in bounds.
@@ -267,7 +267,7 @@ pub(crate) fn regress<C: CanonicalSystem, B: Basis>(
 }
 
 /// Adds one sample (activations `psi` in the window `win`, gate, `f_target` of every DOF)
-/// to the kernel-major LWR sums: the path of bases without [`Basis::sample_ranges`].
+/// to the kernel-major LWR sums: the path of bases without [`Batched::sample_ranges`](crate::kernels::Batched::sample_ranges).
 // in bounds: `regress` is instantiated only with the crate's bases (Gaussian, von Mises),
 // whose `activations` windows index below N = `psi.len()` (`scan`: `out.len() == N`);
 // `sp`, `sp2`, `g2`, `pg2` hold N and `num`, `ff` N·D values, D = `ft.len()`
@@ -372,7 +372,7 @@ impl core::ops::DerefMut for RowBuf {
 }
 
 /// Buffers of the kernel-major LWR sums: every kernel reads the run of samples where it
-/// is active ([`Basis::sample_ranges`]) in contiguous, vectorized loops, instead of every
+/// is active ([`Batched::sample_ranges`](crate::kernels::Batched::sample_ranges)) in contiguous, vectorized loops, instead of every
 /// sample walking its window of kernels.
 #[derive(Debug, Clone, Default)]
 struct KernelMajor {
