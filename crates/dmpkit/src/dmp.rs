@@ -367,7 +367,48 @@ pub struct DmpParts<C, B> {
     pub stats: Option<FitStats>,
 }
 
+/// The parts of a DMP that [`Dmp::from_dmp_parts`] checks, borrowed (the fields of
+/// [`DmpParts`] but the canonical system and the statistics).
+pub(crate) struct PartsRef<'a, B> {
+    pub basis: &'a B,
+    pub transformation: &'a Transformation,
+    pub scale: ForcingScale,
+    pub weights: &'a [f64],
+    pub y0: &'a [f64],
+    pub goal: &'a [f64],
+    pub tau: f64,
+    pub names: &'a [String],
+    pub integrator: Integrator,
+    pub dt: f64,
+    pub amplitude: &'a [f64],
+    pub offset_norm: &'a [f64],
+    pub start_velocity: &'a [f64],
+    pub amplitude_dofs: &'a [bool],
+    pub rest: usize,
+}
+
 impl<C, B> DmpParts<C, B> {
+    /// The parts that [`Dmp::from_dmp_parts`] checks, borrowed.
+    pub(crate) fn borrowed(&self) -> PartsRef<'_, B> {
+        PartsRef {
+            basis: &self.basis,
+            transformation: &self.transformation,
+            scale: self.scale,
+            weights: &self.weights,
+            y0: &self.y0,
+            goal: &self.goal,
+            tau: self.tau,
+            names: &self.names,
+            integrator: self.integrator,
+            dt: self.dt,
+            amplitude: &self.amplitude,
+            offset_norm: &self.offset_norm,
+            start_velocity: &self.start_velocity,
+            amplitude_dofs: &self.amplitude_dofs,
+            rest: self.rest,
+        }
+    }
+
     /// The parts every model needs; the others at their defaults (names `y1, y2, …`, the
     /// exponential integrator, `dt = 0.001`, unit amplitudes, at rest, no rest kernel).
     pub fn new(
@@ -486,35 +527,35 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         })
     }
 
-    /// The one checked constructor: builds a model from every part ([`DmpParts`]) and
-    /// validates them together. Learning and model files go through it.
-    pub fn from_dmp_parts(p: DmpParts<C, B>) -> Result<Self> {
+    /// The checks of [`Dmp::from_dmp_parts`], the one place they live (the in-place
+    /// refit of learning, [`Dmp::assign_parts`], runs them too); the names are checked
+    /// unless `names_checked` (they are a model's, which passed these checks).
+    pub(crate) fn check_dmp_parts(p: &PartsRef<'_, B>, names_checked: bool) -> Result<()> {
         Self::check_parts(
-            &p.basis,
-            &p.transformation,
-            &p.weights,
-            (&p.y0, &p.goal, p.tau),
-            &p.names,
+            p.basis,
+            p.transformation,
+            p.weights,
+            (p.y0, p.goal, p.tau),
+            p.names,
         )?;
-        check_names(&p.names)?;
+        if !names_checked {
+            check_names(p.names)?;
+        }
         let d = p.goal.len();
         positive("dt", p.dt)?;
-        let per_dof = |what: &'static str, v: Vec<f64>, fill: f64| -> Result<Vec<f64>> {
+        let per_dof = |what: &'static str, v: &[f64]| -> Result<()> {
             match v.len() {
-                0 => Ok(vec![fill; d]),
-                n if n == d => {
-                    crate::error::finite_all(what, &v)?;
-                    Ok(v)
-                }
+                0 => Ok(()),
+                n if n == d => crate::error::finite_all(what, v),
                 n => Err(Error::dim(what, d, n)),
             }
         };
-        let amplitude = per_dof("amplitude (one per DOF)", p.amplitude, 1.0)?;
-        let offset_norm = per_dof("offset_norm (one per DOF)", p.offset_norm, 1.0)?;
-        for &v in &offset_norm {
+        per_dof("amplitude (one per DOF)", p.amplitude)?;
+        per_dof("offset_norm (one per DOF)", p.offset_norm)?;
+        for &v in p.offset_norm {
             positive("offset_norm", v)?;
         }
-        let yd0 = per_dof("start velocity (one per DOF)", p.start_velocity, 0.0)?;
+        per_dof("start velocity (one per DOF)", p.start_velocity)?;
         if !p.amplitude_dofs.is_empty() && p.amplitude_dofs.len() != d {
             return Err(Error::dim(
                 "amplitude-scaled DOFs (one flag per DOF)",
@@ -527,6 +568,18 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 "a model has at most one rest kernel, besides at least one other".into(),
             ));
         }
+        Ok(())
+    }
+
+    /// The one checked constructor: builds a model from every part ([`DmpParts`]) and
+    /// validates them together. Learning and model files go through it.
+    pub fn from_dmp_parts(p: DmpParts<C, B>) -> Result<Self> {
+        Self::check_dmp_parts(&p.borrowed(), false)?;
+        let d = p.goal.len();
+        let per_dof = |v: Vec<f64>, fill: f64| if v.is_empty() { vec![fill; d] } else { v };
+        let amplitude = per_dof(p.amplitude, 1.0);
+        let offset_norm = per_dof(p.offset_norm, 1.0);
+        let yd0 = per_dof(p.start_velocity, 0.0);
         let mut dmp = Dmp {
             canonical: p.canonical,
             basis: p.basis,
@@ -550,6 +603,82 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         };
         dmp.refresh_rows();
         Ok(dmp)
+    }
+
+    /// Makes this model the one [`Dmp::from_dmp_parts`] builds from `canonical`, `p` and
+    /// `stats`, checked the same way, in this model's memory: the vectors are overwritten
+    /// (no allocation when their sizes hold), the basis and the names copied only when they
+    /// differ. Unchanged on error.
+    pub(crate) fn assign_parts(
+        &mut self,
+        canonical: C,
+        p: PartsRef<'_, B>,
+        stats: Option<FitStats>,
+    ) -> Result<()>
+    where
+        B: Clone + PartialEq,
+    {
+        // (names equal to this model's passed the checks when it was built or renamed)
+        Self::check_dmp_parts(&p, self.names.as_slice() == p.names)?;
+        let d = p.goal.len();
+        let copy = |v: &mut Vec<f64>, src: &[f64]| {
+            v.clear();
+            v.extend_from_slice(src);
+        };
+        let per_dof = |v: &mut Vec<f64>, src: &[f64], fill: f64| {
+            v.clear();
+            match src.is_empty() {
+                true => v.resize(d, fill),
+                false => v.extend_from_slice(src),
+            }
+        };
+        copy(&mut self.weights, p.weights);
+        copy(&mut self.y0, p.y0);
+        copy(&mut self.goal, p.goal);
+        per_dof(&mut self.amplitude, p.amplitude, 1.0);
+        per_dof(&mut self.offset_norm, p.offset_norm, 1.0);
+        per_dof(&mut self.yd0, p.start_velocity, 0.0);
+        self.amp_dofs.clear();
+        self.amp_dofs.extend_from_slice(p.amplitude_dofs);
+        if self.basis != *p.basis {
+            self.basis = p.basis.clone();
+        }
+        if self.names.as_slice() != p.names {
+            self.names = p.names.to_vec();
+        }
+        self.canonical = canonical;
+        self.transformation = *p.transformation;
+        self.scale = p.scale;
+        self.integrator = p.integrator;
+        self.tau = p.tau;
+        self.dt = p.dt;
+        self.stats = stats;
+        self.rest = p.rest;
+        self.refresh_rows();
+        Ok(())
+    }
+
+    /// The parts of this model, the inverse of [`Dmp::from_dmp_parts`].
+    pub(crate) fn into_dmp_parts(self) -> DmpParts<C, B> {
+        DmpParts {
+            canonical: self.canonical,
+            basis: self.basis,
+            transformation: self.transformation,
+            scale: self.scale,
+            weights: self.weights,
+            y0: self.y0,
+            goal: self.goal,
+            tau: self.tau,
+            names: self.names,
+            integrator: self.integrator,
+            dt: self.dt,
+            amplitude: self.amplitude,
+            offset_norm: self.offset_norm,
+            start_velocity: self.yd0,
+            amplitude_dofs: self.amp_dofs,
+            rest: self.rest,
+            stats: self.stats,
+        }
     }
 
     /// Rebuilds the kernel-major copy of the weights that `step` reads, and gives the

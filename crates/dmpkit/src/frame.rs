@@ -149,9 +149,12 @@ impl LocalFrameDmp {
             scaling: Some(ForcingScale::Amplitude),
             ..o.clone()
         };
-        let mut dmp = DiscreteDmp::learn(&local, &o)?;
-        dmp.y0 = first.position(0).to_vec();
-        dmp.goal = first.position(first.len() - 1).to_vec();
+        // the learned world start and goal, through the checked constructor
+        let dmp = DiscreteDmp::from_dmp_parts(crate::dmp::DmpParts {
+            y0: first.position(0).to_vec(),
+            goal: first.position(first.len() - 1).to_vec(),
+            ..DiscreteDmp::learn(&local, &o)?.into_dmp_parts()
+        })?;
         Ok(LocalFrameDmp { dmp, length })
     }
 

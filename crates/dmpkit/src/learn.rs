@@ -973,25 +973,34 @@ impl<C: CanonicalSystem> Learned<'_, C> {
             .map(|(g, s)| libm::fabs(g - s) + crate::dmp::OFFSET_EPSILON)
     }
 
-    /// The model, over a copy of `basis`.
-    fn into_dmp(self, basis: &GaussianBasis) -> Result<Dmp<C, GaussianBasis>> {
-        let d = self.goal.len();
-        let offset_norm: Vec<f64> = match self.scale {
-            ForcingScale::NormalizedGoalOffset => self.offset_norms().collect(),
-            _ => Vec::new(),
-        };
-        let amplitude: Vec<f64> = match self.scale {
-            ForcingScale::Amplitude => self.amp,
-            ForcingScale::NormalizedGoalOffset => Vec::new(),
+    /// The amplitude and the `|g − y0| + ε` per DOF that the model keeps (empty: all 1),
+    /// in the memory of the fit's amplitudes where one is kept.
+    fn model_scales(&mut self) -> (Vec<f64>, Vec<f64>) {
+        let mut amp = core::mem::take(&mut self.amp);
+        match self.scale {
+            ForcingScale::Amplitude => (amp, Vec::new()),
+            ForcingScale::NormalizedGoalOffset => {
+                amp.clear();
+                amp.extend(self.offset_norms());
+                (Vec::new(), amp)
+            }
             // only the amplitude-scaled DOFs keep their amplitude (eq. 2.19), the others 1
-            ForcingScale::GoalOffset if self.amp_dofs.is_empty() => Vec::new(),
-            ForcingScale::GoalOffset => (0..d)
-                .map(|j| match (self.amp_dofs.get(j), self.amp.get(j)) {
-                    (Some(true), Some(&a)) => a,
-                    _ => 1.0,
-                })
-                .collect(),
-        };
+            ForcingScale::GoalOffset if self.amp_dofs.is_empty() => (Vec::new(), Vec::new()),
+            ForcingScale::GoalOffset => {
+                amp.resize(self.goal.len(), 1.0);
+                for (a, &by_amp) in amp.iter_mut().zip(&self.amp_dofs) {
+                    if !by_amp {
+                        *a = 1.0;
+                    }
+                }
+                (amp, Vec::new())
+            }
+        }
+    }
+
+    /// The model, over a copy of `basis`.
+    fn into_dmp(mut self, basis: &GaussianBasis) -> Result<Dmp<C, GaussianBasis>> {
+        let (amplitude, offset_norm) = self.model_scales();
         Dmp::from_dmp_parts(crate::dmp::DmpParts {
             names: self.names.to_vec(),
             integrator: self.integrator,
@@ -1013,66 +1022,35 @@ impl<C: CanonicalSystem> Learned<'_, C> {
         })
     }
 
-    /// Makes `m` the model [`Learned::into_dmp`] would give, in `m`'s memory where sizes
-    /// allow (basis and names copied only when they differ); `m`'s old weights go to
-    /// `spare`. `m` is unchanged on error.
+    /// Makes `m` the model [`Learned::into_dmp`] would give, through the same checks
+    /// ([`Dmp::assign_parts`]), in `m`'s memory; the fit's weights go to `spare`. `m` is
+    /// unchanged on error.
     fn write_into(
-        self,
+        mut self,
         basis: &GaussianBasis,
         m: &mut Dmp<C, GaussianBasis>,
         spare: &mut Vec<f64>,
     ) -> Result<()> {
-        Dmp::<C, GaussianBasis>::check_parts(
+        let (amplitude, offset_norm) = self.model_scales();
+        let parts = crate::dmp::PartsRef {
             basis,
-            &self.tr,
-            &self.weights,
-            (&self.start, &self.goal, self.tau),
-            self.names,
-        )?;
-        let d = self.goal.len();
-        let ones = |v: &mut Vec<f64>| {
-            v.clear();
-            v.resize(d, 1.0);
+            transformation: &self.tr,
+            scale: self.scale,
+            weights: &self.weights,
+            y0: &self.start,
+            goal: &self.goal,
+            tau: self.tau,
+            names: self.names,
+            integrator: self.integrator,
+            dt: self.dt,
+            amplitude: &amplitude,
+            offset_norm: &offset_norm,
+            start_velocity: &self.yd0,
+            amplitude_dofs: &self.amp_dofs,
+            rest: self.rest,
         };
-        ones(&mut m.amplitude);
-        ones(&mut m.offset_norm);
-        match self.scale {
-            ForcingScale::Amplitude => m.amplitude.copy_from_slice(&self.amp),
-            ForcingScale::NormalizedGoalOffset => {
-                for (o, v) in m.offset_norm.iter_mut().zip(self.offset_norms()) {
-                    *o = v;
-                }
-            }
-            ForcingScale::GoalOffset => {
-                for ((a, &v), &by_amp) in m.amplitude.iter_mut().zip(&self.amp).zip(&self.amp_dofs)
-                {
-                    if by_amp {
-                        *a = v;
-                    }
-                }
-            }
-        }
-        m.amp_dofs.clone_from(&self.amp_dofs);
-        // (everything else in a Gaussian basis follows from its centres and widths)
-        if m.basis.centers() != basis.centers() || m.basis.widths() != basis.widths() {
-            m.basis = basis.clone();
-        }
-        if m.names.as_slice() != self.names {
-            m.names = self.names.to_vec();
-        }
-        *spare = core::mem::replace(&mut m.weights, self.weights);
-        m.y0 = self.start;
-        m.goal = self.goal;
-        m.canonical = self.canonical;
-        m.transformation = self.tr;
-        m.scale = self.scale;
-        m.tau = self.tau;
-        m.integrator = self.integrator;
-        m.dt = self.dt;
-        m.stats = self.stats;
-        m.yd0 = self.yd0;
-        m.rest = self.rest;
-        m.refresh_rows();
+        m.assign_parts(self.canonical, parts, self.stats)?;
+        *spare = self.weights;
         Ok(())
     }
 }
@@ -1362,6 +1340,84 @@ mod tests {
             .iter()
             .zip(with.weights_flat())
             .any(|(a, b)| (a - b).abs() > 1.0));
+    }
+
+    /// The in-place refit runs the checks of the constructor: parts that
+    /// `Dmp::from_dmp_parts` refuses, `Dmp::assign_parts` refuses with the same message,
+    /// leaving the model as it was.
+    #[test]
+    fn assign_parts_checks_as_the_constructor() {
+        let demo = crate::demos::reach(&[0.0, 1.0], &[1.0, -1.0], 0.01, 1.0).unwrap();
+        let model = DiscreteDmp::learn(&[demo], &LearnOptions::with_basis(10)).unwrap();
+        let names = ["a,b".to_string(), "y2".to_string()];
+        let nan = [f64::NAN, 1.0];
+        let parts = |k: usize| {
+            let mut p = crate::dmp::PartsRef {
+                basis: &model.basis,
+                transformation: &model.transformation,
+                scale: model.scale,
+                weights: &model.weights,
+                y0: &model.y0,
+                goal: &model.goal,
+                tau: model.tau,
+                names: &model.names,
+                integrator: model.integrator,
+                dt: model.dt,
+                amplitude: &model.amplitude,
+                offset_norm: &model.offset_norm,
+                start_velocity: &model.yd0,
+                amplitude_dofs: &model.amp_dofs,
+                rest: model.rest,
+            };
+            match k {
+                0 => p.amplitude = &nan,
+                1 => p.offset_norm = &nan,
+                2 => p.start_velocity = &nan[..1],
+                3 => p.names = &names,
+                4 => p.dt = 0.0,
+                5 => p.rest = 2,
+                _ => p.goal = &nan,
+            }
+            p
+        };
+        for k in 0..7 {
+            let p = parts(k);
+            let owned = crate::dmp::DmpParts {
+                names: p.names.to_vec(),
+                integrator: p.integrator,
+                dt: p.dt,
+                amplitude: p.amplitude.to_vec(),
+                offset_norm: p.offset_norm.to_vec(),
+                start_velocity: p.start_velocity.to_vec(),
+                amplitude_dofs: p.amplitude_dofs.to_vec(),
+                rest: p.rest,
+                stats: None,
+                ..crate::dmp::DmpParts::new(
+                    model.canonical,
+                    p.basis.clone(),
+                    *p.transformation,
+                    p.scale,
+                    p.weights.to_vec(),
+                    (p.y0.to_vec(), p.goal.to_vec(), p.tau),
+                )
+            };
+            let want = Dmp::from_dmp_parts(owned).unwrap_err().to_string();
+            let mut m = model.clone();
+            let got = m.assign_parts(model.canonical, p, None).unwrap_err();
+            assert_eq!(got.to_string(), want, "case {k}");
+            assert_eq!(m, model, "case {k}");
+        }
+        // and valid parts give the model itself
+        let mut m = DiscreteDmp::learn(
+            &[crate::demos::reach(&[2.0], &[0.0], 0.01, 1.0).unwrap()],
+            &LearnOptions::with_basis(5),
+        )
+        .unwrap();
+        let mut p = parts(0);
+        p.amplitude = &model.amplitude;
+        m.assign_parts(model.canonical, p, model.stats.clone())
+            .unwrap();
+        assert_eq!(m, model);
     }
 
     /// The Gaussian basis without `sample_ranges`: learning walks sample by sample.
