@@ -1395,6 +1395,158 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 // ---------------------------------------------------------------------------------------
 // DiscreteDMP
 
+/// The `#[pymethods]` of a model class (`DiscreteDMP`, `RhythmicDMP`): the methods both
+/// classes expose word for word, written once here, then the class's own (`$own`). `$ty`
+/// is the Rust type, `$name` the Python class name of its messages.
+macro_rules! model_pymethods {
+    ($ty:ident, $name:literal, { $($own:tt)* }) => {
+        #[pymethods]
+        impl $ty {
+            /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
+            #[getter]
+            fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                each!(self.live()?, l => weights_array(py, &l.dmp))
+            }
+
+            #[setter]
+            fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+                each!(self.live_mut()?, l => set_weights(&mut l.dmp, value))
+            }
+
+            #[setter]
+            fn set_tau(&mut self, v: f64) -> PyResult<()> {
+                let v = positive("tau", v)?;
+                self.live_mut()?.configure(None, None, Some(v), None);
+                Ok(())
+            }
+
+            #[setter]
+            fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let live = self.live_mut()?;
+                let g = setting(v, "goal_y", live.dims())?;
+                live.configure(None, Some(g), None, None);
+                Ok(())
+            }
+
+            #[setter]
+            fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let live = self.live_mut()?;
+                let s = setting(v, "start_y", live.dims())?;
+                live.configure(Some(s), None, None, None);
+                Ok(())
+            }
+
+            #[setter]
+            fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+                let alpha_z = self.opts.alpha_z;
+                let live = self.live_mut()?;
+                let g = setter_gain(v, "goal_filter", alpha_z)?;
+                live.set_goal_filter(g);
+                Ok(())
+            }
+
+            /// Position of the running state, shape (n_dims,).
+            #[getter]
+            fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(PyArray1::from_slice(py, &self.live()?.st().y))
+            }
+
+            /// Velocity of the running state, shape (n_dims,).
+            #[getter]
+            fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(PyArray1::from_slice(py, &self.live()?.st().yd))
+            }
+
+            /// Time of the running state since reset(), s.
+            #[getter]
+            fn t(&self) -> PyResult<f64> {
+                Ok(self.live()?.st().t)
+            }
+
+            /// Sets the running state's position (a measured one: the next step() integrates from
+            /// it), shape (n_dims,).
+            #[setter]
+            fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let $ty { live, meas_buf, .. } = self;
+                set_measured_part(
+                    live.as_mut().map(AnyLive::st_mut),
+                    $name,
+                    meas_buf,
+                    Some(v),
+                    None,
+                )
+            }
+
+            /// Sets the running state's velocity (a measured one), shape (n_dims,).
+            #[setter]
+            fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let $ty { live, meas_buf, .. } = self;
+                set_measured_part(
+                    live.as_mut().map(AnyLive::st_mut),
+                    $name,
+                    meas_buf,
+                    None,
+                    Some(v),
+                )
+            }
+
+            /// Sets the running state's time, s (finite, ≥ 0).
+            #[setter]
+            fn set_t(&mut self, t: f64) -> PyResult<()> {
+                self.live_mut()?.st_mut().t = time_arg(t)?;
+                Ok(())
+            }
+
+            /// Number of DOFs.
+            #[getter]
+            fn n_dims(&self) -> usize {
+                self.opts.n_dims
+            }
+
+            /// Kernels per DOF.
+            #[getter]
+            fn n_basis(&self) -> usize {
+                self.opts.n_basis
+            }
+
+            /// Integration step, s.
+            #[getter]
+            fn dt(&self) -> f64 {
+                self.opts.dt
+            }
+
+            /// "euler" or "rk4" (settable). The weights were fitted with the phase of the integrator
+            /// given at imitate() time; to learn for RK4, pass integrator="rk4" to the constructor.
+            #[getter]
+            fn get_integrator(&self) -> &'static str {
+                integrator_name(self.opts.integrator)
+            }
+
+            #[setter]
+            fn set_integrator(&mut self, v: String) -> PyResult<()> {
+                let i = parse_integrator(&v)?;
+                self.opts.integrator = i;
+                if let Some(l) = self.live.as_mut() {
+                    each!(l, l => l.dmp.set_integrator(i));
+                }
+                Ok(())
+            }
+
+            /// Whether a model has been learned (imitate) or loaded (from_json).
+            #[getter]
+            fn imitated(&self) -> bool {
+                self.live.is_some()
+            }
+
+            fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+                reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
+            }
+
+            $($own)*
+        }
+    };
+}
+
 /// Discrete (point-attractor) DMP, Ijspeert et al. 2013 eqs. 2.1–2.4.
 ///
 /// DiscreteDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="exponential",
@@ -1494,8 +1646,7 @@ impl PyDiscrete {
     }
 }
 
-#[pymethods]
-impl PyDiscrete {
+model_pymethods!(PyDiscrete, "DiscreteDMP", {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, alpha_x=None, alpha_v=None, ridge=1e-9,
@@ -1895,26 +2046,10 @@ impl PyDiscrete {
         })
     }
 
-    /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
-    #[getter]
-    fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        each!(self.live()?, l => weights_array(py, &l.dmp))
-    }
-    #[setter]
-    fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        each!(self.live_mut()?, l => set_weights(&mut l.dmp, value))
-    }
-
     /// Temporal scaling tau = movement duration, s (configured value; settable).
     #[getter]
     fn get_tau(&self) -> PyResult<f64> {
         Ok(each!(self.live()?, l => l.tau))
-    }
-    #[setter]
-    fn set_tau(&mut self, v: f64) -> PyResult<()> {
-        let v = positive("tau", v)?;
-        self.live_mut()?.configure(None, None, Some(v), None);
-        Ok(())
     }
 
     /// Goal g per DOF, shape (n_dims,) (configured value; settable).
@@ -1922,25 +2057,11 @@ impl PyDiscrete {
     fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
     }
-    #[setter]
-    fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let live = self.live_mut()?;
-        let g = setting(v, "goal_y", live.dims())?;
-        live.configure(None, Some(g), None, None);
-        Ok(())
-    }
 
     /// Start y0 per DOF, shape (n_dims,) (configured value; settable).
     #[getter]
     fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
-    }
-    #[setter]
-    fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let live = self.live_mut()?;
-        let s = setting(v, "start_y", live.dims())?;
-        live.configure(Some(s), None, None, None);
-        Ok(())
     }
 
     /// Forcing-term scaling option: "auto" (per DOF, the default), "goal_offset" (eq.
@@ -1983,14 +2104,6 @@ impl PyDiscrete {
     fn get_goal_filter(&self) -> PyResult<Option<f64>> {
         Ok(self.live()?.st().alpha_g)
     }
-    #[setter]
-    fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        let alpha_z = self.opts.alpha_z;
-        let live = self.live_mut()?;
-        let g = setter_gain(v, "goal_filter", alpha_z)?;
-        live.set_goal_filter(g);
-        Ok(())
-    }
 
     /// Goal g of the running state, shape (n_dims,): goal_y, or on its way there while
     /// the goal filter smooths a change.
@@ -1998,57 +2111,10 @@ impl PyDiscrete {
     fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
     }
-
-    /// Position of the running state, shape (n_dims,).
-    #[getter]
-    fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().y))
-    }
-    /// Velocity of the running state, shape (n_dims,).
-    #[getter]
-    fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().yd))
-    }
-    /// Time of the running state since reset(), s.
-    #[getter]
-    fn t(&self) -> PyResult<f64> {
-        Ok(self.live()?.st().t)
-    }
     /// Phase x of the canonical system (1 at the start, decays to 0).
     #[getter]
     fn phase(&self) -> PyResult<f64> {
         Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
-    }
-    /// Sets the running state's position (a measured one: the next step() integrates from
-    /// it), shape (n_dims,).
-    #[setter]
-    fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let PyDiscrete { live, meas_buf, .. } = self;
-        set_measured_part(
-            live.as_mut().map(AnyLive::st_mut),
-            "DiscreteDMP",
-            meas_buf,
-            Some(v),
-            None,
-        )
-    }
-    /// Sets the running state's velocity (a measured one), shape (n_dims,).
-    #[setter]
-    fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let PyDiscrete { live, meas_buf, .. } = self;
-        set_measured_part(
-            live.as_mut().map(AnyLive::st_mut),
-            "DiscreteDMP",
-            meas_buf,
-            None,
-            Some(v),
-        )
-    }
-    /// Sets the running state's time, s (finite, ≥ 0).
-    #[setter]
-    fn set_t(&mut self, t: f64) -> PyResult<()> {
-        self.live_mut()?.st_mut().t = time_arg(t)?;
-        Ok(())
     }
     /// Sets the phase x (in [0, 1]; 1 is the start).
     #[setter]
@@ -2059,37 +2125,6 @@ impl PyDiscrete {
             )));
         }
         self.live_mut()?.st_mut().phase[0] = p;
-        Ok(())
-    }
-
-    /// Number of DOFs.
-    #[getter]
-    fn n_dims(&self) -> usize {
-        self.opts.n_dims
-    }
-    /// Kernels per DOF.
-    #[getter]
-    fn n_basis(&self) -> usize {
-        self.opts.n_basis
-    }
-    /// Integration step, s.
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.opts.dt
-    }
-    /// "euler" or "rk4" (settable). The weights were fitted with the phase of the integrator
-    /// given at imitate() time; to learn for RK4, pass integrator="rk4" to the constructor.
-    #[getter]
-    fn get_integrator(&self) -> &'static str {
-        integrator_name(self.opts.integrator)
-    }
-    #[setter]
-    fn set_integrator(&mut self, v: String) -> PyResult<()> {
-        let i = parse_integrator(&v)?;
-        self.opts.integrator = i;
-        if let Some(l) = self.live.as_mut() {
-            each!(l, l => l.dmp.set_integrator(i));
-        }
         Ok(())
     }
     /// fit_report: the reproduction errors of the learned model against the (first)
@@ -2140,11 +2175,6 @@ impl PyDiscrete {
     fn local_frame(&self) -> bool {
         kinds::kind_options(self.kind).1
     }
-    /// Whether a model has been learned (imitate) or loaded (from_json).
-    #[getter]
-    fn imitated(&self) -> bool {
-        self.live.is_some()
-    }
 
     /// to_json() -> str
     ///
@@ -2170,10 +2200,6 @@ impl PyDiscrete {
         Ok(Self::with_loaded(live))
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
-    }
-
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
         let (opts, live, kind) = kinds::unpickle_live(state, true, "DiscreteDMP")?;
         self.ct_buf = Vec::with_capacity(opts.n_dims);
@@ -2191,7 +2217,7 @@ impl PyDiscrete {
         }
         r.replacen('(', &format!("(kind='{}', ", kinds::kind_key(self.kind)), 1)
     }
-}
+});
 
 impl PyDiscrete {
     fn repr_default(&self) -> String {
@@ -2272,8 +2298,7 @@ impl PyRhythmic {
     }
 }
 
-#[pymethods]
-impl PyRhythmic {
+model_pymethods!(PyRhythmic, "RhythmicDMP", {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, ridge=1e-9, overlap=None,
@@ -2507,26 +2532,10 @@ impl PyRhythmic {
         })
     }
 
-    /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
-    #[getter]
-    fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        each!(self.live()?, l => weights_array(py, &l.dmp))
-    }
-    #[setter]
-    fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        each!(self.live_mut()?, l => set_weights(&mut l.dmp, value))
-    }
-
     /// Temporal scaling tau = period / 2π, s (configured value; settable).
     #[getter]
     fn get_tau(&self) -> PyResult<f64> {
         Ok(each!(self.live()?, l => l.tau))
-    }
-    #[setter]
-    fn set_tau(&mut self, v: f64) -> PyResult<()> {
-        let v = positive("tau", v)?;
-        self.live_mut()?.configure(None, None, Some(v), None);
-        Ok(())
     }
 
     /// Period of the limit cycle = 2π·tau, s (configured value; settable).
@@ -2547,25 +2556,11 @@ impl PyRhythmic {
     fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
     }
-    #[setter]
-    fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let live = self.live_mut()?;
-        let g = setting(v, "goal_y", live.dims())?;
-        live.configure(None, Some(g), None, None);
-        Ok(())
-    }
 
     /// Initial position per DOF, shape (n_dims,) (settable).
     #[getter]
     fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
-    }
-    #[setter]
-    fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let live = self.live_mut()?;
-        let s = setting(v, "start_y", live.dims())?;
-        live.configure(Some(s), None, None, None);
-        Ok(())
     }
 
     /// Forcing-term amplitude r per DOF, shape (n_dims,) (settable).
@@ -2586,14 +2581,6 @@ impl PyRhythmic {
     #[getter]
     fn get_goal_filter(&self) -> PyResult<Option<f64>> {
         Ok(self.live()?.st().alpha_g)
-    }
-    #[setter]
-    fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        let alpha_z = self.opts.alpha_z;
-        let live = self.live_mut()?;
-        let g = setter_gain(v, "goal_filter", alpha_z)?;
-        live.set_goal_filter(g);
-        Ok(())
     }
 
     /// Amplitude filter gain alpha_r (eq. 2.20), or None (off); settable like
@@ -2623,57 +2610,10 @@ impl PyRhythmic {
     fn current_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_slice(py, &self.live()?.st().amplitude))
     }
-
-    /// Position of the running state, shape (n_dims,).
-    #[getter]
-    fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().y))
-    }
-    /// Velocity of the running state, shape (n_dims,).
-    #[getter]
-    fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().yd))
-    }
-    /// Time of the running state since reset(), s.
-    #[getter]
-    fn t(&self) -> PyResult<f64> {
-        Ok(self.live()?.st().t)
-    }
     /// Phase φ of the oscillator, in [0, 2π).
     #[getter]
     fn phase(&self) -> PyResult<f64> {
         Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
-    }
-    /// Sets the running state's position (a measured one: the next step() integrates from
-    /// it), shape (n_dims,).
-    #[setter]
-    fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let PyRhythmic { live, meas_buf, .. } = self;
-        set_measured_part(
-            live.as_mut().map(AnyLive::st_mut),
-            "RhythmicDMP",
-            meas_buf,
-            Some(v),
-            None,
-        )
-    }
-    /// Sets the running state's velocity (a measured one), shape (n_dims,).
-    #[setter]
-    fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let PyRhythmic { live, meas_buf, .. } = self;
-        set_measured_part(
-            live.as_mut().map(AnyLive::st_mut),
-            "RhythmicDMP",
-            meas_buf,
-            None,
-            Some(v),
-        )
-    }
-    /// Sets the running state's time, s (finite, ≥ 0).
-    #[setter]
-    fn set_t(&mut self, t: f64) -> PyResult<()> {
-        self.live_mut()?.st_mut().t = time_arg(t)?;
-        Ok(())
     }
     /// Sets the phase φ (wrapped to [0, 2π)).
     #[setter]
@@ -2691,37 +2631,6 @@ impl PyRhythmic {
                 l.st.phase = [r * p.cos(), r * p.sin()];
             }
             l => l.st_mut().phase[0] = p,
-        }
-        Ok(())
-    }
-
-    /// Number of DOFs.
-    #[getter]
-    fn n_dims(&self) -> usize {
-        self.opts.n_dims
-    }
-    /// Kernels per DOF.
-    #[getter]
-    fn n_basis(&self) -> usize {
-        self.opts.n_basis
-    }
-    /// Integration step, s.
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.opts.dt
-    }
-    /// "euler" or "rk4" (settable). The weights were fitted with the phase of the integrator
-    /// given at imitate() time; to learn for RK4, pass integrator="rk4" to the constructor.
-    #[getter]
-    fn get_integrator(&self) -> &'static str {
-        integrator_name(self.opts.integrator)
-    }
-    #[setter]
-    fn set_integrator(&mut self, v: String) -> PyResult<()> {
-        let i = parse_integrator(&v)?;
-        self.opts.integrator = i;
-        if let Some(l) = self.live.as_mut() {
-            each!(l, l => l.dmp.set_integrator(i));
         }
         Ok(())
     }
@@ -2751,11 +2660,6 @@ impl PyRhythmic {
     fn fourier(&self) -> bool {
         kinds::kind_options(self.kind).1
     }
-    /// Whether a model has been learned (imitate) or loaded (from_json).
-    #[getter]
-    fn imitated(&self) -> bool {
-        self.live.is_some()
-    }
 
     /// to_json() -> str
     ///
@@ -2778,10 +2682,6 @@ impl PyRhythmic {
             )));
         }
         Ok(Self::with_loaded(live))
-    }
-
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -2810,7 +2710,7 @@ impl PyRhythmic {
         }
         r.replacen('(', &format!("(kind='{}', ", kinds::kind_key(self.kind)), 1)
     }
-}
+});
 
 impl PyRhythmic {
     fn repr_default(&self) -> String {
