@@ -1396,10 +1396,22 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 // DiscreteDMP
 
 /// The `#[pymethods]` of a model class (`DiscreteDMP`, `RhythmicDMP`): the methods both
-/// classes expose word for word, written once here, then the class's own (`$own`). `$ty`
-/// is the Rust type, `$name` the Python class name of its messages.
+/// classes expose, written once here (those whose docstrings differ take them from
+/// `docs`), then the class's own (`$own`). `$ty` is the Rust type, `$name` the Python
+/// class name of its messages.
 macro_rules! model_pymethods {
-    ($ty:ident, $name:literal, { $($own:tt)* }) => {
+    ($ty:ident, $name:literal, docs {
+         reset { $(#[$reset:meta])* }
+         get_tau { $(#[$get_tau:meta])* }
+         get_goal_y { $(#[$get_goal_y:meta])* }
+         get_start_y { $(#[$get_start_y:meta])* }
+         get_goal_filter { $(#[$get_goal_filter:meta])* }
+         current_goal_y { $(#[$current_goal_y:meta])* }
+         phase { $(#[$phase:meta])* }
+         fit_report { $(#[$fit_report:meta])* }
+         kind { $(#[$kind:meta])* }
+         to_json { $(#[$to_json:meta])* }
+     }, { $($own:tt)* }) => {
         #[pymethods]
         impl $ty {
             /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
@@ -1542,6 +1554,64 @@ macro_rules! model_pymethods {
                 reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
             }
 
+            $(#[$reset])*
+            fn reset(&mut self) -> PyResult<()> {
+                self.live_mut()?.reset()
+            }
+
+            $(#[$get_tau])*
+            #[getter]
+            fn get_tau(&self) -> PyResult<f64> {
+                Ok(each!(self.live()?, l => l.tau))
+            }
+
+            $(#[$get_goal_y])*
+            #[getter]
+            fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
+            }
+
+            $(#[$get_start_y])*
+            #[getter]
+            fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
+            }
+
+            $(#[$get_goal_filter])*
+            #[getter]
+            fn get_goal_filter(&self) -> PyResult<Option<f64>> {
+                Ok(self.live()?.st().alpha_g)
+            }
+
+            $(#[$current_goal_y])*
+            #[getter]
+            fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
+            }
+
+            $(#[$phase])*
+            #[getter]
+            fn phase(&self) -> PyResult<f64> {
+                Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
+            }
+
+            $(#[$fit_report])*
+            #[getter]
+            fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+                fit_report_dict(py, self.live()?, &self.opts.learn(false))
+            }
+
+            $(#[$kind])*
+            #[getter]
+            fn kind(&self) -> &'static str {
+                kinds::kind_key(self.kind)
+            }
+
+            $(#[$to_json])*
+            fn to_json(&self) -> PyResult<String> {
+                self.live()?.json()
+            }
+
             $($own)*
         }
     };
@@ -1646,7 +1716,54 @@ impl PyDiscrete {
     }
 }
 
-model_pymethods!(PyDiscrete, "DiscreteDMP", {
+model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
+    reset {
+        /// reset()
+        ///
+        /// Puts the running state back at rest at start_y, phase x = 1, t = 0, with the
+        /// configured goal (the goal filter stays on or off).
+    }
+    get_tau {
+        /// Temporal scaling tau = movement duration, s (configured value; settable).
+    }
+    get_goal_y {
+        /// Goal g per DOF, shape (n_dims,) (configured value; settable).
+    }
+    get_start_y {
+        /// Start y0 per DOF, shape (n_dims,) (configured value; settable).
+    }
+    get_goal_filter {
+        /// Goal filter gain alpha_g of eq. 2.15, or None (off); settable like
+        /// configure(goal_filter=...). Acts on step().
+    }
+    current_goal_y {
+        /// Goal g of the running state, shape (n_dims,): goal_y, or on its way there while
+        /// the goal filter smooths a change.
+    }
+    phase {
+        /// Phase x of the canonical system (1 at the start, decays to 0).
+    }
+    fit_report {
+        /// fit_report: the reproduction errors of the learned model against the (first)
+        /// demonstration given to imitate(), per DOF and relative to the demonstration's own
+        /// range of position, velocity and acceleration ({"position": [...], "velocity": ...,
+        /// "acceleration": ..., "samples", "gaps", "hints", "warning", "scaling"}); "warning"
+        /// is a sentence when the position error exceeds 2 % of a range, else None;
+        /// "scaling" the forcing-term scaling of each DOF (as dof_scaling). Computed when
+        /// read, from the arrays as they are then. None for a model loaded from JSON.
+    }
+    kind {
+        /// The model kind (its model-file name): "discrete", "discrete_second_order" or
+        /// "discrete_local_frame".
+    }
+    to_json {
+        /// to_json() -> str
+        ///
+        /// The learned model as a dmpkit model file (JSON, the format of the `dmp` command
+        /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
+        /// not configure()'d values nor the goal filter (pickle keeps those).
+    }
+}, {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, alpha_x=None, alpha_v=None, ridge=1e-9,
@@ -1932,14 +2049,6 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", {
         Ok(())
     }
 
-    /// reset()
-    ///
-    /// Puts the running state back at rest at start_y, phase x = 1, t = 0, with the
-    /// configured goal (the goal filter stays on or off).
-    fn reset(&mut self) -> PyResult<()> {
-        self.live_mut()?.reset()
-    }
-
     /// step(coupling_t=None, coupling_c=0.0, dt=None, *, obstacles=None, holding=None, y_actual=None, y=None, yd=None) -> (y, yd, ydd)
     ///
     /// Advances the running state by one step of dt (default: the model's dt) and
@@ -2046,24 +2155,6 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", {
         })
     }
 
-    /// Temporal scaling tau = movement duration, s (configured value; settable).
-    #[getter]
-    fn get_tau(&self) -> PyResult<f64> {
-        Ok(each!(self.live()?, l => l.tau))
-    }
-
-    /// Goal g per DOF, shape (n_dims,) (configured value; settable).
-    #[getter]
-    fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
-    }
-
-    /// Start y0 per DOF, shape (n_dims,) (configured value; settable).
-    #[getter]
-    fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
-    }
-
     /// Forcing-term scaling option: "auto" (per DOF, the default), "goal_offset" (eq.
     /// 2.3), "normalized" (eq. 2.18) or "amplitude" (eq. 2.19); chosen in the
     /// constructor, kept by to_json and pickle.
@@ -2097,25 +2188,6 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", {
         live.configure(None, None, None, Some(a));
         Ok(())
     }
-
-    /// Goal filter gain alpha_g of eq. 2.15, or None (off); settable like
-    /// configure(goal_filter=...). Acts on step().
-    #[getter]
-    fn get_goal_filter(&self) -> PyResult<Option<f64>> {
-        Ok(self.live()?.st().alpha_g)
-    }
-
-    /// Goal g of the running state, shape (n_dims,): goal_y, or on its way there while
-    /// the goal filter smooths a change.
-    #[getter]
-    fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
-    }
-    /// Phase x of the canonical system (1 at the start, decays to 0).
-    #[getter]
-    fn phase(&self) -> PyResult<f64> {
-        Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
-    }
     /// Sets the phase x (in [0, 1]; 1 is the start).
     #[setter]
     fn set_phase(&mut self, p: f64) -> PyResult<()> {
@@ -2126,17 +2198,6 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", {
         }
         self.live_mut()?.st_mut().phase[0] = p;
         Ok(())
-    }
-    /// fit_report: the reproduction errors of the learned model against the (first)
-    /// demonstration given to imitate(), per DOF and relative to the demonstration's own
-    /// range of position, velocity and acceleration ({"position": [...], "velocity": ...,
-    /// "acceleration": ..., "samples", "gaps", "hints", "warning", "scaling"}); "warning"
-    /// is a sentence when the position error exceeds 2 % of a range, else None;
-    /// "scaling" the forcing-term scaling of each DOF (as dof_scaling). Computed when
-    /// read, from the arrays as they are then. None for a model loaded from JSON.
-    #[getter]
-    fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        fit_report_dict(py, self.live()?, &self.opts.learn(false))
     }
     /// goal_yd: the final velocity of open_loop() and step() per DOF (eq. 12.1,
     /// docs/MODEL.md §12), shape (n_dims,): configured, or the one the model keeps
@@ -2159,12 +2220,6 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", {
         }
         each!(live, l => start_yd_array(py, l))
     }
-    /// The model kind (its model-file name): "discrete", "discrete_second_order" or
-    /// "discrete_local_frame".
-    #[getter]
-    fn kind(&self) -> &'static str {
-        kinds::kind_key(self.kind)
-    }
     /// The canonical system: "exponential" (eq. 2.2) or "second_order" (eqs. 2.16–2.17).
     #[getter]
     fn canonical(&self) -> &'static str {
@@ -2174,15 +2229,6 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", {
     #[getter]
     fn local_frame(&self) -> bool {
         kinds::kind_options(self.kind).1
-    }
-
-    /// to_json() -> str
-    ///
-    /// The learned model as a dmpkit model file (JSON, the format of the `dmp` command
-    /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
-    /// not configure()'d values nor the goal filter (pickle keeps those).
-    fn to_json(&self) -> PyResult<String> {
-        self.live()?.json()
     }
 
     /// DiscreteDMP.from_json(s) -> DiscreteDMP
@@ -2298,7 +2344,47 @@ impl PyRhythmic {
     }
 }
 
-model_pymethods!(PyRhythmic, "RhythmicDMP", {
+model_pymethods!(PyRhythmic, "RhythmicDMP", docs {
+    reset {
+        /// reset()
+        ///
+        /// Puts the running state back at rest at start_y, phase φ = 0, t = 0, with the
+        /// configured anchor and amplitude (the filters stay on or off).
+    }
+    get_tau {
+        /// Temporal scaling tau = period / 2π, s (configured value; settable).
+    }
+    get_goal_y {
+        /// Anchor (centre of the oscillation) per DOF, shape (n_dims,) (settable).
+    }
+    get_start_y {
+        /// Initial position per DOF, shape (n_dims,) (settable).
+    }
+    get_goal_filter {
+        /// Anchor filter gain alpha_g (eq. 2.15), or None (off); settable like
+        /// configure(goal_filter=...). Acts on step().
+    }
+    current_goal_y {
+        /// Anchor of the running state, shape (n_dims,): goal_y, or on its way there while
+        /// the goal filter smooths a change.
+    }
+    phase {
+        /// Phase φ of the oscillator, in [0, 2π).
+    }
+    fit_report {
+        /// fit_report: as DiscreteDMP.fit_report.
+    }
+    kind {
+        /// The model kind (its model-file name): "rhythmic", "rhythmic_hopf" or
+        /// "rhythmic_fourier".
+    }
+    to_json {
+        /// to_json() -> str
+        ///
+        /// The learned model as a dmpkit model file (JSON). Holds the learned anchor and tau,
+        /// not configure()'d values nor the filters (pickle keeps those).
+    }
+}, {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, ridge=1e-9, overlap=None,
@@ -2447,14 +2533,6 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", {
         Ok(())
     }
 
-    /// reset()
-    ///
-    /// Puts the running state back at rest at start_y, phase φ = 0, t = 0, with the
-    /// configured anchor and amplitude (the filters stay on or off).
-    fn reset(&mut self) -> PyResult<()> {
-        self.live_mut()?.reset()
-    }
-
     /// step(coupling_t=None, coupling_c=0.0, dt=None, *, holding=None, y_actual=None, frequency=None, y=None, yd=None) -> (y, yd, ydd)
     ///
     /// Advances the running state by one step of dt (default: the model's dt); returns
@@ -2532,12 +2610,6 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", {
         })
     }
 
-    /// Temporal scaling tau = period / 2π, s (configured value; settable).
-    #[getter]
-    fn get_tau(&self) -> PyResult<f64> {
-        Ok(each!(self.live()?, l => l.tau))
-    }
-
     /// Period of the limit cycle = 2π·tau, s (configured value; settable).
     #[getter]
     fn get_period(&self) -> PyResult<f64> {
@@ -2551,18 +2623,6 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", {
         Ok(())
     }
 
-    /// Anchor (centre of the oscillation) per DOF, shape (n_dims,) (settable).
-    #[getter]
-    fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
-    }
-
-    /// Initial position per DOF, shape (n_dims,) (settable).
-    #[getter]
-    fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
-    }
-
     /// Forcing-term amplitude r per DOF, shape (n_dims,) (settable).
     #[getter]
     fn get_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
@@ -2574,13 +2634,6 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", {
         let a = setting(v, "amplitude", live.dims())?;
         live.configure(None, None, None, Some(a));
         Ok(())
-    }
-
-    /// Anchor filter gain alpha_g (eq. 2.15), or None (off); settable like
-    /// configure(goal_filter=...). Acts on step().
-    #[getter]
-    fn get_goal_filter(&self) -> PyResult<Option<f64>> {
-        Ok(self.live()?.st().alpha_g)
     }
 
     /// Amplitude filter gain alpha_r (eq. 2.20), or None (off); settable like
@@ -2597,23 +2650,11 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", {
         live.set_amplitude_filter(a);
         Ok(())
     }
-
-    /// Anchor of the running state, shape (n_dims,): goal_y, or on its way there while
-    /// the goal filter smooths a change.
-    #[getter]
-    fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
-    }
     /// Amplitude r of the running state, shape (n_dims,): amplitude, or on its way there
     /// while the amplitude filter smooths a change.
     #[getter]
     fn current_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_slice(py, &self.live()?.st().amplitude))
-    }
-    /// Phase φ of the oscillator, in [0, 2π).
-    #[getter]
-    fn phase(&self) -> PyResult<f64> {
-        Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
     }
     /// Sets the phase φ (wrapped to [0, 2π)).
     #[setter]
@@ -2634,21 +2675,10 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", {
         }
         Ok(())
     }
-    /// fit_report: as DiscreteDMP.fit_report.
-    #[getter]
-    fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        fit_report_dict(py, self.live()?, &self.opts.learn(false))
-    }
     /// start_yd: as DiscreteDMP.start_yd.
     #[getter]
     fn start_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         each!(self.live()?, l => start_yd_array(py, l))
-    }
-    /// The model kind (its model-file name): "rhythmic", "rhythmic_hopf" or
-    /// "rhythmic_fourier".
-    #[getter]
-    fn kind(&self) -> &'static str {
-        kinds::kind_key(self.kind)
     }
     /// The canonical system: "phase" (eq. 2.5) or "hopf" (a Hopf oscillator).
     #[getter]
@@ -2659,14 +2689,6 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", {
     #[getter]
     fn fourier(&self) -> bool {
         kinds::kind_options(self.kind).1
-    }
-
-    /// to_json() -> str
-    ///
-    /// The learned model as a dmpkit model file (JSON). Holds the learned anchor and tau,
-    /// not configure()'d values nor the filters (pickle keeps those).
-    fn to_json(&self) -> PyResult<String> {
-        self.live()?.json()
     }
 
     /// RhythmicDMP.from_json(s) -> RhythmicDMP
