@@ -1395,6 +1395,228 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
 // ---------------------------------------------------------------------------------------
 // DiscreteDMP
 
+/// The `#[pymethods]` of a model class (`DiscreteDMP`, `RhythmicDMP`): the methods both
+/// classes expose, written once here (those whose docstrings differ take them from
+/// `docs`), then the class's own (`$own`). `$ty` is the Rust type, `$name` the Python
+/// class name of its messages.
+macro_rules! model_pymethods {
+    ($ty:ident, $name:literal, docs {
+         reset { $(#[$reset:meta])* }
+         get_tau { $(#[$get_tau:meta])* }
+         get_goal_y { $(#[$get_goal_y:meta])* }
+         get_start_y { $(#[$get_start_y:meta])* }
+         get_goal_filter { $(#[$get_goal_filter:meta])* }
+         current_goal_y { $(#[$current_goal_y:meta])* }
+         phase { $(#[$phase:meta])* }
+         fit_report { $(#[$fit_report:meta])* }
+         kind { $(#[$kind:meta])* }
+         to_json { $(#[$to_json:meta])* }
+     }, { $($own:tt)* }) => {
+        #[pymethods]
+        impl $ty {
+            /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
+            #[getter]
+            fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                each!(self.live()?, l => weights_array(py, &l.dmp))
+            }
+
+            #[setter]
+            fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+                each!(self.live_mut()?, l => set_weights(&mut l.dmp, value))
+            }
+
+            #[setter]
+            fn set_tau(&mut self, v: f64) -> PyResult<()> {
+                let v = positive("tau", v)?;
+                self.live_mut()?.configure(None, None, Some(v), None);
+                Ok(())
+            }
+
+            #[setter]
+            fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let live = self.live_mut()?;
+                let g = setting(v, "goal_y", live.dims())?;
+                live.configure(None, Some(g), None, None);
+                Ok(())
+            }
+
+            #[setter]
+            fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let live = self.live_mut()?;
+                let s = setting(v, "start_y", live.dims())?;
+                live.configure(Some(s), None, None, None);
+                Ok(())
+            }
+
+            #[setter]
+            fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+                let alpha_z = self.opts.alpha_z;
+                let live = self.live_mut()?;
+                let g = setter_gain(v, "goal_filter", alpha_z)?;
+                live.set_goal_filter(g);
+                Ok(())
+            }
+
+            /// Position of the running state, shape (n_dims,).
+            #[getter]
+            fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(PyArray1::from_slice(py, &self.live()?.st().y))
+            }
+
+            /// Velocity of the running state, shape (n_dims,).
+            #[getter]
+            fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(PyArray1::from_slice(py, &self.live()?.st().yd))
+            }
+
+            /// Time of the running state since reset(), s.
+            #[getter]
+            fn t(&self) -> PyResult<f64> {
+                Ok(self.live()?.st().t)
+            }
+
+            /// Sets the running state's position (a measured one: the next step() integrates from
+            /// it), shape (n_dims,).
+            #[setter]
+            fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let $ty { live, meas_buf, .. } = self;
+                set_measured_part(
+                    live.as_mut().map(AnyLive::st_mut),
+                    $name,
+                    meas_buf,
+                    Some(v),
+                    None,
+                )
+            }
+
+            /// Sets the running state's velocity (a measured one), shape (n_dims,).
+            #[setter]
+            fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
+                let $ty { live, meas_buf, .. } = self;
+                set_measured_part(
+                    live.as_mut().map(AnyLive::st_mut),
+                    $name,
+                    meas_buf,
+                    None,
+                    Some(v),
+                )
+            }
+
+            /// Sets the running state's time, s (finite, ≥ 0).
+            #[setter]
+            fn set_t(&mut self, t: f64) -> PyResult<()> {
+                self.live_mut()?.st_mut().t = time_arg(t)?;
+                Ok(())
+            }
+
+            /// Number of DOFs.
+            #[getter]
+            fn n_dims(&self) -> usize {
+                self.opts.n_dims
+            }
+
+            /// Kernels per DOF.
+            #[getter]
+            fn n_basis(&self) -> usize {
+                self.opts.n_basis
+            }
+
+            /// Integration step, s.
+            #[getter]
+            fn dt(&self) -> f64 {
+                self.opts.dt
+            }
+
+            /// "euler" or "rk4" (settable). The weights were fitted with the phase of the integrator
+            /// given at imitate() time; to learn for RK4, pass integrator="rk4" to the constructor.
+            #[getter]
+            fn get_integrator(&self) -> &'static str {
+                integrator_name(self.opts.integrator)
+            }
+
+            #[setter]
+            fn set_integrator(&mut self, v: String) -> PyResult<()> {
+                let i = parse_integrator(&v)?;
+                self.opts.integrator = i;
+                if let Some(l) = self.live.as_mut() {
+                    each!(l, l => l.dmp.set_integrator(i));
+                }
+                Ok(())
+            }
+
+            /// Whether a model has been learned (imitate) or loaded (from_json).
+            #[getter]
+            fn imitated(&self) -> bool {
+                self.live.is_some()
+            }
+
+            fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+                reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
+            }
+
+            $(#[$reset])*
+            fn reset(&mut self) -> PyResult<()> {
+                self.live_mut()?.reset()
+            }
+
+            $(#[$get_tau])*
+            #[getter]
+            fn get_tau(&self) -> PyResult<f64> {
+                Ok(each!(self.live()?, l => l.tau))
+            }
+
+            $(#[$get_goal_y])*
+            #[getter]
+            fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
+            }
+
+            $(#[$get_start_y])*
+            #[getter]
+            fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
+            }
+
+            $(#[$get_goal_filter])*
+            #[getter]
+            fn get_goal_filter(&self) -> PyResult<Option<f64>> {
+                Ok(self.live()?.st().alpha_g)
+            }
+
+            $(#[$current_goal_y])*
+            #[getter]
+            fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
+            }
+
+            $(#[$phase])*
+            #[getter]
+            fn phase(&self) -> PyResult<f64> {
+                Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
+            }
+
+            $(#[$fit_report])*
+            #[getter]
+            fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+                fit_report_dict(py, self.live()?, &self.opts.learn(false))
+            }
+
+            $(#[$kind])*
+            #[getter]
+            fn kind(&self) -> &'static str {
+                kinds::kind_key(self.kind)
+            }
+
+            $(#[$to_json])*
+            fn to_json(&self) -> PyResult<String> {
+                self.live()?.json()
+            }
+
+            $($own)*
+        }
+    };
+}
+
 /// Discrete (point-attractor) DMP, Ijspeert et al. 2013 eqs. 2.1–2.4.
 ///
 /// DiscreteDMP(n_dims, n_basis=20, dt=0.001, alpha_z=25.0, integrator="exponential",
@@ -1494,8 +1716,54 @@ impl PyDiscrete {
     }
 }
 
-#[pymethods]
-impl PyDiscrete {
+model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
+    reset {
+        /// reset()
+        ///
+        /// Puts the running state back at rest at start_y, phase x = 1, t = 0, with the
+        /// configured goal (the goal filter stays on or off).
+    }
+    get_tau {
+        /// Temporal scaling tau = movement duration, s (configured value; settable).
+    }
+    get_goal_y {
+        /// Goal g per DOF, shape (n_dims,) (configured value; settable).
+    }
+    get_start_y {
+        /// Start y0 per DOF, shape (n_dims,) (configured value; settable).
+    }
+    get_goal_filter {
+        /// Goal filter gain alpha_g of eq. 2.15, or None (off); settable like
+        /// configure(goal_filter=...). Acts on step().
+    }
+    current_goal_y {
+        /// Goal g of the running state, shape (n_dims,): goal_y, or on its way there while
+        /// the goal filter smooths a change.
+    }
+    phase {
+        /// Phase x of the canonical system (1 at the start, decays to 0).
+    }
+    fit_report {
+        /// fit_report: the reproduction errors of the learned model against the (first)
+        /// demonstration given to imitate(), per DOF and relative to the demonstration's own
+        /// range of position, velocity and acceleration ({"position": [...], "velocity": ...,
+        /// "acceleration": ..., "samples", "gaps", "hints", "warning", "scaling"}); "warning"
+        /// is a sentence when the position error exceeds 2 % of a range, else None;
+        /// "scaling" the forcing-term scaling of each DOF (as dof_scaling). Computed when
+        /// read, from the arrays as they are then. None for a model loaded from JSON.
+    }
+    kind {
+        /// The model kind (its model-file name): "discrete", "discrete_second_order" or
+        /// "discrete_local_frame".
+    }
+    to_json {
+        /// to_json() -> str
+        ///
+        /// The learned model as a dmpkit model file (JSON, the format of the `dmp` command
+        /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
+        /// not configure()'d values nor the goal filter (pickle keeps those).
+    }
+}, {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, alpha_x=None, alpha_v=None, ridge=1e-9,
@@ -1781,14 +2049,6 @@ impl PyDiscrete {
         Ok(())
     }
 
-    /// reset()
-    ///
-    /// Puts the running state back at rest at start_y, phase x = 1, t = 0, with the
-    /// configured goal (the goal filter stays on or off).
-    fn reset(&mut self) -> PyResult<()> {
-        self.live_mut()?.reset()
-    }
-
     /// step(coupling_t=None, coupling_c=0.0, dt=None, *, obstacles=None, holding=None, y_actual=None, y=None, yd=None) -> (y, yd, ydd)
     ///
     /// Advances the running state by one step of dt (default: the model's dt) and
@@ -1895,54 +2155,6 @@ impl PyDiscrete {
         })
     }
 
-    /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
-    #[getter]
-    fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        each!(self.live()?, l => weights_array(py, &l.dmp))
-    }
-    #[setter]
-    fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        each!(self.live_mut()?, l => set_weights(&mut l.dmp, value))
-    }
-
-    /// Temporal scaling tau = movement duration, s (configured value; settable).
-    #[getter]
-    fn get_tau(&self) -> PyResult<f64> {
-        Ok(each!(self.live()?, l => l.tau))
-    }
-    #[setter]
-    fn set_tau(&mut self, v: f64) -> PyResult<()> {
-        let v = positive("tau", v)?;
-        self.live_mut()?.configure(None, None, Some(v), None);
-        Ok(())
-    }
-
-    /// Goal g per DOF, shape (n_dims,) (configured value; settable).
-    #[getter]
-    fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
-    }
-    #[setter]
-    fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let live = self.live_mut()?;
-        let g = setting(v, "goal_y", live.dims())?;
-        live.configure(None, Some(g), None, None);
-        Ok(())
-    }
-
-    /// Start y0 per DOF, shape (n_dims,) (configured value; settable).
-    #[getter]
-    fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
-    }
-    #[setter]
-    fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let live = self.live_mut()?;
-        let s = setting(v, "start_y", live.dims())?;
-        live.configure(Some(s), None, None, None);
-        Ok(())
-    }
-
     /// Forcing-term scaling option: "auto" (per DOF, the default), "goal_offset" (eq.
     /// 2.3), "normalized" (eq. 2.18) or "amplitude" (eq. 2.19); chosen in the
     /// constructor, kept by to_json and pickle.
@@ -1976,80 +2188,6 @@ impl PyDiscrete {
         live.configure(None, None, None, Some(a));
         Ok(())
     }
-
-    /// Goal filter gain alpha_g of eq. 2.15, or None (off); settable like
-    /// configure(goal_filter=...). Acts on step().
-    #[getter]
-    fn get_goal_filter(&self) -> PyResult<Option<f64>> {
-        Ok(self.live()?.st().alpha_g)
-    }
-    #[setter]
-    fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        let alpha_z = self.opts.alpha_z;
-        let live = self.live_mut()?;
-        let g = setter_gain(v, "goal_filter", alpha_z)?;
-        live.set_goal_filter(g);
-        Ok(())
-    }
-
-    /// Goal g of the running state, shape (n_dims,): goal_y, or on its way there while
-    /// the goal filter smooths a change.
-    #[getter]
-    fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
-    }
-
-    /// Position of the running state, shape (n_dims,).
-    #[getter]
-    fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().y))
-    }
-    /// Velocity of the running state, shape (n_dims,).
-    #[getter]
-    fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().yd))
-    }
-    /// Time of the running state since reset(), s.
-    #[getter]
-    fn t(&self) -> PyResult<f64> {
-        Ok(self.live()?.st().t)
-    }
-    /// Phase x of the canonical system (1 at the start, decays to 0).
-    #[getter]
-    fn phase(&self) -> PyResult<f64> {
-        Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
-    }
-    /// Sets the running state's position (a measured one: the next step() integrates from
-    /// it), shape (n_dims,).
-    #[setter]
-    fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let PyDiscrete { live, meas_buf, .. } = self;
-        set_measured_part(
-            live.as_mut().map(AnyLive::st_mut),
-            "DiscreteDMP",
-            meas_buf,
-            Some(v),
-            None,
-        )
-    }
-    /// Sets the running state's velocity (a measured one), shape (n_dims,).
-    #[setter]
-    fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let PyDiscrete { live, meas_buf, .. } = self;
-        set_measured_part(
-            live.as_mut().map(AnyLive::st_mut),
-            "DiscreteDMP",
-            meas_buf,
-            None,
-            Some(v),
-        )
-    }
-    /// Sets the running state's time, s (finite, ≥ 0).
-    #[setter]
-    fn set_t(&mut self, t: f64) -> PyResult<()> {
-        self.live_mut()?.st_mut().t = time_arg(t)?;
-        Ok(())
-    }
     /// Sets the phase x (in [0, 1]; 1 is the start).
     #[setter]
     fn set_phase(&mut self, p: f64) -> PyResult<()> {
@@ -2060,48 +2198,6 @@ impl PyDiscrete {
         }
         self.live_mut()?.st_mut().phase[0] = p;
         Ok(())
-    }
-
-    /// Number of DOFs.
-    #[getter]
-    fn n_dims(&self) -> usize {
-        self.opts.n_dims
-    }
-    /// Kernels per DOF.
-    #[getter]
-    fn n_basis(&self) -> usize {
-        self.opts.n_basis
-    }
-    /// Integration step, s.
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.opts.dt
-    }
-    /// "euler" or "rk4" (settable). The weights were fitted with the phase of the integrator
-    /// given at imitate() time; to learn for RK4, pass integrator="rk4" to the constructor.
-    #[getter]
-    fn get_integrator(&self) -> &'static str {
-        integrator_name(self.opts.integrator)
-    }
-    #[setter]
-    fn set_integrator(&mut self, v: String) -> PyResult<()> {
-        let i = parse_integrator(&v)?;
-        self.opts.integrator = i;
-        if let Some(l) = self.live.as_mut() {
-            each!(l, l => l.dmp.set_integrator(i));
-        }
-        Ok(())
-    }
-    /// fit_report: the reproduction errors of the learned model against the (first)
-    /// demonstration given to imitate(), per DOF and relative to the demonstration's own
-    /// range of position, velocity and acceleration ({"position": [...], "velocity": ...,
-    /// "acceleration": ..., "samples", "gaps", "hints", "warning", "scaling"}); "warning"
-    /// is a sentence when the position error exceeds 2 % of a range, else None;
-    /// "scaling" the forcing-term scaling of each DOF (as dof_scaling). Computed when
-    /// read, from the arrays as they are then. None for a model loaded from JSON.
-    #[getter]
-    fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        fit_report_dict(py, self.live()?, &self.opts.learn(false))
     }
     /// goal_yd: the final velocity of open_loop() and step() per DOF (eq. 12.1,
     /// docs/MODEL.md §12), shape (n_dims,): configured, or the one the model keeps
@@ -2124,12 +2220,6 @@ impl PyDiscrete {
         }
         each!(live, l => start_yd_array(py, l))
     }
-    /// The model kind (its model-file name): "discrete", "discrete_second_order" or
-    /// "discrete_local_frame".
-    #[getter]
-    fn kind(&self) -> &'static str {
-        kinds::kind_key(self.kind)
-    }
     /// The canonical system: "exponential" (eq. 2.2) or "second_order" (eqs. 2.16–2.17).
     #[getter]
     fn canonical(&self) -> &'static str {
@@ -2139,20 +2229,6 @@ impl PyDiscrete {
     #[getter]
     fn local_frame(&self) -> bool {
         kinds::kind_options(self.kind).1
-    }
-    /// Whether a model has been learned (imitate) or loaded (from_json).
-    #[getter]
-    fn imitated(&self) -> bool {
-        self.live.is_some()
-    }
-
-    /// to_json() -> str
-    ///
-    /// The learned model as a dmpkit model file (JSON, the format of the `dmp` command
-    /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
-    /// not configure()'d values nor the goal filter (pickle keeps those).
-    fn to_json(&self) -> PyResult<String> {
-        self.live()?.json()
     }
 
     /// DiscreteDMP.from_json(s) -> DiscreteDMP
@@ -2168,10 +2244,6 @@ impl PyDiscrete {
             )));
         }
         Ok(Self::with_loaded(live))
-    }
-
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -2191,7 +2263,7 @@ impl PyDiscrete {
         }
         r.replacen('(', &format!("(kind='{}', ", kinds::kind_key(self.kind)), 1)
     }
-}
+});
 
 impl PyDiscrete {
     fn repr_default(&self) -> String {
@@ -2272,8 +2344,47 @@ impl PyRhythmic {
     }
 }
 
-#[pymethods]
-impl PyRhythmic {
+model_pymethods!(PyRhythmic, "RhythmicDMP", docs {
+    reset {
+        /// reset()
+        ///
+        /// Puts the running state back at rest at start_y, phase φ = 0, t = 0, with the
+        /// configured anchor and amplitude (the filters stay on or off).
+    }
+    get_tau {
+        /// Temporal scaling tau = period / 2π, s (configured value; settable).
+    }
+    get_goal_y {
+        /// Anchor (centre of the oscillation) per DOF, shape (n_dims,) (settable).
+    }
+    get_start_y {
+        /// Initial position per DOF, shape (n_dims,) (settable).
+    }
+    get_goal_filter {
+        /// Anchor filter gain alpha_g (eq. 2.15), or None (off); settable like
+        /// configure(goal_filter=...). Acts on step().
+    }
+    current_goal_y {
+        /// Anchor of the running state, shape (n_dims,): goal_y, or on its way there while
+        /// the goal filter smooths a change.
+    }
+    phase {
+        /// Phase φ of the oscillator, in [0, 2π).
+    }
+    fit_report {
+        /// fit_report: as DiscreteDMP.fit_report.
+    }
+    kind {
+        /// The model kind (its model-file name): "rhythmic", "rhythmic_hopf" or
+        /// "rhythmic_fourier".
+    }
+    to_json {
+        /// to_json() -> str
+        ///
+        /// The learned model as a dmpkit model file (JSON). Holds the learned anchor and tau,
+        /// not configure()'d values nor the filters (pickle keeps those).
+    }
+}, {
     #[new]
     #[pyo3(signature = (n_dims, n_basis=None, dt=0.001, alpha_z=25.0, integrator=String::from("exponential"),
                         regression=String::from("least_squares"), *, beta_z=None, ridge=1e-9, overlap=None,
@@ -2422,14 +2533,6 @@ impl PyRhythmic {
         Ok(())
     }
 
-    /// reset()
-    ///
-    /// Puts the running state back at rest at start_y, phase φ = 0, t = 0, with the
-    /// configured anchor and amplitude (the filters stay on or off).
-    fn reset(&mut self) -> PyResult<()> {
-        self.live_mut()?.reset()
-    }
-
     /// step(coupling_t=None, coupling_c=0.0, dt=None, *, holding=None, y_actual=None, frequency=None, y=None, yd=None) -> (y, yd, ydd)
     ///
     /// Advances the running state by one step of dt (default: the model's dt); returns
@@ -2507,28 +2610,6 @@ impl PyRhythmic {
         })
     }
 
-    /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
-    #[getter]
-    fn get_weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        each!(self.live()?, l => weights_array(py, &l.dmp))
-    }
-    #[setter]
-    fn set_weights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        each!(self.live_mut()?, l => set_weights(&mut l.dmp, value))
-    }
-
-    /// Temporal scaling tau = period / 2π, s (configured value; settable).
-    #[getter]
-    fn get_tau(&self) -> PyResult<f64> {
-        Ok(each!(self.live()?, l => l.tau))
-    }
-    #[setter]
-    fn set_tau(&mut self, v: f64) -> PyResult<()> {
-        let v = positive("tau", v)?;
-        self.live_mut()?.configure(None, None, Some(v), None);
-        Ok(())
-    }
-
     /// Period of the limit cycle = 2π·tau, s (configured value; settable).
     #[getter]
     fn get_period(&self) -> PyResult<f64> {
@@ -2542,32 +2623,6 @@ impl PyRhythmic {
         Ok(())
     }
 
-    /// Anchor (centre of the oscillation) per DOF, shape (n_dims,) (settable).
-    #[getter]
-    fn get_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.goal)))
-    }
-    #[setter]
-    fn set_goal_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let live = self.live_mut()?;
-        let g = setting(v, "goal_y", live.dims())?;
-        live.configure(None, Some(g), None, None);
-        Ok(())
-    }
-
-    /// Initial position per DOF, shape (n_dims,) (settable).
-    #[getter]
-    fn get_start_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(each!(self.live()?, l => PyArray1::from_slice(py, &l.start)))
-    }
-    #[setter]
-    fn set_start_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let live = self.live_mut()?;
-        let s = setting(v, "start_y", live.dims())?;
-        live.configure(Some(s), None, None, None);
-        Ok(())
-    }
-
     /// Forcing-term amplitude r per DOF, shape (n_dims,) (settable).
     #[getter]
     fn get_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
@@ -2578,21 +2633,6 @@ impl PyRhythmic {
         let live = self.live_mut()?;
         let a = setting(v, "amplitude", live.dims())?;
         live.configure(None, None, None, Some(a));
-        Ok(())
-    }
-
-    /// Anchor filter gain alpha_g (eq. 2.15), or None (off); settable like
-    /// configure(goal_filter=...). Acts on step().
-    #[getter]
-    fn get_goal_filter(&self) -> PyResult<Option<f64>> {
-        Ok(self.live()?.st().alpha_g)
-    }
-    #[setter]
-    fn set_goal_filter(&mut self, v: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        let alpha_z = self.opts.alpha_z;
-        let live = self.live_mut()?;
-        let g = setter_gain(v, "goal_filter", alpha_z)?;
-        live.set_goal_filter(g);
         Ok(())
     }
 
@@ -2610,70 +2650,11 @@ impl PyRhythmic {
         live.set_amplitude_filter(a);
         Ok(())
     }
-
-    /// Anchor of the running state, shape (n_dims,): goal_y, or on its way there while
-    /// the goal filter smooths a change.
-    #[getter]
-    fn current_goal_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().goal))
-    }
     /// Amplitude r of the running state, shape (n_dims,): amplitude, or on its way there
     /// while the amplitude filter smooths a change.
     #[getter]
     fn current_amplitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_slice(py, &self.live()?.st().amplitude))
-    }
-
-    /// Position of the running state, shape (n_dims,).
-    #[getter]
-    fn current_y<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().y))
-    }
-    /// Velocity of the running state, shape (n_dims,).
-    #[getter]
-    fn current_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.live()?.st().yd))
-    }
-    /// Time of the running state since reset(), s.
-    #[getter]
-    fn t(&self) -> PyResult<f64> {
-        Ok(self.live()?.st().t)
-    }
-    /// Phase φ of the oscillator, in [0, 2π).
-    #[getter]
-    fn phase(&self) -> PyResult<f64> {
-        Ok(each!(self.live()?, l => l.dmp.canonical().phase(l.st.phase)))
-    }
-    /// Sets the running state's position (a measured one: the next step() integrates from
-    /// it), shape (n_dims,).
-    #[setter]
-    fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let PyRhythmic { live, meas_buf, .. } = self;
-        set_measured_part(
-            live.as_mut().map(AnyLive::st_mut),
-            "RhythmicDMP",
-            meas_buf,
-            Some(v),
-            None,
-        )
-    }
-    /// Sets the running state's velocity (a measured one), shape (n_dims,).
-    #[setter]
-    fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let PyRhythmic { live, meas_buf, .. } = self;
-        set_measured_part(
-            live.as_mut().map(AnyLive::st_mut),
-            "RhythmicDMP",
-            meas_buf,
-            None,
-            Some(v),
-        )
-    }
-    /// Sets the running state's time, s (finite, ≥ 0).
-    #[setter]
-    fn set_t(&mut self, t: f64) -> PyResult<()> {
-        self.live_mut()?.st_mut().t = time_arg(t)?;
-        Ok(())
     }
     /// Sets the phase φ (wrapped to [0, 2π)).
     #[setter]
@@ -2694,52 +2675,10 @@ impl PyRhythmic {
         }
         Ok(())
     }
-
-    /// Number of DOFs.
-    #[getter]
-    fn n_dims(&self) -> usize {
-        self.opts.n_dims
-    }
-    /// Kernels per DOF.
-    #[getter]
-    fn n_basis(&self) -> usize {
-        self.opts.n_basis
-    }
-    /// Integration step, s.
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.opts.dt
-    }
-    /// "euler" or "rk4" (settable). The weights were fitted with the phase of the integrator
-    /// given at imitate() time; to learn for RK4, pass integrator="rk4" to the constructor.
-    #[getter]
-    fn get_integrator(&self) -> &'static str {
-        integrator_name(self.opts.integrator)
-    }
-    #[setter]
-    fn set_integrator(&mut self, v: String) -> PyResult<()> {
-        let i = parse_integrator(&v)?;
-        self.opts.integrator = i;
-        if let Some(l) = self.live.as_mut() {
-            each!(l, l => l.dmp.set_integrator(i));
-        }
-        Ok(())
-    }
-    /// fit_report: as DiscreteDMP.fit_report.
-    #[getter]
-    fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        fit_report_dict(py, self.live()?, &self.opts.learn(false))
-    }
     /// start_yd: as DiscreteDMP.start_yd.
     #[getter]
     fn start_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         each!(self.live()?, l => start_yd_array(py, l))
-    }
-    /// The model kind (its model-file name): "rhythmic", "rhythmic_hopf" or
-    /// "rhythmic_fourier".
-    #[getter]
-    fn kind(&self) -> &'static str {
-        kinds::kind_key(self.kind)
     }
     /// The canonical system: "phase" (eq. 2.5) or "hopf" (a Hopf oscillator).
     #[getter]
@@ -2750,19 +2689,6 @@ impl PyRhythmic {
     #[getter]
     fn fourier(&self) -> bool {
         kinds::kind_options(self.kind).1
-    }
-    /// Whether a model has been learned (imitate) or loaded (from_json).
-    #[getter]
-    fn imitated(&self) -> bool {
-        self.live.is_some()
-    }
-
-    /// to_json() -> str
-    ///
-    /// The learned model as a dmpkit model file (JSON). Holds the learned anchor and tau,
-    /// not configure()'d values nor the filters (pickle keeps those).
-    fn to_json(&self) -> PyResult<String> {
-        self.live()?.json()
     }
 
     /// RhythmicDMP.from_json(s) -> RhythmicDMP
@@ -2778,10 +2704,6 @@ impl PyRhythmic {
             )));
         }
         Ok(Self::with_loaded(live))
-    }
-
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        reduce::<Self>(py, &self.opts, self.kind, self.live.as_ref())
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -2810,7 +2732,7 @@ impl PyRhythmic {
         }
         r.replacen('(', &format!("(kind='{}', ", kinds::kind_key(self.kind)), 1)
     }
-}
+});
 
 impl PyRhythmic {
     fn repr_default(&self) -> String {

@@ -596,7 +596,7 @@ impl Columns {
 const MIN_NORMALIZER: f64 = 4.5e-5; // e^-10
 
 /// The design columns of falling phases kernel by kernel: each kernel's run of samples
-/// ([`Basis::sample_ranges`]), its activations there in one vectorized loop, their sums
+/// ([`Batched::sample_ranges`](crate::kernels::Batched::sample_ranges)), its activations there in one vectorized loop, their sums
 /// per sample, then `gate / Σ` applied. `false` (and the columns unusable) when the basis
 /// cannot tell the runs or a sample is farther from every kernel than
 /// [`MIN_NORMALIZER`] allows.
@@ -936,7 +936,7 @@ mod tests {
         let mut y = vec![0.0; p * d];
         for k in 0..p {
             let s = k as f64 / (p - 1) as f64;
-            let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            let m = crate::demos::min_jerk(s);
             y[k * d] = m;
             y[k * d + 1] = -2.0 * m + 0.3 * (5.0 * s).sin() * s;
             y[k * d + 2] = 0.5 + 0.7 * m * m;
