@@ -232,7 +232,7 @@ fn pose_csv(periodic: bool) -> String {
             ([0.5 + 0.1 * w.cos(), 0.1 * w.sin(), 0.2], 0.3 * w.sin())
         } else {
             let s = t / 0.8;
-            let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            let m = dmpkit::demos::min_jerk(s);
             ([0.2 + 0.4 * m, 0.1 * m, 0.3 - 0.2 * m], 1.2 * m)
         };
         let (sn, c) = (0.5 * angle).sin_cos();

@@ -358,7 +358,7 @@ async fn animation_frames_make_up_the_final_rollout() {
 /// qw, qx, qy, qz).
 fn pose_demo() -> Trajectory {
     let mut tr = Trajectory::from_fn(7, 0.001, 1.0, |t, y| {
-        let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let s = dmpkit::demos::min_jerk(t);
         let b = (std::f64::consts::PI * t).sin();
         y[0] = 0.3 + 0.4 * s;
         y[1] = -0.2 + 0.1 * s + 0.15 * b;
