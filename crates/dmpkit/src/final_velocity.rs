@@ -473,17 +473,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         dt: f64,
         goal_velocity: &[f64],
     ) -> Result<()> {
-        let d = self.dims();
-        check_goal_velocity(goal_velocity, d)?;
-        crate::error::positive("dt", dt)?;
-        let fits = [&st.goal_velocity, &st.y, &st.yd, &st.ydd]
-            .iter()
-            .all(|v| v.len() == d);
-        if !fits {
-            return Err(Error::Model(
-                "state was created by another model (use Dmp::start_moving_goal)".into(),
-            ));
-        }
+        check_goal_velocity(goal_velocity, self.dims())?;
+        self.check_moving_goal(st, dt)?;
         let none = crate::dmp::Coupling::default();
         if st.goal_velocity.as_slice() != goal_velocity {
             // a state of this model (else an error before any change)
@@ -507,6 +498,31 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             st.goal_velocity.copy_from_slice(goal_velocity);
             self.evaluate(&mut st.inner, &none)?;
         }
+        self.step_own_goal_velocity(st, dt)
+    }
+
+    /// `dt` and the sizes of a moving-goal state.
+    fn check_moving_goal(&self, st: &MovingGoalState, dt: f64) -> Result<()> {
+        let d = self.dims();
+        crate::error::positive("dt", dt)?;
+        let fits = [&st.goal_velocity, &st.y, &st.yd, &st.ydd]
+            .iter()
+            .all(|v| v.len() == d);
+        if !fits {
+            return Err(Error::Model(
+                "state was created by another model (use Dmp::start_moving_goal)".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// [`Dmp::step_moving_goal`] with the state's own goal velocity, checked as it.
+    pub(crate) fn step_own_goal_velocity_checked(
+        &self,
+        st: &mut MovingGoalState,
+        dt: f64,
+    ) -> Result<()> {
+        self.check_moving_goal(st, dt)?;
         self.step_own_goal_velocity(st, dt)
     }
 

@@ -1,5 +1,6 @@
 //! Stepping a moving goal (docs/MODEL.md §12), a sequence (§13) and a limited movement
-//! (§11) allocates nothing: a counting global allocator over every step of each.
+//! (§11) allocates nothing, called directly and through `Motion`: a counting global
+//! allocator over every step of each.
 use dmpkit::*;
 mod counting;
 use counting::allocs;
@@ -48,4 +49,36 @@ fn motion_steps_allocate_nothing() {
     // and the check can fail: a rollout allocates
     let _ = seq.rollout(None, Some(0.002)).unwrap();
     assert!(allocs() > after);
+}
+
+/// Steps `n` times through [`Motion`] and returns the allocations of the loop.
+fn trait_loop_allocs<M: Motion>(m: &M, st: &mut M::State, dt: f64, n: usize) -> usize {
+    let before = allocs();
+    for _ in 0..n {
+        if m.step(st, dt, &mut []).is_err() {
+            break;
+        }
+    }
+    allocs() - before
+}
+
+#[test]
+fn motion_trait_steps_allocate_nothing() {
+    let p = reach(0.0, 1.0);
+    let fv = FinalVelocityDmp::from_dmp(p.clone(), vec![0.3, -0.2]).unwrap();
+    let seq = Sequence::new(vec![reach(0.0, 1.0), reach(1.0, 2.0)]).unwrap();
+    let mut a = Motion::start(&p).unwrap();
+    let mut b = Motion::start(&fv).unwrap();
+    let mut c = Motion::start(&seq).unwrap();
+    let dt = c.dt();
+    assert_eq!(trait_loop_allocs(&p, &mut a, dt, 1500), 0);
+    assert_eq!(trait_loop_allocs(&fv, &mut b, dt, 1500), 0);
+    assert_eq!(trait_loop_allocs(&seq, &mut c, dt, 1500), 0);
+    assert!(
+        a.t > 1.4 && b.inner.t > 1.4 && c.t() > 1.4,
+        "{} {} {} {dt}",
+        a.t,
+        b.inner.t,
+        c.t()
+    );
 }

@@ -14,6 +14,15 @@ pub fn fig3_demo(dt: f64, periods: f64) -> Trajectory {
     dmpkit::demos::figure3_demo(dt, periods).unwrap()
 }
 
+/// Largest absolute difference of two equally long arrays.
+pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 pub fn rmse(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / n as f64).sqrt()

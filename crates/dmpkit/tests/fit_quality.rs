@@ -6,15 +6,6 @@ use dmpkit::report::{FitContext, FitReport};
 use dmpkit::*;
 use proptest::prelude::*;
 
-/// Largest absolute difference of two equally long arrays.
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-}
-
 /// The exponential step reproduces the model's continuous solution: against RK4 at a
 /// tenth of the step (a reference accurate to ~10⁻¹²) it is within 10⁻⁵ of the range at
 /// dt = 1 ms, where Euler is off by more than 10⁻³ (its O(dt) error).
