@@ -1421,7 +1421,8 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     /// [`Dmp::rollout`] into an existing trajectory, reusing its memory: for replaying a
     /// movement again and again (a planner trying goals, a controller's loop) without
     /// allocating the outputs each time. On success `out` equals what `rollout` returns;
-    /// on error it is left as it was.
+    /// on error it is left as it was, except after an [`Error::Overflow`] (a value of the
+    /// movement is not finite): then it is empty.
     ///
     /// ```
     /// use dmpkit::{DiscreteDmp, LearnOptions, RolloutOptions, Trajectory};
@@ -1436,7 +1437,15 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     /// ```
     pub fn rollout_into(&self, o: &RolloutOptions, out: &mut Trajectory) -> Result<()> {
         let (mut st, dt, steps, integrator) = self.rollout_setup(o)?;
-        self.rollout_batched(&mut st, dt, steps, integrator, out)
+        self.rollout_batched(&mut st, dt, steps, integrator, out)?;
+        if let Some(t) = crate::trajectory::Recording::first_non_finite(&*out) {
+            out.t.clear();
+            out.y.clear();
+            out.yd = Some(Vec::new());
+            out.ydd = Some(Vec::new());
+            return Err(Error::Overflow { what: "rollout", t });
+        }
+        Ok(())
     }
 
     /// [`Dmp::rollout`] with coupling terms; `before_step(k, state)` runs before step `k`
@@ -1445,37 +1454,18 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         &self,
         o: &RolloutOptions,
         terms: &mut [&mut dyn crate::coupling::CouplingTerm],
-        mut before_step: impl FnMut(usize, &mut State),
+        before_step: impl FnMut(usize, &mut State),
     ) -> Result<Trajectory> {
         let (mut st, dt, steps, integrator) = self.rollout_setup(o)?;
-        let d = self.dims();
-        let rows = steps + 1;
-        let mut t = Vec::with_capacity(rows);
-        let mut y = Vec::with_capacity(rows * d);
-        let mut yd = Vec::with_capacity(rows * d);
-        let mut ydd = Vec::with_capacity(rows * d);
-        let c = Coupling::default();
-        for k in 0..rows {
-            t.push(k as f64 * dt);
-            y.extend_from_slice(&st.y);
-            yd.extend_from_slice(&st.yd);
-            ydd.extend_from_slice(&st.ydd);
-            if k < steps {
-                before_step(k, &mut st);
-                if terms.is_empty() {
-                    self.step_with(&mut st, dt, &c, integrator)?;
-                } else {
-                    self.step_coupled_with(&mut st, dt, terms, integrator)?;
-                }
-            }
-        }
-        Ok(Trajectory {
-            names: self.names.clone(),
-            t,
-            y,
-            yd: Some(yd),
-            ydd: Some(ydd),
-        })
+        crate::Motion::rollout_from(
+            self,
+            &mut st,
+            dt,
+            steps,
+            Some(integrator),
+            terms,
+            before_step,
+        )
     }
 
     /// Puts `st` at the start of a movement with the start, goal, τ, amplitude and start
@@ -1550,26 +1540,31 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
     fn rollout_setup(&self, o: &RolloutOptions) -> Result<(State, f64, usize, Integrator)> {
         let mut st = self.start();
         self.start_at(&mut st, o)?;
-        let (dt, steps, integrator) = self.rollout_plan(&st, o)?;
+        let (dt, steps, integrator) = self.rollout_plan(&st, o, self.dims())?;
         Ok((st, dt, steps, integrator))
     }
 
     /// The batched rollout of [`Dmp::rollout_into`] from a state prepared by the caller
     /// (the pose DMP's start, whose scale vector differs from its position,
     /// docs/MODEL.md §14); `dt`, the duration and the integrator from `o`.
-    pub(crate) fn rollout_from(
+    pub(crate) fn rollout_batched_from(
         &self,
         st: &mut State,
         o: &RolloutOptions,
         out: &mut Trajectory,
     ) -> Result<()> {
-        let (dt, steps, integrator) = self.rollout_plan(st, o)?;
+        let (dt, steps, integrator) = self.rollout_plan(st, o, self.dims())?;
         self.rollout_batched(st, dt, steps, integrator, out)
     }
 
-    /// The step, number of steps and integrator of a rollout from `st`.
-    fn rollout_plan(&self, st: &State, o: &RolloutOptions) -> Result<(f64, usize, Integrator)> {
-        let d = self.dims();
+    /// The step, number of steps and integrator of a rollout from `st` that stores `width`
+    /// values per sample against [`MAX_ROLLOUT_VALUES`].
+    pub(crate) fn rollout_plan(
+        &self,
+        st: &State,
+        o: &RolloutOptions,
+        width: usize,
+    ) -> Result<(f64, usize, Integrator)> {
         let dt = positive("dt", o.dt.unwrap_or(self.dt))?;
         let (duration, what) = match o.duration {
             Some(v) => (positive("duration", v)?, "duration"),
@@ -1581,7 +1576,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         let steps = libm::round(duration / dt);
         if !(steps.is_finite()
             && steps >= 1.0
-            && (steps + 1.0) * (d as f64) < MAX_ROLLOUT_VALUES as f64)
+            && (steps + 1.0) * (width as f64) < MAX_ROLLOUT_VALUES as f64)
         {
             return Err(Error::param(
                 what,

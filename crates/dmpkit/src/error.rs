@@ -60,6 +60,14 @@ pub enum Error {
     /// A state that does not belong to the model it is stepped with (other DOF or kernel
     /// counts, resized vectors).
     ForeignState,
+    /// A movement left double precision: a value of a rollout or a step is not finite
+    /// (weights, goal or amplitude too large to integrate, or coupling terms that blow up).
+    Overflow {
+        /// What overflowed (`rollout`, `pose rollout`, `sequence`, …).
+        what: &'static str,
+        /// Time of the first sample with a value that is not finite, s.
+        t: f64,
+    },
     /// A model (or model file) is inconsistent.
     Model(String),
     /// A trajectory is malformed (too short, non-increasing time, non-finite values, …).
@@ -156,6 +164,12 @@ impl fmt::Display for Error {
             Error::ForeignState => write!(
                 f,
                 "invalid model: state vectors must have one entry per DOF (do not resize them)"
+            ),
+            Error::Overflow { what, t } => write!(
+                f,
+                "the {what} overflows double precision at t = {} s: the model's weights or the \
+                 goal and amplitude are too large",
+                short(*t)
             ),
             Error::Model(m) => write!(f, "invalid model: {m}"),
             Error::Data(m) => write!(f, "{m}"),

@@ -17,6 +17,7 @@ use alloc::vec::Vec;
 use crate::canonical::CanonicalSystem;
 use crate::dmp::{Dmp, RolloutOptions, State};
 use crate::error::{Error, Result};
+use crate::integrate::Integrator;
 use crate::kernels::Basis;
 use crate::learn::LearnOptions;
 use crate::model::{Kind, Model, ModelFile};
@@ -404,7 +405,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
                 }
             }
         }
-        Ok(tr)
+        crate::trajectory::finite(tr, "rollout")
     }
 
     /// The state at the start of [`Dmp::rollout_moving_goal`]`(o, goal_velocity)`, for
@@ -498,7 +499,7 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             st.goal_velocity.copy_from_slice(goal_velocity);
             self.evaluate(&mut st.inner, &none)?;
         }
-        self.step_own_goal_velocity(st, dt)
+        self.step_own_goal_velocity(st, dt, None)
     }
 
     /// `dt` and the sizes of a moving-goal state.
@@ -521,14 +522,23 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         &self,
         st: &mut MovingGoalState,
         dt: f64,
+        integrator: Option<Integrator>,
     ) -> Result<()> {
         self.check_moving_goal(st, dt)?;
-        self.step_own_goal_velocity(st, dt)
+        self.step_own_goal_velocity(st, dt, integrator)
     }
 
-    /// [`Dmp::step_moving_goal`] with the state's own goal velocity.
-    pub(crate) fn step_own_goal_velocity(&self, st: &mut MovingGoalState, dt: f64) -> Result<()> {
-        self.step(&mut st.inner, dt, &crate::dmp::Coupling::default())?;
+    /// [`Dmp::step_moving_goal`] with the state's own goal velocity and `integrator`
+    /// (`None`: the model's).
+    pub(crate) fn step_own_goal_velocity(
+        &self,
+        st: &mut MovingGoalState,
+        dt: f64,
+        integrator: Option<Integrator>,
+    ) -> Result<()> {
+        let integrator = integrator.unwrap_or(self.integrator());
+        let none = crate::dmp::Coupling::default();
+        self.step_with(&mut st.inner, dt, &none, integrator)?;
         st.sync();
         Ok(())
     }

@@ -15,6 +15,7 @@ use alloc::vec::Vec;
 
 use crate::dmp::{DiscreteDmp, ForcingScale, RolloutOptions};
 use crate::error::{Error, Result};
+use crate::integrate::Integrator;
 use crate::learn::LearnOptions;
 use crate::trajectory::Trajectory;
 
@@ -189,6 +190,82 @@ impl LocalFrameDmp {
         o: &RolloutOptions,
     ) -> Result<Trajectory> {
         let d = self.dmp.dims();
+        let p = self.place(start, goal, o)?;
+        let local = self.dmp.rollout(&p.local)?;
+        let mut out = local.clone();
+        let mut tmp = vec![0.0; d];
+        // the rollout's arrays hold local.len() samples of d ∈ {2, 3} values each
+        for (o, l) in out.y.chunks_exact_mut(d).zip(local.y.chunks_exact(d)) {
+            apply(&p.r, l, &mut tmp, true);
+            for ((o, s), t) in o.iter_mut().zip(&p.start).zip(&tmp) {
+                *o = s + t;
+            }
+        }
+        for (src, dst) in [(&local.yd, &mut out.yd), (&local.ydd, &mut out.ydd)] {
+            if let (Some(s), Some(dv)) = (src, dst) {
+                for (o, l) in dv.chunks_exact_mut(d).zip(s.chunks_exact(d)) {
+                    apply(&p.r, l, o, true);
+                }
+            }
+        }
+        crate::trajectory::finite(out, "rollout")
+    }
+
+    /// The state at the start of [`LocalFrameDmp::rollout`]`(start, goal, o)`, for stepping
+    /// through [`crate::Motion`] (the only allocation of a run).
+    pub fn start_at(
+        &self,
+        start: Option<&[f64]>,
+        goal: Option<&[f64]>,
+        o: &RolloutOptions,
+    ) -> Result<LocalFrameState> {
+        let p = self.place(start, goal, o)?;
+        let mut local = self.dmp.start();
+        self.dmp.start_at(&mut local, &p.local)?;
+        let d = self.dmp.dims();
+        let mut st = LocalFrameState {
+            local,
+            r: p.r,
+            start: p.start,
+            y: vec![0.0; d],
+            yd: vec![0.0; d],
+            ydd: vec![0.0; d],
+        };
+        st.sync_world();
+        Ok(st)
+    }
+
+    /// One step of the local movement with `integrator` (`None`: the model's), mapped to
+    /// world coordinates. Allocation-free; on error the state is unchanged.
+    pub(crate) fn step_local(
+        &self,
+        st: &mut LocalFrameState,
+        dt: f64,
+        integrator: Option<Integrator>,
+    ) -> Result<()> {
+        let d = self.dmp.dims();
+        if [&st.y, &st.yd, &st.ydd, &st.start]
+            .iter()
+            .any(|v| v.len() != d)
+        {
+            return Err(Error::ForeignState);
+        }
+        let integrator = integrator.unwrap_or(self.dmp.integrator());
+        let none = crate::dmp::Coupling::default();
+        self.dmp.step_with(&mut st.local, dt, &none, integrator)?;
+        st.sync_world();
+        Ok(())
+    }
+
+    /// The local options, the rotation and the world start of a replay from `start` to
+    /// `goal`.
+    fn place(
+        &self,
+        start: Option<&[f64]>,
+        goal: Option<&[f64]>,
+        o: &RolloutOptions,
+    ) -> Result<Placement> {
+        let d = self.dmp.dims();
         let start = start.unwrap_or(&self.dmp.y0).to_vec();
         let goal = goal.unwrap_or(&self.dmp.goal).to_vec();
         if start.len() != d || goal.len() != d {
@@ -222,30 +299,61 @@ impl LocalFrameDmp {
             }
             None => None,
         };
-        let local = self.dmp.rollout(&RolloutOptions {
+        let local = RolloutOptions {
             start: Some(vec![0.0; d]),
             goal: Some(lg),
             amplitude: Some(amp),
             start_velocity,
             ..o.clone()
-        })?;
-        let mut out = local.clone();
-        let mut tmp = vec![0.0; d];
-        // the rollout's arrays hold local.len() samples of d ∈ {2, 3} values each
-        for (o, l) in out.y.chunks_exact_mut(d).zip(local.y.chunks_exact(d)) {
-            apply(&r, l, &mut tmp, true);
-            for ((o, s), t) in o.iter_mut().zip(&start).zip(&tmp) {
-                *o = s + t;
-            }
+        };
+        Ok(Placement { local, r, start })
+    }
+}
+
+/// Where a local-frame movement runs in the world.
+struct Placement {
+    /// The options of the local movement.
+    local: RolloutOptions,
+    /// The rotation from world to local coordinates.
+    r: [[f64; 3]; 3],
+    /// The world start.
+    start: Vec<f64>,
+}
+
+/// The running state of a [`LocalFrameDmp`]: the local movement's state and its world
+/// coordinates `y = start + Rᵀ y_local`, `ẏ = Rᵀ ẏ_local`, `ÿ = Rᵀ ÿ_local`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalFrameState {
+    /// The state of the local movement.
+    pub local: crate::dmp::State,
+    r: [[f64; 3]; 3],
+    start: Vec<f64>,
+    y: Vec<f64>,
+    yd: Vec<f64>,
+    ydd: Vec<f64>,
+}
+
+impl LocalFrameState {
+    /// World position.
+    pub fn position(&self) -> &[f64] {
+        &self.y
+    }
+    /// World velocity.
+    pub fn velocity(&self) -> &[f64] {
+        &self.yd
+    }
+    /// World acceleration.
+    pub fn acceleration(&self) -> &[f64] {
+        &self.ydd
+    }
+    /// The world outputs of the local state.
+    fn sync_world(&mut self) {
+        apply(&self.r, &self.local.y, &mut self.y, true);
+        for (y, s) in self.y.iter_mut().zip(&self.start) {
+            *y += s;
         }
-        for (src, dst) in [(&local.yd, &mut out.yd), (&local.ydd, &mut out.ydd)] {
-            if let (Some(s), Some(dv)) = (src, dst) {
-                for (o, l) in dv.chunks_exact_mut(d).zip(s.chunks_exact(d)) {
-                    apply(&r, l, o, true);
-                }
-            }
-        }
-        Ok(out)
+        apply(&self.r, &self.local.yd, &mut self.yd, true);
+        apply(&self.r, &self.local.ydd, &mut self.ydd, true);
     }
 }
 

@@ -102,6 +102,7 @@ pub use dmp::{
 };
 pub use error::{Error, Result};
 pub use final_velocity::{FinalVelocityDmp, MovingGoalState};
+pub use frame::{LocalFrameDmp, LocalFrameState};
 pub use integrate::Integrator;
 pub use kernels::{Basis, FourierBasis, GaussianBasis, VonMisesBasis};
 pub use learn::{DiscreteLearner, FitStats, LearnOptions, Regression};
@@ -113,5 +114,5 @@ pub use primitive::Primitive;
 pub use quaternion::Quaternion;
 pub use rls::Rls;
 pub use sequence::{Sequence, SequenceState};
-pub use trajectory::Trajectory;
+pub use trajectory::{Recording, Trajectory};
 pub use transformation::Transformation;

@@ -827,26 +827,6 @@ fn check_stable(c: &Constants, dt: f64, tau: f64) -> Result<()> {
     Ok(())
 }
 
-/// A rollout must be finite: a model whose weights are finite but enormous (10³⁰⁰) would
-/// otherwise overflow to infinity while integrating.
-fn finite_rollout(tr: crate::Trajectory) -> Result<crate::Trajectory> {
-    let d = tr.dims().max(1);
-    for v in [Some(&tr.y), tr.yd.as_ref(), tr.ydd.as_ref()]
-        .into_iter()
-        .flatten()
-    {
-        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
-            let t = tr.t.get(k / d).copied().unwrap_or(f64::NAN);
-            return Err(Error::Model(alloc::format!(
-                "the rollout overflows double precision at t = {} s: the model's weights \
-                 or the goal and amplitude are too large",
-                crate::error::short(t)
-            )));
-        }
-    }
-    Ok(tr)
-}
-
 /// Kernel count and widths a model can run with: at most [`crate::kernels::MAX_KERNELS`]
 /// kernels, and widths small enough that every log-activation in the phase range stays
 /// finite (Gaussian: `h (1 + |c|)²` for `x ∈ [0, 1]`; von Mises: `2h`) — an infinite one
@@ -979,14 +959,15 @@ impl Model {
         }
     }
     /// Rollout with coupling terms (see [`Dmp::rollout_with`]); local-frame models take no
-    /// coupling terms. A rollout that overflows to a non-finite value is an error.
+    /// coupling terms. A rollout that overflows to a non-finite value is an error
+    /// ([`Error::Overflow`]).
     pub fn rollout_with(
         &self,
         o: &crate::RolloutOptions,
         terms: &mut [&mut dyn crate::coupling::CouplingTerm],
         before_step: impl FnMut(usize, &mut crate::State),
     ) -> Result<crate::Trajectory> {
-        let tr = match self {
+        match self {
             Model::Discrete(d) => d.rollout_with(o, terms, before_step),
             Model::Rhythmic(d) => d.rollout_with(o, terms, before_step),
             Model::SecondOrder(d) => d.rollout_with(o, terms, before_step),
@@ -1001,8 +982,7 @@ impl Model {
                 }
                 l.rollout(o.start.as_deref(), o.goal.as_deref(), o)
             }
-        }?;
-        finite_rollout(tr)
+        }
     }
 
     /// The on-disk form.
@@ -1042,17 +1022,16 @@ impl Model {
         }
     }
     /// Rollout of any kind (the batched [`Dmp::rollout`]); a rollout that overflows to a
-    /// non-finite value is an error.
+    /// non-finite value is an error ([`Error::Overflow`]).
     pub fn rollout(&self, o: &crate::RolloutOptions) -> Result<crate::Trajectory> {
-        let tr = match self {
+        match self {
             Model::Discrete(d) => d.rollout(o),
             Model::Rhythmic(d) => d.rollout(o),
             Model::SecondOrder(d) => d.rollout(o),
             Model::Hopf(d) => d.rollout(o),
             Model::Fourier(d) => d.rollout(o),
             Model::LocalFrame(l) => l.rollout(o.start.as_deref(), o.goal.as_deref(), o),
-        }?;
-        finite_rollout(tr)
+        }
     }
 }
 

@@ -635,7 +635,53 @@ pub struct PoseTrajectory {
     pub angular_acceleration: Vec<f64>,
 }
 
+impl crate::trajectory::Recording for PoseTrajectory {
+    fn values_per_sample(&self) -> usize {
+        20
+    }
+    fn first_non_finite(&self) -> Option<f64> {
+        use crate::trajectory::first_bad_row;
+        [
+            (&self.position, 3),
+            (&self.velocity, 3),
+            (&self.acceleration, 3),
+            (&self.orientation, 4),
+            (&self.angular_velocity, 3),
+            (&self.angular_acceleration, 3),
+        ]
+        .into_iter()
+        .filter_map(|(v, w)| first_bad_row(&self.t, v, w))
+        .reduce(f64::min)
+    }
+}
+
 impl PoseTrajectory {
+    /// An empty trajectory with the position names `names` and room for `rows` samples.
+    pub fn with_capacity(names: &[String], rows: usize) -> Self {
+        PoseTrajectory {
+            names: names.to_vec(),
+            t: Vec::with_capacity(rows),
+            position: Vec::with_capacity(3 * rows),
+            velocity: Vec::with_capacity(3 * rows),
+            acceleration: Vec::with_capacity(3 * rows),
+            orientation: Vec::with_capacity(4 * rows),
+            angular_velocity: Vec::with_capacity(3 * rows),
+            angular_acceleration: Vec::with_capacity(3 * rows),
+        }
+    }
+    /// Appends the sample of `st` at time `t`.
+    pub fn push(&mut self, t: f64, st: &PoseState) {
+        self.t.push(t);
+        self.position.extend_from_slice(st.position());
+        self.velocity.extend_from_slice(st.velocity());
+        self.acceleration.extend_from_slice(st.acceleration());
+        self.orientation
+            .extend_from_slice(&st.orientation.to_array());
+        self.angular_velocity
+            .extend_from_slice(&st.angular_velocity);
+        self.angular_acceleration
+            .extend_from_slice(&st.angular_acceleration);
+    }
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -1357,7 +1403,8 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
             yd: None,
             ydd: None,
         };
-        self.dmp.rollout_from(&mut st.state, &ro, &mut six)?;
+        self.dmp
+            .rollout_batched_from(&mut st.state, &ro, &mut six)?;
         let frame = st.frame;
         let p = six.t.len();
         let mut out = PoseTrajectory {
@@ -1383,7 +1430,7 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
             out.angular_velocity.extend_from_slice(&w);
             out.angular_acceleration.extend_from_slice(&wd);
         }
-        finite_pose(out)
+        crate::trajectory::finite(out, "pose rollout")
     }
 
     /// A rollout by [`PoseDmp::step_coupled`], with `before_step(k, state)` before step `k`
@@ -1392,48 +1439,26 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
         &self,
         o: &PoseRolloutOptions,
         terms: &mut [&mut dyn CouplingTerm],
-        mut before_step: impl FnMut(usize, &mut PoseState),
+        before_step: impl FnMut(usize, &mut PoseState),
     ) -> Result<PoseTrajectory> {
         let mut st = self.start();
         self.start_at(&mut st, o)?;
-        let dt = positive("dt", o.dt.unwrap_or(self.dmp.dt()))?;
-        let duration = match o.duration {
-            Some(v) => positive("duration", v)?,
-            None => self.dmp.canonical().default_duration(st.state.tau),
-        };
-        let steps = libm::round(duration / dt);
-        if !(steps.is_finite()
-            && steps >= 1.0
-            && (steps + 1.0) * 20.0 < crate::dmp::MAX_ROLLOUT_VALUES as f64)
-        {
-            return Err(Error::param(
-                "duration",
-                duration,
-                "gives no step or more samples than a rollout may hold (2·10⁸ values)",
-            ));
-        }
-        let steps = steps as usize;
-        let integrator = o.integrator.unwrap_or(self.dmp.integrator());
-        let mut out = PoseTrajectory {
-            names: self.position_names().to_vec(),
+        let ro = RolloutOptions {
+            dt: o.dt,
+            duration: o.duration,
+            integrator: o.integrator,
             ..Default::default()
         };
-        for k in 0..=steps {
-            out.t.push(k as f64 * dt);
-            out.position.extend_from_slice(st.position());
-            out.velocity.extend_from_slice(st.velocity());
-            out.acceleration.extend_from_slice(st.acceleration());
-            out.orientation
-                .extend_from_slice(&st.orientation.to_array());
-            out.angular_velocity.extend_from_slice(&st.angular_velocity);
-            out.angular_acceleration
-                .extend_from_slice(&st.angular_acceleration);
-            if k < steps {
-                before_step(k, &mut st);
-                self.step_coupled_with(&mut st, dt, terms, integrator)?;
-            }
-        }
-        finite_pose(out)
+        let (dt, steps, integrator) = self.dmp.rollout_plan(&st.state, &ro, 20)?;
+        crate::Motion::rollout_from(
+            self,
+            &mut st,
+            dt,
+            steps,
+            Some(integrator),
+            terms,
+            before_step,
+        )
     }
 
     /// Position RMSE and orientation angle errors of the default rollout against a
@@ -1501,27 +1526,6 @@ fn first3(v: &[f64]) -> [f64; 3] {
 }
 
 /// A rollout must be finite (enormous weights or goals overflow).
-fn finite_pose(tr: PoseTrajectory) -> Result<PoseTrajectory> {
-    for (v, w) in [
-        (&tr.position, 3),
-        (&tr.velocity, 3),
-        (&tr.acceleration, 3),
-        (&tr.orientation, 4),
-        (&tr.angular_velocity, 3),
-        (&tr.angular_acceleration, 3),
-    ] {
-        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
-            let t = tr.t.get(k / w).copied().unwrap_or(f64::NAN);
-            return Err(Error::Model(alloc::format!(
-                "the pose rollout overflows double precision at t = {} s: the model's weights \
-                 or the goal are too large",
-                crate::error::short(t)
-            )));
-        }
-    }
-    Ok(tr)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,12 +8,14 @@
 // No indexing that could panic on user data (unit tests may index).
 #![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
+use alloc::string::String;
 use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::dmp::RolloutOptions;
 use crate::error::{positive, Error, Result};
 use crate::final_velocity::MovingGoalState;
+use crate::integrate::Integrator;
 use crate::trajectory::Trajectory;
 use crate::DiscreteDmp;
 
@@ -56,6 +58,10 @@ impl Sequence {
     /// Never: a sequence holds one primitive or more.
     pub fn is_empty(&self) -> bool {
         self.dmps.is_empty()
+    }
+    /// DOF names (the first primitive's).
+    pub fn names(&self) -> &[String] {
+        self.dmps.first().map_or(&[], |p| p.names())
     }
     /// Number of DOFs.
     pub fn dims(&self) -> usize {
@@ -204,13 +210,22 @@ impl Sequence {
     /// [`Sequence::rollout`] does. After the last segment's steps the last primitive keeps
     /// running at its goal. Allocates nothing and never panics.
     pub fn step(&self, st: &mut SequenceState) -> Result<()> {
+        self.step_using(st, None)
+    }
+
+    /// [`Sequence::step`] with `integrator` for every segment (`None`: each primitive's).
+    pub(crate) fn step_using(
+        &self,
+        st: &mut SequenceState,
+        integrator: Option<Integrator>,
+    ) -> Result<()> {
         let n = self.len().min(st.segments.len());
         let (Some(p), Some(seg)) = (self.dmps.get(st.index), st.segments.get_mut(st.index)) else {
             return Err(Error::Model(
                 "sequence state was made by another sequence (use Sequence::start)".into(),
             ));
         };
-        p.step_own_goal_velocity(seg, st.dt)?;
+        p.step_own_goal_velocity(seg, st.dt, integrator)?;
         st.left = st.left.saturating_sub(1);
         if st.left > 0 || st.index + 1 >= n {
             return Ok(());
@@ -298,12 +313,7 @@ impl Sequence {
                 _ => yd.iter_mut().for_each(|v| *v = 0.0),
             }
         }
-        if !crate::simd::all_finite(&out.y) {
-            return Err(Error::Data(
-                "the sequence diverged to a non-finite value".into(),
-            ));
-        }
-        Ok(out)
+        crate::trajectory::finite(out, "sequence rollout")
     }
 }
 

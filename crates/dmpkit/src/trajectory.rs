@@ -107,6 +107,49 @@ fn at(v: &[f64], k: usize) -> f64 {
     v.get(k).copied().unwrap_or(f64::NAN)
 }
 
+/// A movement recorded sample by sample: what a rollout returns ([`Trajectory`] in joint
+/// space, [`crate::PoseTrajectory`] for poses). Every rollout ends with one finiteness
+/// check, [`finite`].
+pub trait Recording {
+    /// Values stored per sample, its time included (bounds the size of a rollout).
+    fn values_per_sample(&self) -> usize;
+    /// Time of the first sample that holds a value that is not finite.
+    fn first_non_finite(&self) -> Option<f64>;
+}
+
+/// Time of the first row of `width` values in `v` that holds a non-finite value.
+pub(crate) fn first_bad_row(t: &[f64], v: &[f64], width: usize) -> Option<f64> {
+    if crate::simd::all_finite(v) {
+        return None;
+    }
+    let k = v.iter().position(|x| !x.is_finite())?;
+    Some(t.get(k / width.max(1)).copied().unwrap_or(f64::NAN))
+}
+
+impl Recording for Trajectory {
+    fn values_per_sample(&self) -> usize {
+        1 + 3 * self.dims()
+    }
+    fn first_non_finite(&self) -> Option<f64> {
+        let d = self.dims();
+        [Some(&self.y), self.yd.as_ref(), self.ydd.as_ref()]
+            .into_iter()
+            .flatten()
+            .filter_map(|v| first_bad_row(&self.t, v, d))
+            .reduce(f64::min)
+    }
+}
+
+/// `tr` if every value is finite, else [`Error::Overflow`] at the first bad sample: the one
+/// check that ends every rollout (a model whose weights are finite but enormous, 10³⁰⁰,
+/// would otherwise overflow to infinity while integrating).
+pub fn finite<T: Recording>(tr: T, what: &'static str) -> Result<T> {
+    match tr.first_non_finite() {
+        None => Ok(tr),
+        Some(t) => Err(Error::Overflow { what, t }),
+    }
+}
+
 /// What [`Trajectory::cleaned`] did and found.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Cleaning {

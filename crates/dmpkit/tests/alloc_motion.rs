@@ -81,4 +81,26 @@ fn motion_trait_steps_allocate_nothing() {
         b.inner.t,
         c.t()
     );
+    // a local frame, placed on a new start and goal, under RK4 too
+    let plane = demos::reach(&[0.0, 0.0], &[1.0, 0.5], 0.002, 1.0).unwrap();
+    let lf = LocalFrameDmp::learn(&[plane], &LearnOptions::with_basis(20)).unwrap();
+    let mut d = lf
+        .start_at(
+            Some(&[0.5, 0.5]),
+            Some(&[-1.0, 2.0]),
+            &RolloutOptions::default(),
+        )
+        .unwrap();
+    assert_eq!(trait_loop_allocs(&lf, &mut d, 0.002, 1500), 0);
+    let before = allocs();
+    for _ in 0..100 {
+        lf.step_with(&mut d, 0.002, &mut [], Some(Integrator::Rk4))
+            .unwrap();
+    }
+    assert_eq!(allocs() - before, 0);
+    assert!(
+        d.local.t > 3.0 && (d.position()[1] - 2.0).abs() < 0.01,
+        "{:?}",
+        d.position()
+    );
 }
