@@ -2094,3 +2094,26 @@ pub(crate) fn check_names(names: &[String]) -> Result<()> {
     }
     Ok(())
 }
+
+impl<C: CanonicalSystem, B: Basis> crate::Motion for Dmp<C, B> {
+    type State = State;
+    type Trajectory = Trajectory;
+    fn start(&self) -> crate::error::Result<State> {
+        Ok(Dmp::start(self))
+    }
+    fn step_with(
+        &self,
+        st: &mut State,
+        dt: f64,
+        terms: &mut [&mut dyn crate::coupling::CouplingTerm],
+        integrator: Option<crate::integrate::Integrator>,
+    ) -> crate::error::Result<()> {
+        let integrator = integrator.unwrap_or(self.integrator());
+        if terms.is_empty() {
+            Dmp::step_with(self, st, dt, &Coupling::default(), integrator)
+        } else {
+            self.step_coupled_with(st, dt, terms, integrator)
+        }
+    }
+    crate::motion::joint_accessors!(State, |m| m.names(), |st| st.t, &st.y, &st.yd, &st.ydd);
+}

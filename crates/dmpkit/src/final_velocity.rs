@@ -543,3 +543,32 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
         Ok(())
     }
 }
+
+impl crate::Motion for FinalVelocityDmp {
+    type State = MovingGoalState;
+    type Trajectory = Trajectory;
+    /// The learned movement with the learned final velocity `ġ`.
+    fn start(&self) -> crate::error::Result<MovingGoalState> {
+        FinalVelocityDmp::start(self, &RolloutOptions::default(), None)
+    }
+    /// One step with the state's own `ġ` (set a new one with [`FinalVelocityDmp::step`]).
+    fn step_with(
+        &self,
+        st: &mut MovingGoalState,
+        dt: f64,
+        terms: &mut [&mut dyn crate::coupling::CouplingTerm],
+        integrator: Option<crate::integrate::Integrator>,
+    ) -> crate::error::Result<()> {
+        crate::motion::no_terms(terms, "coupling terms of a moving-goal step")?;
+        self.dmp()
+            .step_own_goal_velocity_checked(st, dt, integrator)
+    }
+    crate::motion::joint_accessors!(
+        MovingGoalState,
+        |m| m.dmp().names(),
+        |st| st.inner.t,
+        &st.y,
+        &st.yd,
+        &st.ydd
+    );
+}

@@ -357,6 +357,35 @@ impl LocalFrameState {
     }
 }
 
+impl crate::Motion for LocalFrameDmp {
+    type State = LocalFrameState;
+    type Trajectory = Trajectory;
+    /// The learned movement, from the learned start to the learned goal.
+    fn start(&self) -> crate::error::Result<LocalFrameState> {
+        self.start_at(None, None, &RolloutOptions::default())
+    }
+    /// One step of the local movement, mapped to world coordinates. Coupling terms are
+    /// refused: they would act in the local frame, not in the world.
+    fn step_with(
+        &self,
+        st: &mut LocalFrameState,
+        dt: f64,
+        terms: &mut [&mut dyn crate::coupling::CouplingTerm],
+        integrator: Option<crate::integrate::Integrator>,
+    ) -> crate::error::Result<()> {
+        crate::motion::no_terms(terms, "coupling terms of a local-frame step")?;
+        self.step_local(st, dt, integrator)
+    }
+    crate::motion::joint_accessors!(
+        LocalFrameState,
+        |m| m.local().names(),
+        |st| st.local.t,
+        st.position(),
+        st.velocity(),
+        st.acceleration()
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

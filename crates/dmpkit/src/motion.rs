@@ -10,17 +10,10 @@
 use alloc::string::String;
 use alloc::vec::Vec;
 
-use crate::canonical::CanonicalSystem;
 use crate::coupling::CouplingTerm;
-use crate::dmp::{Coupling, Dmp, RolloutOptions, State, MAX_ROLLOUT_VALUES};
 use crate::error::{Error, Result};
-use crate::final_velocity::{FinalVelocityDmp, MovingGoalState};
-use crate::frame::{LocalFrameDmp, LocalFrameState};
 use crate::integrate::Integrator;
-use crate::kernels::Basis;
-use crate::pose::{PoseDmp, PoseState, PoseTrajectory};
-use crate::sequence::{Sequence, SequenceState};
-use crate::trajectory::{finite, Recording, Trajectory};
+use crate::trajectory::{finite, Recording, Trajectory, MAX_VALUES};
 
 /// A primitive that steps in real time: a state from [`Motion::start`], advanced by
 /// [`Motion::step`] with any coupling terms (section 3.2), read through the accessors, and
@@ -106,7 +99,7 @@ pub trait Motion {
         let width = self.recording(0).values_per_sample();
         let rows = steps
             .checked_add(1)
-            .filter(|r| r.saturating_mul(width) < MAX_ROLLOUT_VALUES)
+            .filter(|r| r.saturating_mul(width) < MAX_VALUES)
             .ok_or(Error::param(
                 "steps",
                 steps as f64,
@@ -126,7 +119,7 @@ pub trait Motion {
 }
 
 /// An empty joint-space recording with `names` and room for `rows` samples.
-fn joint_recording(names: &[String], rows: usize) -> Trajectory {
+pub(crate) fn joint_recording(names: &[String], rows: usize) -> Trajectory {
     let d = names.len();
     Trajectory {
         names: names.to_vec(),
@@ -138,7 +131,7 @@ fn joint_recording(names: &[String], rows: usize) -> Trajectory {
 }
 
 /// Appends one joint-space sample.
-fn record_joint(t: f64, y: &[f64], yd: &[f64], ydd: &[f64], out: &mut Trajectory) {
+pub(crate) fn record_joint(t: f64, y: &[f64], yd: &[f64], ydd: &[f64], out: &mut Trajectory) {
     out.t.push(t);
     out.y.extend_from_slice(y);
     for (v, src) in [(&mut out.yd, yd), (&mut out.ydd, ydd)] {
@@ -150,7 +143,7 @@ fn record_joint(t: f64, y: &[f64], yd: &[f64], ydd: &[f64], out: &mut Trajectory
 
 /// The joint-space accessors and recording of a [`Motion`] implementation (`$st`: the state
 /// type, `$names`: `self → &[String]`, then the time and the three vectors of a state).
-macro_rules! joint_recording {
+macro_rules! joint_accessors {
     ($st:ty, |$m:ident| $names:expr, |$s:ident| $t:expr, $y:expr, $yd:expr, $ydd:expr) => {
         fn time($s: &$st) -> f64 {
             $t
@@ -164,78 +157,21 @@ macro_rules! joint_recording {
         fn acceleration($s: &$st) -> &[f64] {
             $ydd
         }
-        fn recording(&self, rows: usize) -> Trajectory {
+        fn recording(&self, rows: usize) -> $crate::trajectory::Trajectory {
             let $m = self;
-            joint_recording($names, rows)
+            $crate::motion::joint_recording($names, rows)
         }
-        fn record($s: &$st, t: f64, out: &mut Trajectory) {
-            record_joint(t, $y, $yd, $ydd, out);
+        fn record($s: &$st, t: f64, out: &mut $crate::trajectory::Trajectory) {
+            $crate::motion::record_joint(t, $y, $yd, $ydd, out);
         }
     };
 }
+pub(crate) use joint_accessors;
 
-impl<C: CanonicalSystem, B: Basis> Motion for Dmp<C, B> {
-    type State = State;
-    type Trajectory = Trajectory;
-    fn start(&self) -> Result<State> {
-        Ok(Dmp::start(self))
-    }
-    fn step_with(
-        &self,
-        st: &mut State,
-        dt: f64,
-        terms: &mut [&mut dyn CouplingTerm],
-        integrator: Option<Integrator>,
-    ) -> Result<()> {
-        let integrator = integrator.unwrap_or(self.integrator());
-        if terms.is_empty() {
-            Dmp::step_with(self, st, dt, &Coupling::default(), integrator)
-        } else {
-            self.step_coupled_with(st, dt, terms, integrator)
-        }
-    }
-    joint_recording!(State, |m| m.names(), |st| st.t, &st.y, &st.yd, &st.ydd);
-}
-
-impl<C: CanonicalSystem, B: Basis> Motion for PoseDmp<C, B> {
-    type State = PoseState;
-    type Trajectory = PoseTrajectory;
-    fn start(&self) -> Result<PoseState> {
-        Ok(PoseDmp::start(self))
-    }
-    fn step_with(
-        &self,
-        st: &mut PoseState,
-        dt: f64,
-        terms: &mut [&mut dyn CouplingTerm],
-        integrator: Option<Integrator>,
-    ) -> Result<()> {
-        let integrator = integrator.unwrap_or(self.dmp().integrator());
-        self.step_coupled_with(st, dt, terms, integrator)
-    }
-    fn time(st: &PoseState) -> f64 {
-        st.state.t
-    }
-    fn position(st: &PoseState) -> &[f64] {
-        st.position()
-    }
-    fn velocity(st: &PoseState) -> &[f64] {
-        st.velocity()
-    }
-    fn acceleration(st: &PoseState) -> &[f64] {
-        st.acceleration()
-    }
-    fn recording(&self, rows: usize) -> PoseTrajectory {
-        PoseTrajectory::with_capacity(self.position_names(), rows)
-    }
-    fn record(st: &PoseState, t: f64, out: &mut PoseTrajectory) {
-        out.push(t, st);
-    }
-}
-
-/// Coupling terms act on a drift-free state that a moving goal shifts (docs/MODEL.md §12);
-/// they are refused rather than fed the shifted coordinates.
-fn no_terms(terms: &[&mut dyn CouplingTerm], kind: &'static str) -> Result<()> {
+/// Kinds whose coupling terms would see other coordinates than the world's (a moving goal's
+/// drift-free state, docs/MODEL.md §12; a local frame's; a sequence's planned junctions)
+/// refuse them rather than feed them those.
+pub(crate) fn no_terms(terms: &[&mut dyn CouplingTerm], kind: &'static str) -> Result<()> {
     if terms.is_empty() {
         Ok(())
     } else {
@@ -245,99 +181,4 @@ fn no_terms(terms: &[&mut dyn CouplingTerm], kind: &'static str) -> Result<()> {
             "takes no coupling terms (the count given here must be 0)",
         ))
     }
-}
-
-impl Motion for FinalVelocityDmp {
-    type State = MovingGoalState;
-    type Trajectory = Trajectory;
-    /// The learned movement with the learned final velocity `ġ`.
-    fn start(&self) -> Result<MovingGoalState> {
-        FinalVelocityDmp::start(self, &RolloutOptions::default(), None)
-    }
-    /// One step with the state's own `ġ` (set a new one with [`FinalVelocityDmp::step`]).
-    fn step_with(
-        &self,
-        st: &mut MovingGoalState,
-        dt: f64,
-        terms: &mut [&mut dyn CouplingTerm],
-        integrator: Option<Integrator>,
-    ) -> Result<()> {
-        no_terms(terms, "coupling terms of a moving-goal step")?;
-        self.dmp()
-            .step_own_goal_velocity_checked(st, dt, integrator)
-    }
-    joint_recording!(
-        MovingGoalState,
-        |m| m.dmp().names(),
-        |st| st.inner.t,
-        &st.y,
-        &st.yd,
-        &st.ydd
-    );
-}
-
-impl Motion for Sequence {
-    type State = SequenceState;
-    type Trajectory = Trajectory;
-    /// The sequence from the first primitive's start, at the first primitive's `dt`.
-    fn start(&self) -> Result<SequenceState> {
-        Sequence::start(self, None, None)
-    }
-    /// One step of the state's `dt` (fixed by [`Sequence::start`]: the junctions are
-    /// planned on it); `dt` must equal it to 10⁻⁹ relative. `integrator: None` steps each
-    /// segment with its primitive's own.
-    fn step_with(
-        &self,
-        st: &mut SequenceState,
-        dt: f64,
-        terms: &mut [&mut dyn CouplingTerm],
-        integrator: Option<Integrator>,
-    ) -> Result<()> {
-        no_terms(terms, "coupling terms of a sequence step")?;
-        if dt.is_nan() || libm::fabs(dt - st.dt()) > 1e-9 * st.dt() {
-            return Err(Error::param(
-                "dt",
-                dt,
-                "must be the sequence state's step (given to Sequence::start)",
-            ));
-        }
-        self.step_using(st, integrator)
-    }
-    joint_recording!(
-        SequenceState,
-        |m| m.names(),
-        |st| st.t(),
-        st.y(),
-        st.yd(),
-        st.ydd()
-    );
-}
-
-impl Motion for LocalFrameDmp {
-    type State = LocalFrameState;
-    type Trajectory = Trajectory;
-    /// The learned movement, from the learned start to the learned goal.
-    fn start(&self) -> Result<LocalFrameState> {
-        self.start_at(None, None, &RolloutOptions::default())
-    }
-    /// One step of the local movement, mapped to world coordinates. Coupling terms are
-    /// refused: they would act in the local frame, not in the world.
-    fn step_with(
-        &self,
-        st: &mut LocalFrameState,
-        dt: f64,
-        terms: &mut [&mut dyn CouplingTerm],
-        integrator: Option<Integrator>,
-    ) -> Result<()> {
-        no_terms(terms, "coupling terms of a local-frame step")?;
-        self.step_local(st, dt, integrator)
-    }
-    joint_recording!(
-        LocalFrameState,
-        |m| m.local().names(),
-        |st| st.local.t,
-        st.position(),
-        st.velocity(),
-        st.acceleration()
-    );
 }

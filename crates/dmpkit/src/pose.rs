@@ -1525,7 +1525,42 @@ fn first3(v: &[f64]) -> [f64; 3] {
     }
 }
 
-/// A rollout must be finite (enormous weights or goals overflow).
+impl<C: CanonicalSystem, B: Basis> crate::Motion for PoseDmp<C, B> {
+    type State = PoseState;
+    type Trajectory = PoseTrajectory;
+    fn start(&self) -> crate::error::Result<PoseState> {
+        Ok(PoseDmp::start(self))
+    }
+    fn step_with(
+        &self,
+        st: &mut PoseState,
+        dt: f64,
+        terms: &mut [&mut dyn crate::coupling::CouplingTerm],
+        integrator: Option<crate::integrate::Integrator>,
+    ) -> crate::error::Result<()> {
+        let integrator = integrator.unwrap_or(self.dmp().integrator());
+        self.step_coupled_with(st, dt, terms, integrator)
+    }
+    fn time(st: &PoseState) -> f64 {
+        st.state.t
+    }
+    fn position(st: &PoseState) -> &[f64] {
+        st.position()
+    }
+    fn velocity(st: &PoseState) -> &[f64] {
+        st.velocity()
+    }
+    fn acceleration(st: &PoseState) -> &[f64] {
+        st.acceleration()
+    }
+    fn recording(&self, rows: usize) -> PoseTrajectory {
+        PoseTrajectory::with_capacity(self.position_names(), rows)
+    }
+    fn record(st: &PoseState, t: f64, out: &mut PoseTrajectory) {
+        out.push(t, st);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

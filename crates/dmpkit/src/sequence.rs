@@ -374,3 +374,40 @@ impl SequenceState {
         self.index + 1 >= self.segments.len() && self.left == 0
     }
 }
+
+impl crate::Motion for Sequence {
+    type State = SequenceState;
+    type Trajectory = Trajectory;
+    /// The sequence from the first primitive's start, at the first primitive's `dt`.
+    fn start(&self) -> crate::error::Result<SequenceState> {
+        Sequence::start(self, None, None)
+    }
+    /// One step of the state's `dt` (fixed by [`Sequence::start`]: the junctions are
+    /// planned on it); `dt` must equal it to 10⁻⁹ relative. `integrator: None` steps each
+    /// segment with its primitive's own.
+    fn step_with(
+        &self,
+        st: &mut SequenceState,
+        dt: f64,
+        terms: &mut [&mut dyn crate::coupling::CouplingTerm],
+        integrator: Option<crate::integrate::Integrator>,
+    ) -> crate::error::Result<()> {
+        crate::motion::no_terms(terms, "coupling terms of a sequence step")?;
+        if dt.is_nan() || libm::fabs(dt - st.dt()) > 1e-9 * st.dt() {
+            return Err(Error::param(
+                "dt",
+                dt,
+                "must be the sequence state's step (given to Sequence::start)",
+            ));
+        }
+        self.step_using(st, integrator)
+    }
+    crate::motion::joint_accessors!(
+        SequenceState,
+        |m| m.names(),
+        |st| st.t(),
+        st.y(),
+        st.yd(),
+        st.ydd()
+    );
+}
