@@ -5,11 +5,13 @@
 //! Strings, booleans, complex numbers and objects are refused with `TypeError`; ragged
 //! nesting, wrong shapes and non-finite values with `ValueError`, naming the argument.
 
-use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyBytes, PyDict, PyString};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyList, PyString, PyTuple};
 
 /// An input array copied out of Python: its shape and its values in row-major order.
 pub struct Arr {
@@ -32,7 +34,8 @@ pub fn shape_str(shape: &[usize]) -> String {
     }
 }
 
-fn type_name(obj: &Bound<'_, PyAny>) -> String {
+/// The Python type name of `obj`, for messages.
+pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type()
         .name()
         .map(|n| n.to_string())
@@ -92,12 +95,20 @@ pub fn float_array<'py>(
         .map_err(|_| PyTypeError::new_err(format!("{name}: could not convert to a float64 array")))
 }
 
+/// `obj` as a float64 array borrowed for reading ([`float_array`]; `ValueError` naming
+/// `name` when numpy cannot lend it).
+pub fn readonly<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    float_array(obj, name)?
+        .try_readonly()
+        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
+}
+
 /// Copies `obj` out as float64 values with its shape; refuses NaN and infinities.
 pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Arr> {
-    let a = float_array(obj, name)?;
-    let ro = a
-        .try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+    let ro = readonly(obj, name)?;
     let shape = ro.shape().to_vec();
     // numpy's as_slice also accepts Fortran order; ndarray's only C order (row-major).
     let view = ro.as_array();
@@ -282,4 +293,100 @@ fn filter_type_error(obj: &Bound<'_, PyAny>, name: &str) -> PyErr {
         "{name} must be a number (the filter gain), True (alpha_z / 2) or None (off), got {}",
         type_name(obj)
     ))
+}
+
+/// The times of a demonstration: `t` (converted by [`array`] as `name`) of shape (P,).
+pub fn times(t: Arr, name: &str) -> PyResult<Vec<f64>> {
+    if t.shape.len() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (P,) (one time per sample), got shape {}",
+            shape_str(&t.shape)
+        )));
+    }
+    Ok(t.data)
+}
+
+/// Whether positions of `shape` are `p` samples of `d` DOFs: (p, d), or (p,) for d = 1.
+pub fn samples_of(shape: &[usize], p: usize, d: usize) -> bool {
+    match shape {
+        [rows, cols] => *rows == p && *cols == d,
+        [rows] => d == 1 && *rows == p,
+        _ => false,
+    }
+}
+
+/// `o` unless it is Python's `None` (an optional argument given as `None` is not given).
+pub fn given<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+    o.filter(|v| !v.is_none())
+}
+
+/// The items of a list or tuple; `None` for any other object.
+pub fn items<'py>(obj: &Bound<'py, PyAny>) -> Option<Vec<Bound<'py, PyAny>>> {
+    if let Ok(l) = obj.cast::<PyList>() {
+        Some(l.iter().collect())
+    } else if let Ok(t) = obj.cast::<PyTuple>() {
+        Some(t.iter().collect())
+    } else {
+        None
+    }
+}
+
+/// The first `N` values of `v` (zeros past its end).
+pub fn fixed<const N: usize>(v: &[f64]) -> [f64; N] {
+    let mut out = [0.0; N];
+    out.iter_mut().zip(v).for_each(|(o, x)| *o = *x);
+    out
+}
+
+/// Row-major values as a float64 array of shape `(rows, cols)`.
+pub fn matrix<'py>(
+    py: Python<'py>,
+    v: Vec<f64>,
+    [rows, cols]: [usize; 2],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    PyArray1::from_vec(py, v).reshape([rows, cols])
+}
+
+// ---------------------------------------------------------------------------------------
+// Pickling
+
+/// Item `k` of a pickled dict (`None` when absent or None).
+pub fn item<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+    Ok(d.get_item(k)?.filter(|v| !v.is_none()))
+}
+
+/// The dict item `k` of a pickled dict, if there (`TypeError` naming it `what` when it is
+/// something else).
+pub fn sub<'py>(
+    d: &Bound<'py, PyDict>,
+    k: &str,
+    what: &str,
+) -> PyResult<Option<Bound<'py, PyDict>>> {
+    item(d, k)?
+        .map(|v| {
+            v.cast_into::<PyDict>()
+                .map_err(|_| PyTypeError::new_err(format!("pickled {what} must be a dict")))
+        })
+        .transpose()
+}
+
+/// The state handed to `__setstate__` as the dict `__reduce__` made.
+pub fn state_dict<'a, 'py>(state: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyDict>> {
+    state
+        .cast::<PyDict>()
+        .map_err(|_| PyTypeError::new_err("__setstate__ expects the dict made by __reduce__"))
+}
+
+/// `__reduce__`'s `(class, args[, state])`: `T(*args)` then `__setstate__(state)` remakes
+/// the object.
+pub fn reduce_tuple<'py, T: pyo3::PyTypeInfo>(
+    py: Python<'py>,
+    args: Bound<'py, PyAny>,
+    state: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let cls = py.get_type::<T>().into_any();
+    match state {
+        Some(s) => PyTuple::new(py, [cls, args, s]),
+        None => PyTuple::new(py, [cls, args]),
+    }
 }

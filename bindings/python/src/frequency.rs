@@ -7,7 +7,7 @@ use dmpkit_core::coupling::{AdaptiveFrequency, BeatTracker};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::{finite_value as finite, non_negative};
+use crate::convert::{finite_value as finite, non_negative, reduce_tuple};
 
 /// Adaptive frequency and phase locking of a RhythmicDMP to an external rhythm
 /// (Ijspeert et al. 2013, eq. 3.7).
@@ -99,13 +99,12 @@ impl PyAdaptiveFrequency {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let cls = py.get_type::<PyAdaptiveFrequency>().into_any();
         let t = &self.term;
         let args = (t.k_omega, t.k_phi, t.phase_offset, t.omega)
             .into_pyobject(py)?
             .into_any();
         let state = (t.phase_ext, self.omega_ext).into_pyobject(py)?.into_any();
-        PyTuple::new(py, [cls, args, state])
+        reduce_tuple::<Self>(py, args, Some(state))
     }
 
     fn __setstate__(&mut self, state: (f64, Option<f64>)) -> PyResult<()> {

@@ -10,10 +10,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::{count, non_negative, positive, vector};
-
-/// Most DOFs (as for the DMP classes' error vectors).
-const MAX_DIMS: usize = 100_000;
+use crate::convert::{count, non_negative, positive, reduce_tuple, vector};
+use crate::MAX_DIMS;
 
 /// Disturbance rejection while the robot is held (Ijspeert et al. 2013, eqs. 3.8–3.11).
 ///
@@ -105,13 +103,12 @@ impl PyHolding {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let cls = py.get_type::<PyHolding>().into_any();
         let t = &self.term;
         let args = (t.e.len(), t.alpha_e, t.k_t, t.k_c)
             .into_pyobject(py)?
             .into_any();
         let state = PyArray1::from_slice(py, &t.e).into_any();
-        PyTuple::new(py, [cls, args, state])
+        reduce_tuple::<Self>(py, args, Some(state))
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {

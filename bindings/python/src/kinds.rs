@@ -143,7 +143,7 @@ impl AnyLive {
             if let Some(gd) = &l.learned_gd {
                 return dmpkit_core::FinalVelocityDmp::from_dmp(l.dmp.clone(), gd.clone())
                     .map(|m| m.to_json())
-                    .map_err(crate::lib_err);
+                    .map_err(crate::error::core_err);
             }
         }
         Ok(self.model()?.to_json())
@@ -226,7 +226,8 @@ fn frame(
     l: &Live<ExponentialDecay, GaussianBasis>,
     len: f64,
 ) -> PyResult<dmpkit_core::frame::LocalFrameDmp> {
-    dmpkit_core::frame::LocalFrameDmp::from_parts(l.dmp.clone(), len).map_err(crate::lib_err)
+    dmpkit_core::frame::LocalFrameDmp::from_parts(l.dmp.clone(), len)
+        .map_err(crate::error::core_err)
 }
 
 /// `what` refused for a model of kind `k`, naming the kind.
@@ -279,7 +280,7 @@ pub(crate) fn local_open_loop<'py>(
     let o = live.rollout_options(dt, duration);
     let tr = py
         .detach(|| frame.rollout(o.start.as_deref(), o.goal.as_deref(), &o))
-        .map_err(crate::lib_err)?;
+        .map_err(crate::error::core_err)?;
     if !dmpkit_core::simd::all_finite(&tr.y) {
         return Err(PyValueError::new_err(
             "the rollout overflowed to a non-finite value",
@@ -366,7 +367,7 @@ pub(crate) fn local_start_yd<'py>(
     let o = live.rollout_options(Some(dt), Some(dt));
     let tr = frame
         .rollout(o.start.as_deref(), o.goal.as_deref(), &o)
-        .map_err(crate::lib_err)?;
+        .map_err(crate::error::core_err)?;
     let d = live.dims();
     let yd = tr.yd.as_deref().and_then(|v| v.get(..d)).unwrap_or(&[]);
     Ok(numpy::PyArray1::from_slice(py, yd))

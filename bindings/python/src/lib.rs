@@ -23,11 +23,12 @@ use dmpkit_core::{
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::types::{PyDict, PyTuple};
 
 #[macro_use]
 mod kinds;
 mod convert;
+mod error;
 mod frequency;
 mod holding;
 mod obstacles;
@@ -36,7 +37,11 @@ mod pose;
 mod recognize;
 mod rotations;
 mod sequence;
-use convert::{array, count, filter_gain, positive, shape_str, vector, vector_into};
+use convert::{
+    array, count, filter_gain, given, item, items, matrix, positive, shape_str, state_dict, sub,
+    vector, vector_into,
+};
+use error::core_err;
 use kinds::AnyLive;
 
 /// Most DOFs a model may have.
@@ -46,10 +51,6 @@ const MAX_BASIS: usize = 100_000;
 /// Kernels per DOF when none are asked for (the paper's 20).
 const DEFAULT_BASIS: usize = 20;
 
-fn lib_err(e: dmpkit_core::Error) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
-
 // ---------------------------------------------------------------------------------------
 // Options given to the constructor
 
@@ -57,6 +58,24 @@ fn lib_err(e: dmpkit_core::Error) -> PyErr {
 enum Fit {
     Lwr,
     LeastSquares,
+}
+
+impl Fit {
+    /// The core's regression: LWR (eq. 2.14), or least squares with relative ridge `ridge`.
+    fn regression(self, ridge: f64) -> Regression {
+        match self {
+            Fit::Lwr => Regression::Lwr,
+            Fit::LeastSquares => Regression::LeastSquares { ridge },
+        }
+    }
+}
+
+/// A constructor's `n_basis`: kernels per DOF, [`DEFAULT_BASIS`] when not given or None.
+fn basis_arg(n_basis: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    match given(n_basis) {
+        Some(n) => count(n, "n_basis", MAX_BASIS),
+        None => Ok(DEFAULT_BASIS),
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -176,10 +195,7 @@ impl Options {
         }
         Ok(Options {
             n_dims: count(n_dims, "n_dims", MAX_DIMS)?,
-            n_basis: match n_basis {
-                Some(n) if !n.is_none() => count(n, "n_basis", MAX_BASIS)?,
-                _ => DEFAULT_BASIS,
-            },
+            n_basis: basis_arg(n_basis)?,
             dt: positive("dt", dt)?,
             alpha_z: positive("alpha_z", alpha_z)?,
             beta_z: beta_z.map(|v| positive("beta_z", v)).transpose()?,
@@ -207,10 +223,7 @@ impl Options {
         o.integrator = self.integrator;
         o.trim = trim;
         o.scaling = self.scaling;
-        o.regression = match self.fit {
-            Fit::Lwr => Regression::Lwr,
-            Fit::LeastSquares => Regression::LeastSquares { ridge: self.ridge },
-        };
+        o.regression = self.fit.regression(self.ridge);
         // the per-kernel statistics are not exposed here: do not compute them
         o.stats = false;
         o
@@ -268,23 +281,16 @@ impl Options {
     /// The options of a pickled state, and whether they name the scaling (pickles made
     /// before the `scaling` option lack it: the caller then takes the model's).
     fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<(Self, bool)> {
-        let py = d.py();
         let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
             d.get_item(k)?
                 .ok_or_else(|| PyValueError::new_err(format!("pickled state lacks options.{k}")))
         };
-        let opt = |k: &str| -> PyResult<Option<f64>> {
-            match d.get_item(k)? {
-                Some(v) if !v.is_none() => Ok(Some(v.extract()?)),
-                _ => Ok(None),
-            }
-        };
-        let _ = py;
+        let opt =
+            |k: &str| -> PyResult<Option<f64>> { item(d, k)?.map(|v| v.extract()).transpose() };
         // `Some(option)` when the pickle names one
-        let scaling = match d.get_item("scaling")? {
-            Some(v) if !v.is_none() => Some(parse_scaling(Some(&v.extract::<String>()?))?),
-            _ => None,
-        };
+        let scaling = item(d, "scaling")?
+            .map(|v| parse_scaling(Some(&v.extract::<String>()?)))
+            .transpose()?;
         let mut o = Options::parse(
             &get("n_dims")?,
             Some(&get("n_basis")?),
@@ -297,9 +303,9 @@ impl Options {
             get("ridge")?.extract()?,
             (
                 opt("overlap")?,
-                match d.get_item("rest_kernel")? {
-                    Some(v) if !v.is_none() => v.extract()?,
-                    _ => true,
+                match item(d, "rest_kernel")? {
+                    Some(v) => v.extract()?,
+                    None => true,
                 },
             ),
             scaling.flatten(),
@@ -404,7 +410,7 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
     fn reset(&mut self) -> PyResult<()> {
         let (ag, ar) = (self.st.alpha_g, self.st.alpha_r);
         let o = self.rollout_options(None, None);
-        self.dmp.start_at(&mut self.st, &o).map_err(lib_err)?;
+        self.dmp.start_at(&mut self.st, &o).map_err(core_err)?;
         (self.st.alpha_g, self.st.alpha_r) = (ag, ar);
         self.moving = None;
         self.limits_ready = false;
@@ -414,7 +420,7 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
                 dt: Some(self.dmp.dt()),
                 ..o
             };
-            self.st = self.dmp.start_limited(&o, l).map_err(lib_err)?;
+            self.st = self.dmp.start_limited(&o, l).map_err(core_err)?;
             (self.st.alpha_g, self.st.alpha_r) = (ag, ar);
             self.limits_ready = true;
         }
@@ -490,7 +496,7 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
             return self
                 .dmp
                 .step_coupled(&mut self.st, dt, &mut [l])
-                .map_err(lib_err);
+                .map_err(core_err);
         }
         // a moving goal (eq. 12.1): from the running state, re-anchored at ġ (the only
         // allocation: the first such step after reset())
@@ -514,7 +520,7 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
                 *g = sg - v * st.tau;
             }
         }
-        self.dmp.step_moving_goal(m, dt, gd).map_err(lib_err)?;
+        self.dmp.step_moving_goal(m, dt, gd).map_err(core_err)?;
         m.mirror_into(st);
         Ok(())
     }
@@ -622,15 +628,11 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
             Some(tau),
             Some(vec("amplitude")?),
         );
-        if let Some(v) = d.get_item("start_yd")? {
-            if !v.is_none() {
-                self.start_yd = Some(vec("start_yd")?);
-            }
+        if item(d, "start_yd")?.is_some() {
+            self.start_yd = Some(vec("start_yd")?);
         }
-        if let Some(v) = d.get_item("goal_yd")? {
-            if !v.is_none() {
-                self.goal_yd = Some(vec("goal_yd")?);
-            }
+        if item(d, "goal_yd")?.is_some() {
+            self.goal_yd = Some(vec("goal_yd")?);
         }
         self.reset()?;
         let t: f64 = get("t")?.extract()?;
@@ -657,9 +659,9 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         };
         let (ag, ar) = (off("goal_filter")?, off("amplitude_filter")?);
         let current = |k: &str, configured: &[f64]| -> PyResult<Vec<f64>> {
-            match present(k)? {
-                Some(v) if !v.is_none() => setting(&v, k, n),
-                _ => Ok(configured.to_vec()),
+            match item(d, k)? {
+                Some(v) => setting(&v, k, n),
+                None => Ok(configured.to_vec()),
             }
         };
         let g = current("current_goal_y", &self.goal)?;
@@ -710,12 +712,12 @@ fn fit_report_dict<'py>(
     let replay = live
         .model()?
         .rollout(&RolloutOptions::default())
-        .map_err(lib_err)?;
+        .map_err(core_err)?;
     let o = LearnOptions {
         trim: *trim,
         ..o.clone()
     };
-    let r = dmpkit_core::report::FitReport::of_learning(first, &replay, &o).map_err(lib_err)?;
+    let r = dmpkit_core::report::FitReport::of_learning(first, &replay, &o).map_err(core_err)?;
     let d = PyDict::new(py);
     d.set_item("position", r.position.clone())?;
     d.set_item("velocity", r.velocity.clone())?;
@@ -737,7 +739,7 @@ fn start_yd_array<'py, C: CanonicalSystem, B: Basis>(
     let mut st = live.dmp.start();
     live.dmp
         .start_at(&mut st, &live.rollout_options(None, None))
-        .map_err(lib_err)?;
+        .map_err(core_err)?;
     Ok(PyArray1::from_slice(py, &st.yd))
 }
 
@@ -758,39 +760,28 @@ fn demos(
     match Y {
         Some(Y) => Ok(vec![demo(T, Y, d, None)?]),
         None => {
-            let items: Vec<Bound<'_, PyAny>> = if let Ok(l) = T.cast::<PyList>() {
-                l.iter().collect()
-            } else if let Ok(t) = T.cast::<PyTuple>() {
-                t.iter().collect()
-            } else {
+            let Some(list) = items(T) else {
                 return Err(PyTypeError::new_err(
                     "imitate() needs Y: call imitate(T, Y) with T of shape (P,) and Y of \
                      shape (P, n_dims), or imitate([(T1, Y1), (T2, Y2), ...])",
                 ));
             };
-            if items.is_empty() {
+            if list.is_empty() {
                 return Err(PyValueError::new_err(
                     "imitate() got an empty list: no demonstration given",
                 ));
             }
-            items
-                .iter()
+            list.iter()
                 .enumerate()
-                .map(|(i, item)| {
-                    let pair: Vec<Bound<'_, PyAny>> =
-                        match (item.cast::<PyTuple>(), item.cast::<PyList>()) {
-                            (Ok(t), _) => t.iter().collect(),
-                            (_, Ok(l)) => l.iter().collect(),
-                            _ => Vec::new(),
-                        };
-                    match pair.as_slice() {
+                .map(
+                    |(i, item)| match items(item).unwrap_or_default().as_slice() {
                         [t, y] => demo(t, y, d, Some(i)),
                         _ => Err(PyTypeError::new_err(format!(
                             "demonstration {} must be a (T, Y) pair",
                             i + 1
                         ))),
-                    }
-                })
+                    },
+                )
                 .collect()
         }
     }
@@ -823,13 +814,7 @@ fn with_arrays<R>(
     if ys.len() >= IN_PLACE_VALUES {
         return None;
     }
-    let p = ts.len();
-    let shape_ok = match yv.shape() {
-        [rows, cols] => *rows == p && *cols == d,
-        [rows] => d == 1 && *rows == p,
-        _ => false,
-    };
-    shape_ok.then(|| f(ts, ys))
+    convert::samples_of(yv.shape(), ts.len(), d).then(|| f(ts, ys))
 }
 
 #[allow(non_snake_case)]
@@ -845,21 +830,9 @@ fn demo(
     };
     let t = array(T, &tag("T"))?;
     let y = array(Y, &tag("Y"))?;
-    let p = match t.shape.as_slice() {
-        [p] => *p,
-        _ => {
-            return Err(PyValueError::new_err(tag(&format!(
-                "T must have shape (P,) (one time per sample), got shape {}",
-                shape_str(&t.shape)
-            ))))
-        }
-    };
-    let ok = match y.shape.as_slice() {
-        [rows, cols] => *rows == p && *cols == d,
-        [rows] => d == 1 && *rows == p,
-        _ => false,
-    };
-    if !ok {
+    let t = convert::times(t, &tag("T"))?;
+    let p = t.len();
+    if !convert::samples_of(&y.shape, p, d) {
         let cols_hint = match y.shape.as_slice() {
             [_, c] if *c != d => format!(" (this DMP has n_dims={d})"),
             _ => String::new(),
@@ -872,7 +845,7 @@ fn demo(
     // not validated here: learning validates every demonstration (naming it) anyway
     Ok(Trajectory {
         names: (1..=d).map(|j| format!("y{j}")).collect(),
-        t: t.data,
+        t,
         y: y.data,
         yd: None,
         ydd: None,
@@ -883,7 +856,7 @@ fn weights_array<'py, C: CanonicalSystem, B: Basis>(
     py: Python<'py>,
     dmp: &Dmp<C, B>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    PyArray1::from_slice(py, &dmp.weights_flat()).reshape([dmp.dims(), dmp.n_basis()])
+    matrix(py, dmp.weights_flat(), [dmp.dims(), dmp.n_basis()])
 }
 
 fn set_weights<C: CanonicalSystem, B: Basis>(
@@ -899,7 +872,7 @@ fn set_weights<C: CanonicalSystem, B: Basis>(
             shape_str(&a.shape)
         )));
     }
-    dmp.set_weights(&a.data).map_err(lib_err)
+    dmp.set_weights(&a.data).map_err(core_err)
 }
 
 /// A number for a message: plain in [1e-4, 1e15), else in exponent notation.
@@ -937,7 +910,7 @@ fn holding_arg<'a>(
     y_actual: Option<&Bound<'_, PyAny>>,
     dims: usize,
 ) -> PyResult<Option<&'a mut dmpkit_core::coupling::Holding>> {
-    match (holding, y_actual.filter(|o| !o.is_none())) {
+    match (holding, given(y_actual)) {
         (None, None) => Ok(None),
         (Some(h), Some(ya)) => Ok(Some(h.for_step(dims, ya)?)),
         (Some(_), None) => Err(PyValueError::new_err(
@@ -980,7 +953,7 @@ fn apply_measured(
     yd: Option<&Bound<'_, PyAny>>,
     bufs: (&mut Vec<f64>, &mut Vec<f64>),
 ) -> PyResult<()> {
-    let (y, yd) = (y.filter(|o| !o.is_none()), yd.filter(|o| !o.is_none()));
+    let (y, yd) = (given(y), given(yd));
     if y.is_none() && yd.is_none() {
         return Ok(());
     }
@@ -1000,7 +973,7 @@ fn apply_measured(
             ydb.extend_from_slice(&st.yd);
         }
     }
-    st.set_measured(yb, ydb).map_err(lib_err)
+    st.set_measured(yb, ydb).map_err(core_err)
 }
 
 /// step()'s arrays after a moving-goal or limited step (an error when not finite).
@@ -1043,7 +1016,7 @@ fn step_live<'py, C: CanonicalSystem, B: Basis>(
         }
     };
     let present = terms.present();
-    holding::step_terms(&live.dmp, &mut live.st, dt, (ct, coupling_c), terms).map_err(lib_err)?;
+    holding::step_terms(&live.dmp, &mut live.st, dt, (ct, coupling_c), terms).map_err(core_err)?;
     // Work-around for the core: the decaying phase x of a discrete DMP that keeps running
     // long after its end (t ≳ 85 τ) reaches the subnormal range and stays there (Euler's
     // x·(1 − α_x dt/τ) rounds back to the smallest subnormal), which makes every later
@@ -1116,7 +1089,7 @@ where
                     .map(|r| r.trajectory)
             }
         })
-        .map_err(lib_err)?;
+        .map_err(core_err)?;
     // Dmp::rollout (unlike Model::rollout) does not refuse an overflowing rollout; the
     // arrays returned must be finite.
     let derived = [tr.yd.as_ref(), tr.ydd.as_ref()].map(|v| v.filter(|_| derivatives));
@@ -1141,9 +1114,8 @@ pub(crate) fn trajectory_tuple<'py>(
 ) -> PyResult<Bound<'py, PyTuple>> {
     let (p, d) = (tr.len(), tr.dims());
     let t = PyArray1::from_vec(py, tr.t).into_any();
-    let mat = |v: Vec<f64>| -> PyResult<Bound<'py, PyAny>> {
-        Ok(PyArray1::from_vec(py, v).reshape([p, d])?.into_any())
-    };
+    let mat =
+        |v: Vec<f64>| -> PyResult<Bound<'py, PyAny>> { Ok(matrix(py, v, [p, d])?.into_any()) };
     let y = mat(tr.y)?;
     if derivatives {
         let yd = mat(tr.yd.unwrap_or_else(|| vec![0.0; p * d]))?;
@@ -1176,7 +1148,7 @@ fn limits_arg<C: CanonicalSystem, B: Basis>(
     let dt = dt.unwrap_or(live.dmp.dt());
     dmpkit_core::limits::Limits::new(d, v.unwrap_or_default(), a.unwrap_or_default(), dt)
         .map(Some)
-        .map_err(lib_err)
+        .map_err(core_err)
 }
 
 /// configure()'s `max_velocity` and `max_acceleration`: not given = unchanged, None = off.
@@ -1206,16 +1178,14 @@ fn limits_config<C: CanonicalSystem, B: Basis>(
     live.limits = if v.is_empty() && a.is_empty() {
         None
     } else {
-        Some(dmpkit_core::limits::Limits::new(d, v, a, live.dmp.dt()).map_err(lib_err)?)
+        Some(dmpkit_core::limits::Limits::new(d, v, a, live.dmp.dt()).map_err(core_err)?)
     };
     live.limits_ready = false;
     Ok(())
 }
 
 fn vec_arg(obj: Option<&Bound<'_, PyAny>>, name: &str, d: usize) -> PyResult<Option<Vec<f64>>> {
-    obj.filter(|o| !o.is_none())
-        .map(|o| setting(o, name, d))
-        .transpose()
+    given(obj).map(|o| setting(o, name, d)).transpose()
 }
 
 /// Largest |start|, |goal| or amplitude accepted: beyond it the spring term
@@ -1248,9 +1218,8 @@ fn reduce<'py, T: pyo3::PyTypeInfo>(
     st.set_item("options", opts.to_dict(py)?)?;
     st.set_item("model", model_json)?;
     st.set_item("state", state)?;
-    let cls = py.get_type::<T>().into_any();
     let args = PyTuple::new(py, [opts.n_dims])?.into_any();
-    PyTuple::new(py, [cls, args, st.into_any()])
+    convert::reduce_tuple::<T>(py, args, Some(st.into_any()))
 }
 
 /// Options (and whether they name the scaling), model JSON and running state out of a
@@ -1258,27 +1227,14 @@ fn reduce<'py, T: pyo3::PyTypeInfo>(
 type Unpickled<'py> = (Options, bool, Option<String>, Option<Bound<'py, PyDict>>);
 
 fn unpickle<'py>(state: &Bound<'py, PyAny>) -> PyResult<Unpickled<'py>> {
-    let d = state
-        .cast::<PyDict>()
-        .map_err(|_| PyTypeError::new_err("__setstate__ expects the dict made by __reduce__"))?;
-    let item = |k: &str| -> PyResult<Option<Bound<'_, PyAny>>> {
-        Ok(d.get_item(k)?.filter(|v| !v.is_none()))
-    };
-    let opts_obj =
-        item("options")?.ok_or_else(|| PyValueError::new_err("pickled state lacks options"))?;
-    let (opts, scaling_given) = Options::from_dict(
-        opts_obj
-            .cast::<PyDict>()
-            .map_err(|_| PyTypeError::new_err("pickled options must be a dict"))?,
-    )?;
-    let model = item("model")?.map(|m| m.extract::<String>()).transpose()?;
-    let run = match item("state")? {
-        Some(s) => Some(
-            s.cast_into::<PyDict>()
-                .map_err(|_| PyTypeError::new_err("pickled running state must be a dict"))?,
-        ),
-        None => None,
-    };
+    let d = state_dict(state)?;
+    let opts = sub(d, "options", "options")?
+        .ok_or_else(|| PyValueError::new_err("pickled state lacks options"))?;
+    let (opts, scaling_given) = Options::from_dict(&opts)?;
+    let model = item(d, "model")?
+        .map(|m| m.extract::<String>())
+        .transpose()?;
+    let run = sub(d, "state", "running state")?;
     Ok((opts, scaling_given, model, run))
 }
 
@@ -1331,12 +1287,12 @@ fn load_model(s: &str) -> PyResult<AnyLive> {
         ));
     }
     if dmpkit_core::model::is_final_velocity_file(s) {
-        let fv = dmpkit_core::FinalVelocityDmp::from_json(s).map_err(lib_err)?;
+        let fv = dmpkit_core::FinalVelocityDmp::from_json(s).map_err(core_err)?;
         let mut l = Live::new(fv.dmp().clone());
         l.keep_final_velocity(Some(fv.goal_velocity().to_vec()));
         return Ok(AnyLive::Discrete(l));
     }
-    Ok(AnyLive::new(Model::from_json(s).map_err(lib_err)?))
+    Ok(AnyLive::new(Model::from_json(s).map_err(core_err)?))
 }
 
 /// A filter keyword of configure(): `Some(None)` when not given (the signature's
@@ -1392,15 +1348,41 @@ fn amplitude_scaling<C: CanonicalSystem, B: Basis>(dmp: &Dmp<C, B>) -> PyResult<
     )))
 }
 
+/// `__repr__` of a model class: `class(n_dims=…, n_basis=…, dt=…, <timing>,
+/// integrator=…<extra>)` once learned (`timing`: `tau=…` or `period=…`), `not imitated`
+/// at the end before; `kind=…` first for a kind other than the class's default
+/// (`(kind, default)`).
+fn model_repr(
+    class: &str,
+    o: &Options,
+    (kind, default): (Kind, Kind),
+    timing: Option<String>,
+    extra: &str,
+) -> String {
+    let kind = if kind == default {
+        String::new()
+    } else {
+        format!("kind='{}', ", kinds::kind_key(kind))
+    };
+    let (n, b, dt, i) = (o.n_dims, o.n_basis, o.dt, integrator_name(o.integrator));
+    match timing {
+        Some(t) => format!("{class}({kind}n_dims={n}, n_basis={b}, dt={dt}, {t}, integrator='{i}'{extra})"),
+        None => format!("{class}({kind}n_dims={n}, n_basis={b}, dt={dt}, integrator='{i}'{extra}, not imitated)"),
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // DiscreteDMP
 
 /// The `#[pymethods]` of a model class (`DiscreteDMP`, `RhythmicDMP`): the methods both
 /// classes expose, written once here (those whose docstrings differ take them from
 /// `docs`), then the class's own (`$own`). `$ty` is the Rust type, `$name` the Python
-/// class name of its messages.
+/// class name of its messages, `$default` the kind its constructor learns by default
+/// (discrete or rhythmic: the family of kinds it holds) and `$other` the class of the
+/// other family. The class provides `with_loaded` (a loaded model) and `unpickled` (its
+/// own fields and checks of a pickled state).
 macro_rules! model_pymethods {
-    ($ty:ident, $name:literal, docs {
+    ($ty:ident, $name:literal, $default:path, $other:literal, docs {
          reset { $(#[$reset:meta])* }
          get_tau { $(#[$get_tau:meta])* }
          get_goal_y { $(#[$get_goal_y:meta])* }
@@ -1411,7 +1393,18 @@ macro_rules! model_pymethods {
          fit_report { $(#[$fit_report:meta])* }
          kind { $(#[$kind:meta])* }
          to_json { $(#[$to_json:meta])* }
+         from_json { $(#[$from_json:meta])* }
+         start_yd { $(#[$start_yd:meta])* }
      }, { $($own:tt)* }) => {
+        impl $ty {
+            pub(crate) fn live(&self) -> PyResult<&AnyLive> {
+                self.live.as_ref().ok_or_else(|| not_learned($name))
+            }
+            fn live_mut(&mut self) -> PyResult<&mut AnyLive> {
+                self.live.as_mut().ok_or_else(|| not_learned($name))
+            }
+        }
+
         #[pymethods]
         impl $ty {
             /// Weights, a float64 array of shape (n_dims, n_basis) (a copy: assign to change them).
@@ -1612,6 +1605,41 @@ macro_rules! model_pymethods {
                 self.live()?.json()
             }
 
+            $(#[$from_json])*
+            #[staticmethod]
+            fn from_json(s: String) -> PyResult<Self> {
+                let live = load_model(&s)?;
+                if kinds::is_discrete(live.kind()) != kinds::is_discrete($default) {
+                    return Err(PyValueError::new_err(format!(
+                        "the model file holds a {} DMP: load it with {}.from_json",
+                        kinds::kind_name(live.kind()),
+                        $other
+                    )));
+                }
+                Ok(Self::with_loaded(live))
+            }
+
+            $(#[$start_yd])*
+            #[getter]
+            fn start_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                let live = self.live()?;
+                if let (Some(f), AnyLive::LocalFrame(l, _)) = (live.local_frame()?, live) {
+                    return kinds::local_start_yd(py, &f, l);
+                }
+                each!(live, l => start_yd_array(py, l))
+            }
+
+            fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+                let discrete = kinds::is_discrete($default);
+                let (mut opts, live, kind) = kinds::unpickle_live(state, discrete, $name)?;
+                self.unpickled(&mut opts, live.as_ref())?;
+                self.ct_buf = Vec::with_capacity(opts.n_dims);
+                self.opts = opts;
+                self.live = live;
+                self.kind = kind;
+                Ok(())
+            }
+
             $($own)*
         }
     };
@@ -1708,15 +1736,14 @@ impl PyDiscrete {
             dof_names: Vec::new(),
         }
     }
-    pub(crate) fn live(&self) -> PyResult<&AnyLive> {
-        self.live.as_ref().ok_or_else(|| not_learned("DiscreteDMP"))
-    }
-    fn live_mut(&mut self) -> PyResult<&mut AnyLive> {
-        self.live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))
+    /// The fields of a pickled state that only a DiscreteDMP has.
+    fn unpickled(&mut self, _opts: &mut Options, live: Option<&AnyLive>) -> PyResult<()> {
+        self.final_velocity = live.is_some_and(|l| l.learned_gd().is_some());
+        Ok(())
     }
 }
 
-model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
+model_pymethods!(PyDiscrete, "DiscreteDMP", Kind::Discrete, "RhythmicDMP", docs {
     reset {
         /// reset()
         ///
@@ -1762,6 +1789,15 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
         /// The learned model as a dmpkit model file (JSON, the format of the `dmp` command
         /// line tool). Holds the scaling and the learned start, goal, tau (and amplitude),
         /// not configure()'d values nor the goal filter (pickle keeps those).
+    }
+    from_json {
+        /// DiscreteDMP.from_json(s) -> DiscreteDMP
+        ///
+        /// Loads a model file written by to_json() (or the `dmp` tool); validates it.
+    }
+    start_yd {
+        /// start_yd: the start velocity reset() and open_loop() use: the configured one, or
+        /// the learned velocity at the demonstration's first sample, scaled with the movement.
     }
 }, {
     #[new]
@@ -1882,7 +1918,7 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
             let kind = self.kind;
             let mut live = py
                 .detach(|| kinds::learn(kind, &demos, &o))
-                .map_err(lib_err)?;
+                .map_err(core_err)?;
             if let Some(old) = &self.live {
                 live.set_goal_filter(old.st().alpha_g);
             }
@@ -1895,7 +1931,7 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
             let demos = demos(T, Y, d)?;
             let fv = py
                 .detach(|| dmpkit_core::FinalVelocityDmp::learn(&demos, &o))
-                .map_err(lib_err)?;
+                .map_err(core_err)?;
             let gd = fv.goal_velocity().to_vec();
             let dmp = fv.dmp().clone();
             let live = match &mut self.live {
@@ -1914,7 +1950,7 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
         }
         if self.learner.as_ref().is_none_or(|l| l.options() != &o) {
             self.learner = None;
-            self.learner = Some(DiscreteLearner::new(&o).map_err(lib_err)?);
+            self.learner = Some(DiscreteLearner::new(&o).map_err(core_err)?);
         }
         let Some(learner) = self.learner.as_mut() else {
             return Err(PyValueError::new_err("no learner"));
@@ -1954,12 +1990,15 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
                 py.detach(|| learner.learn(&demos))
             }
         };
-        let dmp = learned.map_err(|e| match e {
+        let dmp = learned.map_err(|e| {
             // say how to ask for eq. 2.19 here
-            dmpkit_core::Error::StartEqualsGoal { .. } => PyValueError::new_err(format!(
-                "{e}: DiscreteDMP(..., scaling=\"amplitude\") or the default scaling=None"
-            )),
-            e => PyValueError::new_err(e.to_string()),
+            let hint = match e {
+                dmpkit_core::Error::StartEqualsGoal { .. } => {
+                    ": DiscreteDMP(..., scaling=\"amplitude\") or the default scaling=None"
+                }
+                _ => "",
+            };
+            error::core_err_as(&e, format!("{e}{hint}"))
         })?;
         match &mut self.live {
             Some(AnyLive::Discrete(live)) => {
@@ -2210,16 +2249,6 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
             None => PyArray1::zeros(py, live.dims(), false),
         })
     }
-    /// start_yd: the start velocity reset() and open_loop() use: the configured one, or
-    /// the learned velocity at the demonstration's first sample, scaled with the movement.
-    #[getter]
-    fn start_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let live = self.live()?;
-        if let (Some(f), AnyLive::LocalFrame(l, _)) = (live.local_frame()?, live) {
-            return kinds::local_start_yd(py, &f, l);
-        }
-        each!(live, l => start_yd_array(py, l))
-    }
     /// The canonical system: "exponential" (eq. 2.2) or "second_order" (eqs. 2.16–2.17).
     #[getter]
     fn canonical(&self) -> &'static str {
@@ -2231,63 +2260,12 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", docs {
         kinds::kind_options(self.kind).1
     }
 
-    /// DiscreteDMP.from_json(s) -> DiscreteDMP
-    ///
-    /// Loads a model file written by to_json() (or the `dmp` tool); validates it.
-    #[staticmethod]
-    fn from_json(s: String) -> PyResult<Self> {
-        let live = load_model(&s)?;
-        if !kinds::is_discrete(live.kind()) {
-            return Err(PyValueError::new_err(format!(
-                "the model file holds a {} DMP: load it with RhythmicDMP.from_json",
-                kinds::kind_name(live.kind())
-            )));
-        }
-        Ok(Self::with_loaded(live))
-    }
-
-    fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (opts, live, kind) = kinds::unpickle_live(state, true, "DiscreteDMP")?;
-        self.ct_buf = Vec::with_capacity(opts.n_dims);
-        self.opts = opts;
-        self.final_velocity = live.as_ref().is_some_and(|l| l.learned_gd().is_some());
-        self.live = live;
-        self.kind = kind;
-        Ok(())
-    }
-
     fn __repr__(&self) -> String {
-        let r = self.repr_default();
-        if self.kind == Kind::Discrete {
-            return r;
-        }
-        r.replacen('(', &format!("(kind='{}', ", kinds::kind_key(self.kind)), 1)
+        let tau = self.live.as_ref().map(|l| format!("tau={}", l.tau()));
+        let scaling = format!(", scaling='{}'", option_name(self.opts.scaling));
+        model_repr("DiscreteDMP", &self.opts, (self.kind, Kind::Discrete), tau, &scaling)
     }
 });
-
-impl PyDiscrete {
-    fn repr_default(&self) -> String {
-        match &self.live {
-            Some(l) => format!(
-                "DiscreteDMP(n_dims={}, n_basis={}, dt={}, tau={}, integrator='{}', scaling='{}')",
-                self.opts.n_dims,
-                self.opts.n_basis,
-                self.opts.dt,
-                l.tau(),
-                integrator_name(self.opts.integrator),
-                option_name(self.opts.scaling)
-            ),
-            None => format!(
-                "DiscreteDMP(n_dims={}, n_basis={}, dt={}, integrator='{}', scaling='{}', not imitated)",
-                self.opts.n_dims,
-                self.opts.n_basis,
-                self.opts.dt,
-                integrator_name(self.opts.integrator),
-                option_name(self.opts.scaling)
-            ),
-        }
-    }
-}
 
 // ---------------------------------------------------------------------------------------
 // RhythmicDMP
@@ -2322,12 +2300,6 @@ pub struct PyRhythmic {
 }
 
 impl PyRhythmic {
-    fn live(&self) -> PyResult<&AnyLive> {
-        self.live.as_ref().ok_or_else(|| not_learned("RhythmicDMP"))
-    }
-    fn live_mut(&mut self) -> PyResult<&mut AnyLive> {
-        self.live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))
-    }
     /// A loaded model of a rhythmic kind.
     fn with_loaded(live: AnyLive) -> Self {
         let opts = options_of(&live);
@@ -2342,9 +2314,24 @@ impl PyRhythmic {
             live: Some(live),
         }
     }
+    /// A pickled state's options must scale by the amplitude (pickles made before the
+    /// scaling option lack it).
+    fn unpickled(&mut self, opts: &mut Options, _live: Option<&AnyLive>) -> PyResult<()> {
+        if opts.scaling.is_none() {
+            opts.scaling = Some(ForcingScale::Amplitude);
+        }
+        if opts.scaling != Some(ForcingScale::Amplitude) {
+            return Err(PyValueError::new_err(format!(
+                "pickled RhythmicDMP options name scaling={}: a rhythmic DMP scales by the \
+                 amplitude",
+                option_name(opts.scaling)
+            )));
+        }
+        Ok(())
+    }
 }
 
-model_pymethods!(PyRhythmic, "RhythmicDMP", docs {
+model_pymethods!(PyRhythmic, "RhythmicDMP", Kind::Rhythmic, "DiscreteDMP", docs {
     reset {
         /// reset()
         ///
@@ -2383,6 +2370,14 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", docs {
         ///
         /// The learned model as a dmpkit model file (JSON). Holds the learned anchor and tau,
         /// not configure()'d values nor the filters (pickle keeps those).
+    }
+    from_json {
+        /// RhythmicDMP.from_json(s) -> RhythmicDMP
+        ///
+        /// Loads a model file written by to_json() (or the `dmp` tool); validates it.
+    }
+    start_yd {
+        /// start_yd: as DiscreteDMP.start_yd.
     }
 }, {
     #[new]
@@ -2452,7 +2447,7 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", docs {
         let kind = self.kind;
         let mut live = py
             .detach(|| kinds::learn(kind, &demos, &o))
-            .map_err(lib_err)?;
+            .map_err(core_err)?;
         if let Some(old) = &self.live {
             live.set_goal_filter(old.st().alpha_g);
             live.set_amplitude_filter(old.st().alpha_r);
@@ -2675,11 +2670,6 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", docs {
         }
         Ok(())
     }
-    /// start_yd: as DiscreteDMP.start_yd.
-    #[getter]
-    fn start_yd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        each!(self.live()?, l => start_yd_array(py, l))
-    }
     /// The canonical system: "phase" (eq. 2.5) or "hopf" (a Hopf oscillator).
     #[getter]
     fn oscillator(&self) -> &'static str {
@@ -2691,70 +2681,11 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", docs {
         kinds::kind_options(self.kind).1
     }
 
-    /// RhythmicDMP.from_json(s) -> RhythmicDMP
-    ///
-    /// Loads a model file written by to_json() (or the `dmp` tool); validates it.
-    #[staticmethod]
-    fn from_json(s: String) -> PyResult<Self> {
-        let live = load_model(&s)?;
-        if kinds::is_discrete(live.kind()) {
-            return Err(PyValueError::new_err(format!(
-                "the model file holds a {} DMP: load it with DiscreteDMP.from_json",
-                kinds::kind_name(live.kind())
-            )));
-        }
-        Ok(Self::with_loaded(live))
-    }
-
-    fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (mut opts, live, kind) = kinds::unpickle_live(state, false, "RhythmicDMP")?;
-        if opts.scaling.is_none() {
-            opts.scaling = Some(ForcingScale::Amplitude);
-        }
-        if opts.scaling != Some(ForcingScale::Amplitude) {
-            return Err(PyValueError::new_err(format!(
-                "pickled RhythmicDMP options name scaling={}: a rhythmic DMP scales by the \
-                 amplitude",
-                option_name(opts.scaling)
-            )));
-        }
-        self.ct_buf = Vec::with_capacity(opts.n_dims);
-        self.opts = opts;
-        self.live = live;
-        self.kind = kind;
-        Ok(())
-    }
-
     fn __repr__(&self) -> String {
-        let r = self.repr_default();
-        if self.kind == Kind::Rhythmic {
-            return r;
-        }
-        r.replacen('(', &format!("(kind='{}', ", kinds::kind_key(self.kind)), 1)
+        let period = self.live.as_ref().map(|l| format!("period={}", TWO_PI * l.tau()));
+        model_repr("RhythmicDMP", &self.opts, (self.kind, Kind::Rhythmic), period, "")
     }
 });
-
-impl PyRhythmic {
-    fn repr_default(&self) -> String {
-        match &self.live {
-            Some(l) => format!(
-                "RhythmicDMP(n_dims={}, n_basis={}, dt={}, period={}, integrator='{}')",
-                self.opts.n_dims,
-                self.opts.n_basis,
-                self.opts.dt,
-                TWO_PI * l.tau(),
-                integrator_name(self.opts.integrator)
-            ),
-            None => format!(
-                "RhythmicDMP(n_dims={}, n_basis={}, dt={}, integrator='{}', not imitated)",
-                self.opts.n_dims,
-                self.opts.n_basis,
-                self.opts.dt,
-                integrator_name(self.opts.integrator)
-            ),
-        }
-    }
-}
 
 /// from_json(s) -> DiscreteDMP | RhythmicDMP | CartesianDMP
 ///

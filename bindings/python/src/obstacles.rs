@@ -5,12 +5,13 @@
 //! coupling term is the core's.
 
 use dmpkit_core::coupling::{Obstacle, ObstacleAvoidance};
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::{array, non_negative, positive, shape_str};
+use crate::convert::{array, given, matrix, non_negative, positive, reduce_tuple, shape_str};
+use crate::error::core_err;
 
 /// Largest |centre coordinate| or radius accepted (as for starts and goals).
 const MAX_COORD: f64 = 1e300;
@@ -112,7 +113,7 @@ impl PyObstacles {
         if let Some((i, v)) = c.data.iter().enumerate().find(|(_, v)| v.abs() > MAX_COORD) {
             return Err(too_large(&format!("centers[{}, {}]", i / d, i % d), *v));
         }
-        let radii = match radii.filter(|o| !o.is_none()) {
+        let radii = match given(radii) {
             None => vec![0.0; k],
             Some(obj) => {
                 let r = array(obj, "radii")?;
@@ -151,8 +152,7 @@ impl PyObstacles {
                 Obstacle { center, radius }
             })
             .collect();
-        let mut avoid = ObstacleAvoidance::new(d, obstacles)
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let mut avoid = ObstacleAvoidance::new(d, obstacles).map_err(core_err)?;
         avoid.gamma = gamma;
         avoid.beta = beta;
         Ok(PyObstacles { avoid, dims: d })
@@ -162,9 +162,7 @@ impl PyObstacles {
     #[getter]
     fn centers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let k = self.avoid.obstacles.len();
-        Ok(PyArray1::from_vec(py, self.centers_flat())
-            .reshape([k, self.dims])?
-            .into_any())
+        Ok(matrix(py, self.centers_flat(), [k, self.dims])?.into_any())
     }
 
     /// Radii, a float64 array of shape (K,) (0 = a point).
@@ -196,7 +194,6 @@ impl PyObstacles {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let cls = py.get_type::<PyObstacles>().into_any();
         let args = (
             self.centers(py)?,
             self.radii(py),
@@ -205,7 +202,7 @@ impl PyObstacles {
         )
             .into_pyobject(py)?
             .into_any();
-        PyTuple::new(py, [cls, args])
+        reduce_tuple::<Self>(py, args, None)
     }
 
     fn __repr__(&self) -> String {

@@ -11,12 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
 use rayon::prelude::*;
 
-use crate::convert::{float_array, positive};
+use crate::convert::{given, positive, readonly};
+use crate::error::{core_err_as, opt_err};
 use crate::{Live, PyDiscrete};
-
-fn opt_err(e: opt::Error) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
 
 /// What a candidate copies from the starting primitive besides its parameters.
 struct Template {
@@ -122,7 +119,7 @@ fn params_arg(
             .collect::<PyResult<_>>()?
     };
     let mut p = opt::ParamSet::from_names(&names).map_err(opt_err)?;
-    if let Some(d) = dofs.filter(|d| !d.is_none()) {
+    if let Some(d) = given(dofs) {
         let v: Vec<i64> = d.extract().map_err(|_| {
             PyTypeError::new_err("dofs must be a sequence of DOF indexes (int), or None for all")
         })?;
@@ -144,7 +141,7 @@ fn params_arg(
 /// `sigma=`: None (scaled to the primitive), a number (every group), a dict by group
 /// or one value per parameter.
 fn sigma_arg(sigma: Option<&Bound<'_, PyAny>>, params: &opt::ParamSet) -> PyResult<opt::Sigma> {
-    let Some(s) = sigma.filter(|s| !s.is_none()) else {
+    let Some(s) = given(sigma) else {
         return Ok(opt::Sigma::Auto);
     };
     if s.is_instance_of::<PyBool>() {
@@ -195,10 +192,7 @@ fn sigma_arg(sigma: Option<&Bound<'_, PyAny>>, params: &opt::ParamSet) -> PyResu
     if let Ok(x) = s.extract::<f64>() {
         return Ok(opt::Sigma::uniform(x));
     }
-    let a = float_array(s, "sigma")?;
-    let ro = a
-        .try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("sigma: {e}")))?;
+    let ro = readonly(s, "sigma")?;
     if ro.ndim() != 1 {
         return Err(PyValueError::new_err(
             "sigma must be a number, a dict by group or a 1-D array (one value per parameter)",
@@ -228,10 +222,7 @@ fn samples_arg(n: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// Costs as given to `tell`: float64 values, one per candidate (NaN checked by the
 /// optimiser, which names it).
 fn costs_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let a = float_array(obj, "costs")?;
-    let ro = a
-        .try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("costs: {e}")))?;
+    let ro = readonly(obj, "costs")?;
     if ro.ndim() != 1 {
         return Err(PyValueError::new_err(format!(
             "costs must be a 1-D sequence (one cost per candidate), got {} dimensions",
@@ -450,7 +441,7 @@ fn roll_many(
     let (mut y, mut yd, mut ydd) = (Vec::new(), Vec::new(), Vec::new());
     let mut p = 0;
     for (k, r) in out.into_iter().enumerate() {
-        let tr = r.map_err(|e| PyValueError::new_err(format!("rollout {k}: {e}")))?;
+        let tr = r.map_err(|e| core_err_as(&e, format!("rollout {k}: {e}")))?;
         if k == 0 {
             p = tr.len();
             t = tr.t.clone();
@@ -698,10 +689,7 @@ pub fn optimize<'py>(
     floor: f64,
     decay: f64,
 ) -> PyResult<(Py<PyDiscrete>, Bound<'py, PyArray1<f64>>)> {
-    let f = match (
-        cost.filter(|c| !c.is_none()),
-        batch_cost.filter(|c| !c.is_none()),
-    ) {
+    let f = match (given(cost), given(batch_cost)) {
         (Some(c), None) => CostFn::Each(c),
         (None, Some(b)) => CostFn::Batch(b, duration.map(|d| positive("duration", d)).transpose()?),
         (None, None) => {
@@ -714,7 +702,7 @@ pub fn optimize<'py>(
         }
     };
     for (name, c) in [("cost", cost), ("batch_cost", batch_cost)] {
-        if let Some(c) = c.filter(|c| !c.is_none()) {
+        if let Some(c) = given(c) {
             if !c.is_callable() {
                 return Err(PyTypeError::new_err(format!("{name} must be callable")));
             }

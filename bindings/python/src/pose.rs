@@ -6,19 +6,24 @@
 //! arguments for both (the rhythmic kind's goal is the anchor). A pose is the 7-vector
 //! `x, y, z, qw, qx, qy, qz` (scalar-first quaternion), as in movement_primitives.
 
+use dmpkit_core::learn::DEFAULT_RIDGE;
 use dmpkit_core::model::PoseModel;
 use dmpkit_core::pose::{Orientation, PoseRolloutOptions};
 use dmpkit_core::{
     CartesianDmp, LearnOptions, Limits, Pose, PoseDmp, PoseState, Quaternion, Regression,
     RhythmicCartesianDmp, Trajectory,
 };
-use numpy::{PyArray1, PyArray2};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use numpy::PyArray1;
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{array, count, positive, shape_str, vector, vector_into};
-use crate::{lib_err, option_name, parse_scaling, DEFAULT_BASIS, MAX_BASIS};
+use crate::convert::{
+    array, fixed, given, item, matrix, positive, reduce_tuple, shape_str, state_dict, sub, times,
+    vector, vector_into,
+};
+use crate::error::core_err;
+use crate::{basis_arg, option_name, parse_fit, parse_scaling, Fit};
 
 /// Smallest quaternion norm accepted (the core's `MIN_NORM`).
 const MIN_NORM: f64 = dmpkit_core::quaternion::MIN_NORM;
@@ -94,14 +99,6 @@ fn rows(obj: &Bound<'_, PyAny>, name: &str, w: usize, p: usize, what: &str) -> P
     Ok(a.data)
 }
 
-fn matrix<'py>(py: Python<'py>, v: &[f64], w: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = v.chunks(w).map(|c| c.to_vec()).collect();
-    if rows.is_empty() {
-        return Ok(PyArray2::zeros(py, [0, w], false));
-    }
-    PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
-}
-
 fn not_imitated() -> PyErr {
     PyValueError::new_err("CartesianDMP has no model yet: call imitate(T, Y) or from_json first")
 }
@@ -142,7 +139,7 @@ impl PyCartesian {
             dt: model.dt(),
             rhythmic,
             alpha_z: with_pose!(&model, p => p.dmp().transformation().alpha_z),
-            regression: Regression::LeastSquares { ridge: 1e-9 },
+            regression: Fit::LeastSquares.regression(DEFAULT_RIDGE),
             scaling: None,
             model: Some(model),
             state: None,
@@ -170,7 +167,7 @@ impl PyCartesian {
                 )));
             }
         }
-        Self::with_model(PoseModel::from_json(s).map_err(lib_err)?)
+        Self::with_model(PoseModel::from_json(s).map_err(core_err)?)
     }
 
     /// A fresh state at the configured start.
@@ -178,7 +175,7 @@ impl PyCartesian {
         let m = self.model()?;
         with_pose!(m, p => {
             let mut st = p.start();
-            p.start_at(&mut st, &self.config).map_err(lib_err)?;
+            p.start_at(&mut st, &self.config).map_err(core_err)?;
             Ok(st)
         })
     }
@@ -250,22 +247,9 @@ impl PyCartesian {
         regression: String,
         scaling: Option<String>,
     ) -> PyResult<Self> {
-        let regression = match regression.to_ascii_lowercase().as_str() {
-            "lwr" => Regression::Lwr,
-            "least_squares" | "least-squares" | "ls" | "lstsq" => {
-                Regression::LeastSquares { ridge: 1e-9 }
-            }
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "regression must be 'least_squares' or 'lwr', got {regression:?}"
-                )))
-            }
-        };
+        let regression = parse_fit(&regression)?.regression(DEFAULT_RIDGE);
         Ok(PyCartesian {
-            n_basis: match n_basis {
-                Some(n) if !n.is_none() => count(n, "n_basis", MAX_BASIS)?,
-                _ => DEFAULT_BASIS,
-            },
+            n_basis: basis_arg(n_basis)?,
             dt: positive("dt", dt)?,
             rhythmic,
             alpha_z: positive("alpha_z", alpha_z)?,
@@ -295,14 +279,8 @@ impl PyCartesian {
         Q: Option<&Bound<'_, PyAny>>,
         P: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        let t = array(T, "T")?;
-        if t.shape.len() != 1 {
-            return Err(PyValueError::new_err(format!(
-                "T must have shape (P,) (one time per sample), got shape {}",
-                shape_str(&t.shape)
-            )));
-        }
-        let n = t.data.len();
+        let t = times(array(T, "T")?, "T")?;
+        let n = t.len();
         let (y, q_name): (Vec<f64>, fn(usize) -> String) = match (given(Y), given(Q), given(P)) {
             (Some(_), _, Some(_)) => {
                 return Err(PyValueError::new_err(
@@ -347,7 +325,7 @@ impl PyCartesian {
                 q.iter_mut().zip(u).for_each(|(o, v)| *o = v);
             }
         }
-        let mut demo = Trajectory::new(t.data, y, 7).map_err(lib_err)?;
+        let mut demo = Trajectory::new(t, y, 7).map_err(core_err)?;
         demo.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
             .iter()
             .map(|s| s.to_string())
@@ -360,9 +338,9 @@ impl PyCartesian {
         o.stats = false;
         let demos = [demo];
         let model = if self.rhythmic {
-            PoseModel::Rhythmic(RhythmicCartesianDmp::learn(&demos, &o).map_err(lib_err)?)
+            PoseModel::Rhythmic(RhythmicCartesianDmp::learn(&demos, &o).map_err(core_err)?)
         } else {
-            PoseModel::Discrete(CartesianDmp::learn(&demos, &o).map_err(lib_err)?)
+            PoseModel::Discrete(CartesianDmp::learn(&demos, &o).map_err(core_err)?)
         };
         self.model = Some(model);
         self.config = PoseRolloutOptions::default();
@@ -510,11 +488,11 @@ impl PyCartesian {
             };
             let model = self.model.as_ref().ok_or_else(not_imitated)?;
             let st = self.state.as_mut().ok_or_else(not_imitated)?;
-            with_pose!(model, m => m.set_measured(st, (&p, &v), q, w).map_err(lib_err)?);
+            with_pose!(model, m => m.set_measured(st, (&p, &v), q, w).map_err(core_err)?);
         }
         let model = self.model.as_ref().ok_or_else(not_imitated)?;
         let st = self.state.as_mut().ok_or_else(not_imitated)?;
-        with_pose!(model, m => m.step(st, dt).map_err(lib_err)?);
+        with_pose!(model, m => m.step(st, dt).map_err(core_err)?);
         let out = [&st.state.y[..], &st.state.yd, &st.state.ydd];
         let finite = out.iter().all(|v| v.iter().all(|x| x.is_finite()))
             && st.angular_velocity.iter().all(|x| x.is_finite())
@@ -579,23 +557,24 @@ impl PyCartesian {
         );
         let model = self.model()?;
         let r = if v.is_empty() && a.is_empty() {
-            model.rollout(&o).map_err(lib_err)?
+            model.rollout(&o).map_err(core_err)?
         } else {
             let dt = o.dt.unwrap_or(model.dt());
-            let mut limits = Limits::new(6, v, a, dt).map_err(lib_err)?;
+            let mut limits = Limits::new(6, v, a, dt).map_err(core_err)?;
             model
                 .rollout_limited(&o, &mut limits, &mut [])
-                .map_err(lib_err)?
+                .map_err(core_err)?
                 .trajectory
         };
-        let mut y = Vec::with_capacity(7 * r.t.len());
+        let n = r.t.len();
+        let mut y = Vec::with_capacity(7 * n);
         for (p, q) in r.position.chunks(3).zip(r.orientation.chunks(4)) {
             y.extend_from_slice(p);
             y.extend_from_slice(q);
         }
         let mut out: Vec<Bound<'py, PyAny>> = vec![
             PyArray1::from_slice(py, &r.t).into_any(),
-            matrix(py, &y, 7)?.into_any(),
+            matrix(py, y, [n, 7])?.into_any(),
         ];
         if derivatives {
             for v in [
@@ -604,7 +583,7 @@ impl PyCartesian {
                 &r.angular_velocity,
                 &r.angular_acceleration,
             ] {
-                out.push(matrix(py, v, 3)?.into_any());
+                out.push(matrix(py, v.clone(), [n, 3])?.into_any());
             }
         }
         PyTuple::new(py, out)
@@ -671,15 +650,12 @@ impl PyCartesian {
                 d.set_item("state", r)?;
             }
         }
-        let cls = py.get_type::<Self>().into_any();
-        PyTuple::new(py, [cls, PyTuple::empty(py).into_any(), d.into_any()])
+        reduce_tuple::<Self>(py, PyTuple::empty(py).into_any(), Some(d.into_any()))
     }
 
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
-        let d = state.cast::<PyDict>().map_err(|_| {
-            PyTypeError::new_err("__setstate__ expects the dict made by __reduce__")
-        })?;
-        let o = sub(d, "options")?
+        let d = state_dict(state)?;
+        let o = sub(d, "options", "options")?
             .ok_or_else(|| PyValueError::new_err("pickled state lacks options"))?;
         let mut new = Self::new(
             Some(&need(&o, "n_basis")?),
@@ -701,7 +677,7 @@ impl PyCartesian {
             *ridge = r;
         }
         if let Some(json) = item(d, "model")? {
-            let mut model = PoseModel::from_json(&json.extract::<String>()?).map_err(lib_err)?;
+            let mut model = PoseModel::from_json(&json.extract::<String>()?).map_err(core_err)?;
             if matches!(model, PoseModel::Rhythmic(_)) != new.rhythmic {
                 return Err(PyValueError::new_err(
                     "pickled options (rhythmic) do not match the pickled model's kind",
@@ -712,7 +688,7 @@ impl PyCartesian {
                 model = exact_orientation(model, s, g)?;
             }
             new.model = Some(model);
-            if let Some(c) = sub(d, "config")? {
+            if let Some(c) = sub(d, "config", "config")? {
                 let pose = |k: &str| item(&c, k)?.map(|v| pose7(&v, k)).transpose();
                 new.config = PoseRolloutOptions {
                     start: pose("start_y")?,
@@ -724,7 +700,7 @@ impl PyCartesian {
                 };
             }
             new.reset()?;
-            if let Some(r) = sub(d, "state")? {
+            if let Some(r) = sub(d, "state", "state")? {
                 let st = new.state.as_mut().ok_or_else(not_imitated)?;
                 restore(st, &r)?;
             }
@@ -806,24 +782,9 @@ impl PyCartesian {
     }
 }
 
-/// Item `k` of a pickled dict (`None` when absent or None).
-fn item<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
-    Ok(d.get_item(k)?.filter(|v| !v.is_none()))
-}
-
 /// Item `k` of a pickled dict, which must be there.
 fn need<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Bound<'py, PyAny>> {
     item(d, k)?.ok_or_else(|| PyValueError::new_err(format!("pickled state lacks {k}")))
-}
-
-/// The dict item `k` of a pickled dict, if there.
-fn sub<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Option<Bound<'py, PyDict>>> {
-    item(d, k)?
-        .map(|v| {
-            v.cast_into::<PyDict>()
-                .map_err(|_| PyTypeError::new_err(format!("pickled {k} must be a dict")))
-        })
-        .transpose()
 }
 
 /// A unit quaternion to 10⁻¹², kept bit for bit, or an error naming `what`.
@@ -849,12 +810,12 @@ fn exact_orientation(model: PoseModel, start: [f64; 4], goal: [f64; 4]) -> PyRes
         PoseModel::Discrete(p) => {
             let mut o: Orientation = *p.orientation();
             (o.start, o.goal) = (start, goal);
-            PoseModel::Discrete(PoseDmp::from_parts(p.dmp().clone(), o, false).map_err(lib_err)?)
+            PoseModel::Discrete(PoseDmp::from_parts(p.dmp().clone(), o, false).map_err(core_err)?)
         }
         PoseModel::Rhythmic(p) => {
             let mut o: Orientation = *p.orientation();
             (o.start, o.goal) = (start, goal);
-            PoseModel::Rhythmic(PoseDmp::from_parts(p.dmp().clone(), o, true).map_err(lib_err)?)
+            PoseModel::Rhythmic(PoseDmp::from_parts(p.dmp().clone(), o, true).map_err(core_err)?)
         }
     })
 }
@@ -897,18 +858,6 @@ fn pose_tuple<'py>(py: Python<'py>, p: &Pose) -> PyResult<Bound<'py, PyTuple>> {
     )
 }
 
-/// `o` unless it is `None` (Python's).
-fn given<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
-    o.filter(|v| !v.is_none())
-}
-
 fn first3(v: &[f64]) -> [f64; 3] {
     fixed(v)
-}
-
-/// The first `N` values of `v` (zeros past its end).
-fn fixed<const N: usize>(v: &[f64]) -> [f64; N] {
-    let mut out = [0.0; N];
-    out.iter_mut().zip(v).for_each(|(o, x)| *o = *x);
-    out
 }

@@ -9,26 +9,14 @@ use dmpkit_core::Trajectory;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyBytes, PyDict, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyList, PyString};
 
-use crate::convert::{array, count, positive, shape_str, Arr};
-
-/// Most kernels per DOF (the core's limit, as for the DMP classes).
-const MAX_BASIS: usize = 100_000;
-
-fn lib_err(e: dmpkit_core::Error) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
+use crate::convert::{array, positive, samples_of, shape_str, times, type_name, Arr};
+use crate::error::core_err;
 
 /// The items of a list or tuple (`TypeError` naming `what` otherwise).
 fn items<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Vec<Bound<'py, PyAny>>> {
-    if let Ok(l) = obj.cast::<PyList>() {
-        Ok(l.iter().collect())
-    } else if let Ok(t) = obj.cast::<PyTuple>() {
-        Ok(t.iter().collect())
-    } else {
-        Err(PyTypeError::new_err(what.to_string()))
-    }
+    crate::convert::items(obj).ok_or_else(|| PyTypeError::new_err(what.to_string()))
 }
 
 /// Number of DOFs of a position array: `(P,)` is one DOF, `(P, D)` is `D`.
@@ -49,7 +37,7 @@ fn demo(item: &Bound<'_, PyAny>, i: usize, d: Option<usize>) -> PyResult<Traject
         item,
         &format!(
             "demonstration {k} must be a (T, Y) pair, got {}",
-            type_of(item)
+            type_name(item)
         ),
     )?;
     let [T, Y] = pair.as_slice() else {
@@ -60,20 +48,10 @@ fn demo(item: &Bound<'_, PyAny>, i: usize, d: Option<usize>) -> PyResult<Traject
     };
     let t = array(T, &format!("demonstration {k}: T"))?;
     let y = array(Y, &format!("demonstration {k}: Y"))?;
-    let [p] = t.shape.as_slice() else {
-        return Err(PyValueError::new_err(format!(
-            "demonstration {k}: T must have shape (P,) (one time per sample), got shape {}",
-            shape_str(&t.shape)
-        )));
-    };
-    let p = *p;
+    let t = times(t, &format!("demonstration {k}: T"))?;
+    let p = t.len();
     let want = d.or(dofs(&y)).unwrap_or(0);
-    let ok = match y.shape.as_slice() {
-        [rows, cols] => *rows == p && *cols == want,
-        [rows] => want == 1 && *rows == p,
-        _ => false,
-    };
-    if !ok || want == 0 {
+    if !samples_of(&y.shape, p, want) || want == 0 {
         let why = match d {
             Some(d) => format!(
                 " (demonstration 1 has {d} DOF{})",
@@ -96,18 +74,11 @@ fn demo(item: &Bound<'_, PyAny>, i: usize, d: Option<usize>) -> PyResult<Traject
     // sample count and increasing times are checked by the core (naming the demonstration)
     Ok(Trajectory {
         names: (1..=want).map(|j| format!("y{j}")).collect(),
-        t: t.data,
+        t,
         y: y.data,
         yd: None,
         ydd: None,
     })
-}
-
-fn type_of(obj: &Bound<'_, PyAny>) -> String {
-    obj.get_type()
-        .name()
-        .map(|n| n.to_string())
-        .unwrap_or_else(|_| "?".into())
 }
 
 fn parse_feature(s: &str) -> PyResult<Feature> {
@@ -140,10 +111,7 @@ fn features<'py>(
     feature: &str,
     alpha_z: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let n = match n_basis {
-        Some(n) if !n.is_none() => count(n, "n_basis", MAX_BASIS)?,
-        _ => 20,
-    };
+    let n = crate::basis_arg(n_basis)?;
     let feature = parse_feature(feature)?;
     let mut o = dmpkit_core::recognize::recognition_options(n);
     o.alpha_z = positive("alpha_z", alpha_z)?;
@@ -153,7 +121,7 @@ fn features<'py>(
         demos,
         &format!(
             "demos must be a list of (T, Y) pairs, got {}",
-            type_of(demos)
+            type_name(demos)
         ),
     )?;
     let mut trajs: Vec<Trajectory> = Vec::with_capacity(list.len());
@@ -168,7 +136,7 @@ fn features<'py>(
     }
     let rows = py
         .detach(|| core::features(&trajs, &o, feature))
-        .map_err(lib_err)?;
+        .map_err(core_err)?;
     let m = rows.len();
     let f = rows.first().map_or(0, Vec::len);
     let flat: Vec<f64> = rows.into_iter().flatten().collect();
@@ -258,7 +226,7 @@ fn sequence(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, usize)> {
 
 /// A band half-width in samples: None, or an int >= 0.
 fn band_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
-    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+    let Some(obj) = crate::convert::given(obj) else {
         return Ok(None);
     };
     if obj.is_instance_of::<PyBool>() {
@@ -278,7 +246,7 @@ fn band_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
         Err(_) => {
             return Err(PyTypeError::new_err(format!(
                 "band must be an int (samples) or None, got {}",
-                type_of(obj)
+                type_name(obj)
             )))
         }
     };
@@ -336,7 +304,7 @@ fn dtw_matrix<'py>(
         sequences,
         &format!(
             "sequences must be a list of position arrays, got {}",
-            type_of(sequences)
+            type_name(sequences)
         ),
     )?;
     let mut seqs = Vec::with_capacity(list.len());
@@ -371,7 +339,7 @@ fn label_indices<'py>(
     let iter = labels.try_iter().map_err(|_| {
         PyTypeError::new_err(format!(
             "labels must be a sequence with one label per instance, got {}",
-            type_of(labels)
+            type_name(labels)
         ))
     })?;
     let index = PyDict::new(py);
@@ -382,7 +350,7 @@ fn label_indices<'py>(
         let found = index.get_item(&label).map_err(|e| {
             PyTypeError::new_err(format!(
                 "labels[{i}] must be hashable (e.g. an int or a str), got {}: {}",
-                type_of(&label),
+                type_name(&label),
                 e.value(py)
             ))
         })?;
@@ -437,7 +405,7 @@ fn leave_one_out<'py>(
     let m = Matrix { n, values: s.data };
     let r = py
         .detach(|| core::leave_one_out(&m, &idx, higher_is_better))
-        .map_err(lib_err)?;
+        .map_err(core_err)?;
     let predicted = PyList::empty(py);
     for c in &r.predicted {
         let label = classes

@@ -18,7 +18,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::{array, shape_str};
+use crate::convert::{array, fixed, shape_str};
 
 /// Smallest quaternion or axis norm accepted (the core's `MIN_NORM`).
 const MIN_NORM: f64 = dmpkit_core::quaternion::MIN_NORM;
@@ -96,12 +96,6 @@ fn map_rows<'py, const I: usize, const O: usize>(
         res.extend_from_slice(&v);
     }
     shaped(py, res, &lead, out)
-}
-
-fn fixed<const N: usize>(v: &[f64]) -> [f64; N] {
-    let mut out = [0.0; N];
-    out.iter_mut().zip(v).for_each(|(o, x)| *o = *x);
-    out
 }
 
 /// `q / |q|` of 4 finite values; `Err(|q|)` when `|q| < MIN_NORM`. Values whose squares

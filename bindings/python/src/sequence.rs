@@ -5,13 +5,14 @@
 //! here; the dynamics are the core's.
 
 use dmpkit_core::{Basis, CanonicalSystem, Dmp, RolloutOptions, Trajectory};
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::positive;
-use crate::{lib_err, setting, FilterArg, Live, PyDiscrete};
+use crate::convert::{given, matrix, positive};
+use crate::error::core_err;
+use crate::{setting, FilterArg, Live, PyDiscrete};
 
 /// configure()'s `goal_yd`: not given = unchanged, None or all zeros = the ordinary DMP
 /// (no moving goal), else one final velocity per DOF.
@@ -128,15 +129,14 @@ impl PySequence {
                 start.clone_from(&live.start);
             }
             let mut m = live.dmp.clone();
-            m.set_tau(live.tau).map_err(lib_err)?;
+            m.set_tau(live.tau).map_err(core_err)?;
             models.push(m);
             configured.push(live.goal.clone());
         }
         let n = models.len();
         let d = start.len();
-        let mut seq = dmpkit_core::Sequence::new(models).map_err(lib_err)?;
-        let given: Option<Vec<Bound<'_, PyAny>>> = goals
-            .filter(|g| !g.is_none())
+        let mut seq = dmpkit_core::Sequence::new(models).map_err(core_err)?;
+        let given: Option<Vec<Bound<'_, PyAny>>> = given(goals)
             .map(|g| {
                 g.try_iter()
                     .map_err(|_| PyTypeError::new_err("goals must be a list (one per segment)"))?
@@ -157,7 +157,7 @@ impl PySequence {
                 Some(v) if !v.is_none() => setting(v, &format!("goals[{i}]"), d)?,
                 _ => goal.clone(),
             };
-            seq.set_goal(i, &goal).map_err(lib_err)?;
+            seq.set_goal(i, &goal).map_err(core_err)?;
         }
         Ok(PySequence {
             seq,
@@ -194,7 +194,7 @@ impl PySequence {
                     seq.rollout(Some(start), dt)
                 }
             })
-            .map_err(lib_err)?;
+            .map_err(core_err)?;
         crate::trajectory_tuple(py, tr, derivatives)
     }
 
@@ -212,7 +212,7 @@ impl PySequence {
         } else {
             self.seq.start(Some(&self.start), dt)
         };
-        self.state = Some(st.map_err(lib_err)?);
+        self.state = Some(st.map_err(core_err)?);
         Ok(())
     }
 
@@ -231,7 +231,7 @@ impl PySequence {
             .state
             .as_mut()
             .ok_or_else(|| PyValueError::new_err("no running state: call reset()"))?;
-        self.seq.step(st).map_err(lib_err)?;
+        self.seq.step(st).map_err(core_err)?;
         Ok((
             PyArray1::from_slice(py, st.y()),
             PyArray1::from_slice(py, st.yd()),
@@ -289,7 +289,7 @@ impl PySequence {
             .flatten()
             .copied()
             .collect();
-        PyArray1::from_vec(py, rows).reshape([self.seq.len(), self.seq.dims()])
+        matrix(py, rows, [self.seq.len(), self.seq.dims()])
     }
 
     /// The velocity with which each segment passes its goal, shape (n_segments, n_dims)
@@ -302,7 +302,7 @@ impl PySequence {
             .into_iter()
             .flatten()
             .collect();
-        PyArray1::from_vec(py, v).reshape([self.seq.len(), self.seq.dims()])
+        matrix(py, v, [self.seq.len(), self.seq.dims()])
     }
 
     fn __len__(&self) -> usize {
