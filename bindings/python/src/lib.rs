@@ -898,6 +898,22 @@ fn overflow(what: &str, t: f64, hint: &str) -> PyErr {
     ))
 }
 
+/// The scratch of `step()` (capacity n_dims: stepping allocates nothing): `coupling_t`
+/// and a measured state `(y, yd)`.
+pub(crate) struct StepBufs {
+    ct: Vec<f64>,
+    meas: (Vec<f64>, Vec<f64>),
+}
+
+impl StepBufs {
+    pub(crate) fn new(n: usize) -> Self {
+        StepBufs {
+            ct: Vec::with_capacity(n),
+            meas: (Vec::with_capacity(n), Vec::with_capacity(n)),
+        }
+    }
+}
+
 pub(crate) type StepOut<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -992,6 +1008,37 @@ fn motion_out<'py>(py: Python<'py>, st: &State) -> PyResult<StepOut<'py>> {
         PyArray1::from_slice(py, &st.yd),
         PyArray1::from_slice(py, &st.ydd),
     ))
+}
+
+/// `step()` of either model class once the class has made its own coupling terms
+/// (`terms`: obstacles or frequency locking): the motion's allocation-free step when
+/// nothing couples into it (`coupled` false), else the measured state `(y, yd)`, the
+/// holding feedback and the coupled step.
+#[allow(clippy::too_many_arguments)]
+fn step_measured<'py, 'a, C: CanonicalSystem, B: Basis>(
+    py: Python<'py>,
+    live: &mut Live<C, B>,
+    bufs: &mut StepBufs,
+    dt: f64,
+    coupling: (Option<&Bound<'py, PyAny>>, f64),
+    (y, yd): (Option<&Bound<'py, PyAny>>, Option<&Bound<'py, PyAny>>),
+    (holding, y_actual): (
+        Option<&'a mut holding::PyHolding>,
+        Option<&Bound<'py, PyAny>>,
+    ),
+    (coupled, flush_phase): (bool, bool),
+    terms: holding::Terms<'a>,
+) -> PyResult<StepOut<'py>> {
+    if let Some(r) = live.step_motion(dt, coupled) {
+        return r.and_then(|()| motion_out(py, &live.st));
+    }
+    let (yb, ydb) = &mut bufs.meas;
+    apply_measured(&mut live.st, y, yd, (yb, ydb))?;
+    let terms = holding::Terms {
+        hold: holding_arg(holding, y_actual, live.dims())?,
+        ..terms
+    };
+    step_live(py, live, &mut bufs.ct, dt, coupling, flush_phase, terms)
 }
 
 fn step_live<'py, C: CanonicalSystem, B: Basis>(
@@ -1159,11 +1206,10 @@ fn limits_config<C: CanonicalSystem, B: Basis>(
 ) -> PyResult<()> {
     let d = live.dims();
     let now = |arg: FilterArg<'_, '_>, name: &str, had: Option<&[f64]>| -> PyResult<Vec<f64>> {
-        match arg {
-            Some(None) => Ok(had.map(<[f64]>::to_vec).unwrap_or_default()),
-            None => Ok(Vec::new()),
-            Some(Some(v)) => setting(v, name, d),
-        }
+        Ok(match keyword(arg, |v| setting(v, name, d))? {
+            None => had.map(<[f64]>::to_vec).unwrap_or_default(),
+            Some(v) => v.unwrap_or_default(),
+        })
     };
     let l = live.limits.as_ref();
     let v = now(max_velocity, "max_velocity", l.map(|l| l.max_velocity()))?;
@@ -1299,14 +1345,23 @@ fn load_model(s: &str) -> PyResult<AnyLive> {
 /// default: unchanged), `None` for an explicit None (off), else the value.
 type FilterArg<'a, 'py> = Option<Option<&'a Bound<'py, PyAny>>>;
 
-/// The new setting of a filter keyword: `None` = leave it, `Some(None)` = off,
-/// `Some(Some(α))` = on with gain α (True: `α_z / 2`, the paper's choice).
-fn filter_arg(arg: FilterArg<'_, '_>, name: &str, alpha_z: f64) -> PyResult<Option<Option<f64>>> {
+/// The new setting of a keyword of configure() whose None means off: `None` = leave it
+/// (not given), `Some(None)` = off, `Some(Some(v))` = the value `read` makes of it.
+fn keyword<T>(
+    arg: FilterArg<'_, '_>,
+    read: impl FnOnce(&Bound<'_, PyAny>) -> PyResult<T>,
+) -> PyResult<Option<Option<T>>> {
     match arg {
         Some(None) => Ok(None),
         None => Ok(Some(None)),
-        Some(Some(v)) => filter_gain(v, name, 0.5 * alpha_z).map(Some),
+        Some(Some(v)) => read(v).map(|x| Some(Some(x))),
     }
+}
+
+/// The new setting of a filter keyword: `None` = leave it, `Some(None)` = off,
+/// `Some(Some(α))` = on with gain α (True: `α_z / 2`, the paper's choice).
+fn filter_arg(arg: FilterArg<'_, '_>, name: &str, alpha_z: f64) -> PyResult<Option<Option<f64>>> {
+    Ok(keyword(arg, |v| filter_gain(v, name, 0.5 * alpha_z))?.map(Option::flatten))
 }
 
 /// configure()'s `start_yd`: not given = unchanged, None = the learned start velocity
@@ -1317,10 +1372,8 @@ fn start_velocity_arg<C: CanonicalSystem, B: Basis>(
     arg: FilterArg<'_, '_>,
     d: usize,
 ) -> PyResult<()> {
-    let v = match arg {
-        Some(None) => return Ok(()),
-        None => None,
-        Some(Some(v)) => Some(setting(v, "start_yd", d)?),
+    let Some(v) = keyword(arg, |v| setting(v, "start_yd", d))? else {
+        return Ok(());
     };
     live.start_yd = v;
     if live.st.t == 0.0 {
@@ -1472,11 +1525,11 @@ macro_rules! model_pymethods {
             /// it), shape (n_dims,).
             #[setter]
             fn set_current_y(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-                let $ty { live, meas_buf, .. } = self;
+                let $ty { live, bufs, .. } = self;
                 set_measured_part(
                     live.as_mut().map(AnyLive::st_mut),
                     $name,
-                    meas_buf,
+                    &mut bufs.meas,
                     Some(v),
                     None,
                 )
@@ -1485,11 +1538,11 @@ macro_rules! model_pymethods {
             /// Sets the running state's velocity (a measured one), shape (n_dims,).
             #[setter]
             fn set_current_yd(&mut self, v: &Bound<'_, PyAny>) -> PyResult<()> {
-                let $ty { live, meas_buf, .. } = self;
+                let $ty { live, bufs, .. } = self;
                 set_measured_part(
                     live.as_mut().map(AnyLive::st_mut),
                     $name,
-                    meas_buf,
+                    &mut bufs.meas,
                     None,
                     Some(v),
                 )
@@ -1633,7 +1686,7 @@ macro_rules! model_pymethods {
                 let discrete = kinds::is_discrete($default);
                 let (mut opts, live, kind) = kinds::unpickle_live(state, discrete, $name)?;
                 self.unpickled(&mut opts, live.as_ref())?;
-                self.ct_buf = Vec::with_capacity(opts.n_dims);
+                self.bufs = StepBufs::new(opts.n_dims);
                 self.opts = opts;
                 self.live = live;
                 self.kind = kind;
@@ -1691,9 +1744,7 @@ pub struct PyDiscrete {
     live: Option<AnyLive>,
     /// The model kind that imitate() learns (`canonical`, `local_frame`).
     kind: Kind,
-    ct_buf: Vec<f64>,
-    /// buffers of a measured state handed to step(y=..., yd=...)
-    meas_buf: (Vec<f64>, Vec<f64>),
+    bufs: StepBufs,
     /// The kernels and buffers of the last fit's options, and the demonstration's copy
     /// (a cache: refitting with the same options allocates almost nothing).
     learner: Option<DiscreteLearner>,
@@ -1723,11 +1774,7 @@ impl PyDiscrete {
     fn with_loaded(live: AnyLive) -> Self {
         let opts = options_of(&live);
         PyDiscrete {
-            ct_buf: Vec::with_capacity(opts.n_dims),
-            meas_buf: (
-                Vec::with_capacity(opts.n_dims),
-                Vec::with_capacity(opts.n_dims),
-            ),
+            bufs: StepBufs::new(opts.n_dims),
             opts,
             kind: live.kind(),
             final_velocity: live.learned_gd().is_some(),
@@ -1878,11 +1925,7 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", Kind::Discrete, "RhythmicDMP", docs 
         }
         Ok(PyDiscrete {
             kind,
-            ct_buf: Vec::with_capacity(opts.n_dims),
-            meas_buf: (
-                Vec::with_capacity(opts.n_dims),
-                Vec::with_capacity(opts.n_dims),
-            ),
+            bufs: StepBufs::new(opts.n_dims),
             opts,
             live: None,
             learner: None,
@@ -2118,35 +2161,36 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", Kind::Discrete, "RhythmicDMP", docs 
         let dt = dt.unwrap_or(self.opts.dt);
         let PyDiscrete {
             live,
-            ct_buf,
-            meas_buf,
-            ..
+            bufs, ..
         } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))?;
         // the core replays a local-frame model whole (Model::rollout)
         live.world_only("step()")?;
-        let ct = coupling_t.filter(|o| !o.is_none());
+        let ct = given(coupling_t);
         each!(live, live => {
             let avoid = match obstacles.as_mut() {
                 Some(o) => Some(o.for_step(live.dims())?),
                 None => None,
             };
-            let others = [ct, y, yd].iter().any(|o| o.is_some_and(|o| !o.is_none()))
+            let coupled = [ct, y, yd].iter().any(|o| given(*o).is_some())
                 || coupling_c != 0.0
                 || avoid.is_some()
                 || holding.is_some();
-            if let Some(r) = live.step_motion(dt, others) {
-                return r.and_then(|()| motion_out(py, &live.st));
-            }
-            let (yb, ydb) = &mut *meas_buf;
-            apply_measured(&mut live.st, y, yd, (yb, ydb))?;
-            let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
             let terms = holding::Terms {
                 avoid,
-                hold,
                 ..Default::default()
             };
-            step_live(py, live, ct_buf, dt, (ct, coupling_c), true, terms)
+            step_measured(
+                py,
+                live,
+                bufs,
+                dt,
+                (ct, coupling_c),
+                (y, yd),
+                (holding.as_deref_mut(), y_actual),
+                (coupled, true),
+                terms,
+            )
         })
     }
 
@@ -2294,9 +2338,7 @@ pub struct PyRhythmic {
     live: Option<AnyLive>,
     /// The model kind that imitate() learns (`oscillator`, `fourier`).
     kind: Kind,
-    ct_buf: Vec<f64>,
-    /// buffers of a measured state handed to step(y=..., yd=...)
-    meas_buf: (Vec<f64>, Vec<f64>),
+    bufs: StepBufs,
 }
 
 impl PyRhythmic {
@@ -2304,11 +2346,7 @@ impl PyRhythmic {
     fn with_loaded(live: AnyLive) -> Self {
         let opts = options_of(&live);
         PyRhythmic {
-            ct_buf: Vec::with_capacity(opts.n_dims),
-            meas_buf: (
-                Vec::with_capacity(opts.n_dims),
-                Vec::with_capacity(opts.n_dims),
-            ),
+            bufs: StepBufs::new(opts.n_dims),
             opts,
             kind: live.kind(),
             live: Some(live),
@@ -2417,11 +2455,7 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", Kind::Rhythmic, "DiscreteDMP", docs 
         )?;
         Ok(PyRhythmic {
             kind,
-            ct_buf: Vec::with_capacity(opts.n_dims),
-            meas_buf: (
-                Vec::with_capacity(opts.n_dims),
-                Vec::with_capacity(opts.n_dims),
-            ),
+            bufs: StepBufs::new(opts.n_dims),
             opts,
             live: None,
         })
@@ -2554,31 +2588,31 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", Kind::Rhythmic, "DiscreteDMP", docs 
         let dt = dt.unwrap_or(self.opts.dt);
         let PyRhythmic {
             live,
-            ct_buf,
-            meas_buf,
-            ..
+            bufs, ..
         } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
-        let ct = coupling_t.filter(|o| !o.is_none());
-        let others = [ct, y, yd].iter().any(|o| o.is_some_and(|o| !o.is_none()))
+        let ct = given(coupling_t);
+        let coupled = [ct, y, yd].iter().any(|o| given(*o).is_some())
             || coupling_c != 0.0
             || holding.is_some()
             || frequency.is_some();
         each!(live, live => {
-            if let Some(r) = live.step_motion(dt, others) {
-                return r.and_then(|()| motion_out(py, &live.st));
-            }
-            let (yb, ydb) = &mut *meas_buf;
-            apply_measured(&mut live.st, y, yd, (yb, ydb))?;
-            let hold = holding_arg(holding.as_deref_mut(), y_actual, live.dims())?;
             let tau = live.st.tau;
-            let lock = frequency.as_deref_mut().map(|f| f.for_step(tau));
             let terms = holding::Terms {
-                hold,
-                lock,
+                lock: frequency.as_deref_mut().map(|f| f.for_step(tau)),
                 ..Default::default()
             };
-            step_live(py, live, ct_buf, dt, (ct, coupling_c), false, terms)
+            step_measured(
+                py,
+                live,
+                bufs,
+                dt,
+                (ct, coupling_c),
+                (y, yd),
+                (holding.as_deref_mut(), y_actual),
+                (coupled, false),
+                terms,
+            )
         })
     }
 

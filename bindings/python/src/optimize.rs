@@ -56,8 +56,7 @@ impl Template {
             opts: self.opts.clone(),
             live: Some(crate::kinds::AnyLive::Discrete(live)),
             kind: dmpkit_core::Kind::Discrete,
-            ct_buf: Vec::with_capacity(d),
-            meas_buf: (Vec::with_capacity(d), Vec::with_capacity(d)),
+            bufs: crate::StepBufs::new(d),
             learner: None,
             dof_names: Vec::new(),
             final_velocity: false,
@@ -203,6 +202,9 @@ fn sigma_arg(sigma: Option<&Bound<'_, PyAny>>, params: &opt::ParamSet) -> PyResu
     ))
 }
 
+/// Candidates per update when `n_samples` is not given.
+const DEFAULT_SAMPLES: usize = 10;
+
 /// `n_samples=`: an int of at least 2.
 fn samples_arg(n: &Bound<'_, PyAny>) -> PyResult<usize> {
     if n.is_instance_of::<PyBool>() {
@@ -234,20 +236,27 @@ fn costs_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
 
 #[allow(clippy::too_many_arguments)]
 fn build(
+    py: Python<'_>,
     dmp: &PyDiscrete,
     method: &str,
-    params: &Bound<'_, PyAny>,
+    params: Option<&Bound<'_, PyAny>>,
     sigma: Option<&Bound<'_, PyAny>>,
-    n_samples: &Bound<'_, PyAny>,
+    n_samples: Option<&Bound<'_, PyAny>>,
     seed: u64,
     dofs: Option<&Bound<'_, PyAny>>,
     (h, covariance, floor, decay): (f64, &str, f64, f64),
 ) -> PyResult<(Template, opt::Optimizer)> {
     let (template, model, rollout) = Template::of(dmp)?;
-    let params = params_arg(params, dofs)?;
+    let params = match params {
+        Some(p) => params_arg(p, dofs)?,
+        None => params_arg(PyString::new(py, "weights").as_any(), dofs)?,
+    };
     let options = opt::Options {
         method: method_arg(method, h, covariance, floor, decay)?,
-        n_samples: samples_arg(n_samples)?,
+        n_samples: match n_samples {
+            Some(n) => samples_arg(n)?,
+            None => DEFAULT_SAMPLES,
+        },
         seed,
         sigma: sigma_arg(sigma, &params)?,
         params,
@@ -292,14 +301,13 @@ impl PyOptimizer {
         floor: f64,
         decay: f64,
     ) -> PyResult<Self> {
-        let default_params = PyString::new(py, "weights").into_any();
-        let default_n = 10usize.into_pyobject(py)?.into_any();
         let (template, inner) = build(
+            py,
             &dmp,
             method,
-            params.unwrap_or(&default_params),
+            params,
             sigma,
-            n_samples.unwrap_or(&default_n),
+            n_samples,
             seed,
             dofs,
             (h, covariance, floor, decay),
@@ -554,13 +562,7 @@ pub fn rollout_batch<'py>(
     let mut runs = Vec::with_capacity(items.len());
     let mut dims = None;
     for (k, it) in items.iter().enumerate() {
-        let d = it.cast::<PyDiscrete>().map_err(|_| {
-            PyTypeError::new_err(format!(
-                "dmps[{k}] must be a DiscreteDMP, got {}",
-                it.get_type()
-            ))
-        })?;
-        let d = d.borrow();
+        let d = crate::sequence::dmp_item(it, k)?;
         let live = d
             .live()?
             .world_discrete(&format!("dmps[{k}]: rollout_batch"))?;
@@ -713,14 +715,13 @@ pub fn optimize<'py>(
             "n_updates must be between 0 and 10^6, got {n_updates}"
         )));
     }
-    let default_params = PyString::new(py, "weights").into_any();
-    let default_n = 10usize.into_pyobject(py)?.into_any();
     let (t, mut o) = build(
+        py,
         &dmp,
         method,
-        params.unwrap_or(&default_params),
+        params,
         sigma,
-        n_samples.unwrap_or(&default_n),
+        n_samples,
         seed,
         dofs,
         (h, covariance, floor, decay),

@@ -14,6 +14,17 @@ use crate::convert::{given, matrix, positive};
 use crate::error::core_err;
 use crate::{setting, FilterArg, Live, PyDiscrete};
 
+/// Item `k` of a `dmps` list, which must be a DiscreteDMP.
+pub(crate) fn dmp_item<'py>(it: &Bound<'py, PyAny>, k: usize) -> PyResult<PyRef<'py, PyDiscrete>> {
+    let p = it.cast::<PyDiscrete>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "dmps[{k}] must be a DiscreteDMP, got {}",
+            it.get_type()
+        ))
+    })?;
+    Ok(p.borrow())
+}
+
 /// configure()'s `goal_yd`: not given = unchanged, None or all zeros = the ordinary DMP
 /// (no moving goal), else one final velocity per DOF.
 pub(crate) fn goal_velocity_arg<C: CanonicalSystem, B: Basis>(
@@ -21,11 +32,10 @@ pub(crate) fn goal_velocity_arg<C: CanonicalSystem, B: Basis>(
     arg: FilterArg<'_, '_>,
     d: usize,
 ) -> PyResult<()> {
-    live.goal_yd = match arg {
-        Some(None) => return Ok(()),
-        None => None,
-        Some(Some(v)) => Some(setting(v, "goal_yd", d)?).filter(|v| v.iter().any(|x| *x != 0.0)),
+    let Some(v) = crate::keyword(arg, |v| setting(v, "goal_yd", d))? else {
+        return Ok(());
     };
+    live.goal_yd = v.filter(|v| v.iter().any(|x| *x != 0.0));
     Ok(())
 }
 
@@ -103,13 +113,7 @@ impl PySequence {
         let mut configured = Vec::with_capacity(items.len());
         let mut start = Vec::new();
         for (k, it) in items.iter().enumerate() {
-            let p = it.cast::<PyDiscrete>().map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "dmps[{k}] must be a DiscreteDMP, got {}",
-                    it.get_type()
-                ))
-            })?;
-            let p = p.borrow();
+            let p = dmp_item(it, k)?;
             let live = p.live.as_ref().ok_or_else(|| {
                 PyValueError::new_err(format!(
                     "dmps[{k}] has not learned anything yet: call its imitate(T, Y) \
