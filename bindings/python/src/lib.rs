@@ -1010,25 +1010,40 @@ fn motion_out<'py>(py: Python<'py>, st: &State) -> PyResult<StepOut<'py>> {
     ))
 }
 
+/// What `step()` of either model class is given besides the class's own coupling terms:
+/// the step `dt`, `(coupling_t, coupling_c)`, a measured state `(y, yd)` and the
+/// `y_actual` of holding.
+#[derive(Clone, Copy)]
+struct StepArgs<'a, 'py> {
+    dt: f64,
+    coupling: (Option<&'a Bound<'py, PyAny>>, f64),
+    measured: (Option<&'a Bound<'py, PyAny>>, Option<&'a Bound<'py, PyAny>>),
+    y_actual: Option<&'a Bound<'py, PyAny>>,
+}
+
 /// `step()` of either model class once the class has made its own coupling terms
 /// (`terms`: obstacles or frequency locking): the motion's allocation-free step when
-/// nothing couples into it (`coupled` false), else the measured state `(y, yd)`, the
-/// holding feedback and the coupled step.
-#[allow(clippy::too_many_arguments)]
-fn step_measured<'py, 'a, C: CanonicalSystem, B: Basis>(
+/// nothing couples into it, else the measured state, the holding feedback and the
+/// coupled step (`flush_phase`: discrete).
+fn step_measured<'py, 'h, C: CanonicalSystem, B: Basis>(
     py: Python<'py>,
-    live: &mut Live<C, B>,
-    bufs: &mut StepBufs,
-    dt: f64,
-    coupling: (Option<&Bound<'py, PyAny>>, f64),
-    (y, yd): (Option<&Bound<'py, PyAny>>, Option<&Bound<'py, PyAny>>),
-    (holding, y_actual): (
-        Option<&'a mut holding::PyHolding>,
-        Option<&Bound<'py, PyAny>>,
-    ),
-    (coupled, flush_phase): (bool, bool),
-    terms: holding::Terms<'a>,
+    (live, bufs): (&mut Live<C, B>, &mut StepBufs),
+    args: StepArgs<'_, 'py>,
+    holding: Option<&'h mut holding::PyHolding>,
+    flush_phase: bool,
+    terms: holding::Terms<'h>,
 ) -> PyResult<StepOut<'py>> {
+    let StepArgs {
+        dt,
+        coupling,
+        measured: (y, yd),
+        y_actual,
+    } = args;
+    let coupled = [coupling.0, y, yd].iter().any(|o| given(*o).is_some())
+        || coupling.1 != 0.0
+        || holding.is_some()
+        || terms.avoid.is_some()
+        || terms.lock.is_some();
     if let Some(r) = live.step_motion(dt, coupled) {
         return r.and_then(|()| motion_out(py, &live.st));
     }
@@ -2158,39 +2173,26 @@ model_pymethods!(PyDiscrete, "DiscreteDMP", Kind::Discrete, "RhythmicDMP", docs 
         y: Option<&Bound<'py, PyAny>>,
         yd: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<StepOut<'py>> {
-        let dt = dt.unwrap_or(self.opts.dt);
-        let PyDiscrete {
-            live,
-            bufs, ..
-        } = self;
+        let args = StepArgs {
+            dt: dt.unwrap_or(self.opts.dt),
+            coupling: (given(coupling_t), coupling_c),
+            measured: (y, yd),
+            y_actual,
+        };
+        let PyDiscrete { live, bufs, .. } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("DiscreteDMP"))?;
         // the core replays a local-frame model whole (Model::rollout)
         live.world_only("step()")?;
-        let ct = given(coupling_t);
         each!(live, live => {
             let avoid = match obstacles.as_mut() {
                 Some(o) => Some(o.for_step(live.dims())?),
                 None => None,
             };
-            let coupled = [ct, y, yd].iter().any(|o| given(*o).is_some())
-                || coupling_c != 0.0
-                || avoid.is_some()
-                || holding.is_some();
             let terms = holding::Terms {
                 avoid,
                 ..Default::default()
             };
-            step_measured(
-                py,
-                live,
-                bufs,
-                dt,
-                (ct, coupling_c),
-                (y, yd),
-                (holding.as_deref_mut(), y_actual),
-                (coupled, true),
-                terms,
-            )
+            step_measured(py, (live, bufs), args, holding.as_deref_mut(), true, terms)
         })
     }
 
@@ -2585,34 +2587,21 @@ model_pymethods!(PyRhythmic, "RhythmicDMP", Kind::Rhythmic, "DiscreteDMP", docs 
         y: Option<&Bound<'py, PyAny>>,
         yd: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<StepOut<'py>> {
-        let dt = dt.unwrap_or(self.opts.dt);
-        let PyRhythmic {
-            live,
-            bufs, ..
-        } = self;
+        let args = StepArgs {
+            dt: dt.unwrap_or(self.opts.dt),
+            coupling: (given(coupling_t), coupling_c),
+            measured: (y, yd),
+            y_actual,
+        };
+        let PyRhythmic { live, bufs, .. } = self;
         let live = live.as_mut().ok_or_else(|| not_learned("RhythmicDMP"))?;
-        let ct = given(coupling_t);
-        let coupled = [ct, y, yd].iter().any(|o| given(*o).is_some())
-            || coupling_c != 0.0
-            || holding.is_some()
-            || frequency.is_some();
         each!(live, live => {
             let tau = live.st.tau;
             let terms = holding::Terms {
                 lock: frequency.as_deref_mut().map(|f| f.for_step(tau)),
                 ..Default::default()
             };
-            step_measured(
-                py,
-                live,
-                bufs,
-                dt,
-                (ct, coupling_c),
-                (y, yd),
-                (holding.as_deref_mut(), y_actual),
-                (coupled, false),
-                terms,
-            )
+            step_measured(py, (live, bufs), args, holding.as_deref_mut(), false, terms)
         })
     }
 
