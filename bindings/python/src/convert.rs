@@ -212,6 +212,11 @@ pub fn positive(name: &str, v: f64) -> PyResult<f64> {
     }
 }
 
+/// An optional [`positive`] scalar (`None`: not given).
+pub fn positive_or_none(name: &str, v: Option<f64>) -> PyResult<Option<f64>> {
+    v.map(|v| positive(name, v)).transpose()
+}
+
 /// `v` if finite and ≥ 0, else `ValueError` naming `name`.
 pub fn non_negative(name: &str, v: f64) -> PyResult<f64> {
     if v.is_finite() && v >= 0.0 {

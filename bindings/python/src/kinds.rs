@@ -271,13 +271,7 @@ pub(crate) fn local_open_loop<'py>(
     duration: Option<f64>,
     derivatives: bool,
 ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-    if let Some(v) = dt {
-        crate::convert::positive("dt", v)?;
-    }
-    if let Some(v) = duration {
-        crate::convert::positive("duration", v)?;
-    }
-    let o = live.rollout_options(dt, duration);
+    let o = live.open_loop_options(dt, duration)?;
     let tr = py
         .detach(|| frame.rollout(o.start.as_deref(), o.goal.as_deref(), &o))
         .map_err(crate::error::core_err)?;

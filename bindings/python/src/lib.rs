@@ -70,6 +70,25 @@ impl Fit {
     }
 }
 
+/// The core's learning options with what every model class sets (the core's defaults for
+/// the rest, so fields added to `LearnOptions` keep them); the per-kernel statistics are
+/// not exposed here, so not computed.
+fn learn_options(
+    n_basis: usize,
+    alpha_z: f64,
+    dt: f64,
+    regression: Regression,
+    scaling: Option<ForcingScale>,
+) -> LearnOptions {
+    let mut o = LearnOptions::with_basis(n_basis);
+    o.alpha_z = alpha_z;
+    o.dt = dt;
+    o.regression = regression;
+    o.scaling = scaling;
+    o.stats = false;
+    o
+}
+
 /// A constructor's `n_basis`: kernels per DOF, [`DEFAULT_BASIS`] when not given or None.
 fn basis_arg(n_basis: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
     match given(n_basis) {
@@ -211,21 +230,21 @@ impl Options {
     }
 
     fn learn(&self, trim: bool) -> LearnOptions {
-        // Start from the core's defaults so fields added to LearnOptions keep them.
-        let mut o = LearnOptions::with_basis(self.n_basis);
-        o.alpha_z = self.alpha_z;
+        let regression = self.fit.regression(self.ridge);
+        let mut o = learn_options(
+            self.n_basis,
+            self.alpha_z,
+            self.dt,
+            regression,
+            self.scaling,
+        );
         o.beta_z = self.beta_z;
         o.alpha_x = self.alpha_x;
         o.alpha_v = self.alpha_v;
         o.overlap = self.overlap;
         o.rest_kernel = self.rest_kernel;
-        o.dt = self.dt;
         o.integrator = self.integrator;
         o.trim = trim;
-        o.scaling = self.scaling;
-        o.regression = self.fit.regression(self.ridge);
-        // the per-kernel statistics are not exposed here: do not compute them
-        o.stats = false;
         o
     }
 
@@ -578,6 +597,18 @@ impl<C: CanonicalSystem, B: Basis> Live<C, B> {
         if alpha_r.is_none() {
             self.st.amplitude.copy_from_slice(&self.amplitude);
         }
+    }
+
+    /// [`Self::rollout_options`] of open_loop()'s `dt` and `duration` (each None or
+    /// finite > 0).
+    pub(crate) fn open_loop_options(
+        &self,
+        dt: Option<f64>,
+        duration: Option<f64>,
+    ) -> PyResult<RolloutOptions> {
+        let dt = convert::positive_or_none("dt", dt)?;
+        let duration = convert::positive_or_none("duration", duration)?;
+        Ok(self.rollout_options(dt, duration))
     }
 
     fn rollout_options(&self, dt: Option<f64>, duration: Option<f64>) -> RolloutOptions {
@@ -1117,13 +1148,7 @@ where
     C: CanonicalSystem + Sync,
     B: Basis + Sync,
 {
-    if let Some(v) = dt {
-        positive("dt", v)?;
-    }
-    if let Some(v) = duration {
-        positive("duration", v)?;
-    }
-    let o = live.rollout_options(dt, duration);
+    let o = live.open_loop_options(dt, duration)?;
     let dmp = &live.dmp;
     let gd = live.goal_yd.as_deref();
     if gd.is_some() && (avoid.is_some() || limits.is_some()) {

@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
 use rayon::prelude::*;
 
-use crate::convert::{given, positive, readonly};
+use crate::convert::{given, positive, positive_or_none, readonly};
 use crate::error::{core_err_as, opt_err};
 use crate::{Live, PyDiscrete};
 
@@ -693,7 +693,7 @@ pub fn optimize<'py>(
 ) -> PyResult<(Py<PyDiscrete>, Bound<'py, PyArray1<f64>>)> {
     let f = match (given(cost), given(batch_cost)) {
         (Some(c), None) => CostFn::Each(c),
-        (None, Some(b)) => CostFn::Batch(b, duration.map(|d| positive("duration", d)).transpose()?),
+        (None, Some(b)) => CostFn::Batch(b, positive_or_none("duration", duration)?),
         (None, None) => {
             return Err(PyTypeError::new_err(
                 "optimize needs cost(dmp) -> float or batch_cost(T, Y, YD, YDD) -> costs",

@@ -10,7 +10,7 @@ use dmpkit_core::learn::DEFAULT_RIDGE;
 use dmpkit_core::model::PoseModel;
 use dmpkit_core::pose::{Orientation, PoseRolloutOptions};
 use dmpkit_core::{
-    CartesianDmp, LearnOptions, Limits, Pose, PoseDmp, PoseState, Quaternion, Regression,
+    Basis, CanonicalSystem, CartesianDmp, Limits, Pose, PoseDmp, PoseState, Quaternion, Regression,
     RhythmicCartesianDmp, Trajectory,
 };
 use numpy::PyArray1;
@@ -19,11 +19,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{
-    array, fixed, given, item, matrix, positive, reduce_tuple, shape_str, state_dict, sub, times,
-    vector, vector_into,
+    array, fixed, given, item, matrix, positive, positive_or_none, reduce_tuple, shape_str,
+    state_dict, sub, times, vector, vector_into,
 };
 use crate::error::core_err;
-use crate::{basis_arg, option_name, parse_fit, parse_scaling, Fit};
+use crate::{basis_arg, learn_options, option_name, parse_fit, parse_scaling, Fit};
 
 /// Smallest quaternion norm accepted (the core's `MIN_NORM`).
 const MIN_NORM: f64 = dmpkit_core::quaternion::MIN_NORM;
@@ -330,12 +330,13 @@ impl PyCartesian {
             .iter()
             .map(|s| s.to_string())
             .collect();
-        let mut o = LearnOptions::with_basis(self.n_basis);
-        o.alpha_z = self.alpha_z;
-        o.dt = self.dt;
-        o.regression = self.regression;
-        o.scaling = self.scaling;
-        o.stats = false;
+        let o = learn_options(
+            self.n_basis,
+            self.alpha_z,
+            self.dt,
+            self.regression,
+            self.scaling,
+        );
         let demos = [demo];
         let model = if self.rhythmic {
             PoseModel::Rhythmic(RhythmicCartesianDmp::learn(&demos, &o).map_err(core_err)?)
@@ -541,8 +542,8 @@ impl PyCartesian {
         max_acceleration: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let o = PoseRolloutOptions {
-            dt: dt.map(|v| positive("dt", v)).transpose()?,
-            duration: duration.map(|v| positive("duration", v)).transpose()?,
+            dt: positive_or_none("dt", dt)?,
+            duration: positive_or_none("duration", duration)?,
             ..self.config.clone()
         };
         let given = |v: Option<&Bound<'py, PyAny>>, name: &str| -> PyResult<Vec<f64>> {
@@ -806,17 +807,18 @@ fn exact_orientation(model: PoseModel, start: [f64; 4], goal: [f64; 4]) -> PyRes
         unit_bits(start, "start orientation")?,
         unit_bits(goal, "goal orientation")?,
     );
+    fn with<C: CanonicalSystem + Clone, B: Basis + Clone>(
+        p: &PoseDmp<C, B>,
+        (start, goal): (Quaternion, Quaternion),
+        periodic: bool,
+    ) -> PyResult<PoseDmp<C, B>> {
+        let mut o: Orientation = *p.orientation();
+        (o.start, o.goal) = (start, goal);
+        PoseDmp::from_parts(p.dmp().clone(), o, periodic).map_err(core_err)
+    }
     Ok(match model {
-        PoseModel::Discrete(p) => {
-            let mut o: Orientation = *p.orientation();
-            (o.start, o.goal) = (start, goal);
-            PoseModel::Discrete(PoseDmp::from_parts(p.dmp().clone(), o, false).map_err(core_err)?)
-        }
-        PoseModel::Rhythmic(p) => {
-            let mut o: Orientation = *p.orientation();
-            (o.start, o.goal) = (start, goal);
-            PoseModel::Rhythmic(PoseDmp::from_parts(p.dmp().clone(), o, true).map_err(core_err)?)
-        }
+        PoseModel::Discrete(p) => PoseModel::Discrete(with(&p, (start, goal), false)?),
+        PoseModel::Rhythmic(p) => PoseModel::Rhythmic(with(&p, (start, goal), true)?),
     })
 }
 

@@ -10,7 +10,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::{given, matrix, positive};
+use crate::convert::{given, matrix, positive_or_none};
 use crate::error::core_err;
 use crate::{setting, FilterArg, Live, PyDiscrete};
 
@@ -186,9 +186,7 @@ impl PySequence {
         derivatives: bool,
         stops: bool,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        if let Some(v) = dt {
-            positive("dt", v)?;
-        }
+        positive_or_none("dt", dt)?;
         let (seq, start) = (&self.seq, &self.start[..]);
         let tr = py
             .detach(|| {
@@ -208,9 +206,7 @@ impl PySequence {
     /// with the same dt and stops starts): segment 0, at rest at start_y, t = 0.
     #[pyo3(signature = (dt=None, *, stops=false))]
     fn reset(&mut self, dt: Option<f64>, stops: bool) -> PyResult<()> {
-        if let Some(v) = dt {
-            positive("dt", v)?;
-        }
+        positive_or_none("dt", dt)?;
         let st = if stops {
             self.seq.start_with_stops(Some(&self.start), dt)
         } else {
