@@ -172,6 +172,37 @@ def test_imitate_library_errors_are_value_errors():
         r.imitate(t, np.ones(1001))
 
 
+def _repeated_time(t):
+    t = t.copy()
+    t[5] = t[4]
+    return t
+
+
+@pytest.mark.parametrize(
+    "learn",
+    [
+        lambda t: dmpkit.DiscreteDMP(1).imitate(t, np.sin(t)),
+        lambda t: dmpkit.RhythmicDMP(1).imitate(t, np.sin(2 * np.pi * t)),
+        lambda t: dmpkit.CartesianDMP().imitate(
+            t, np.column_stack([np.sin(t), t, t, np.ones_like(t), 0 * t, 0 * t, 0 * t])
+        ),
+        lambda t: dmpkit.features([(t, np.sin(t))]),
+    ],
+    ids=["DiscreteDMP", "RhythmicDMP", "CartesianDMP", "features"],
+)
+def test_core_errors_of_every_class_are_value_errors_with_the_core_message(learn):
+    # the core's Error::Data, mapped by its variant in one place
+    with pytest.raises(ValueError, match="time is not strictly increasing at sample 6"):
+        learn(_repeated_time(np.linspace(0, 2, 201)))
+
+
+def test_start_equals_goal_names_the_scaling_that_learns_it():
+    t = np.linspace(0, 1, 101)
+    d = dmpkit.DiscreteDMP(1, scaling="goal_offset")
+    with pytest.raises(ValueError, match=r"ends where it starts.*scaling=\"amplitude\""):
+        d.imitate(t, np.sin(2 * np.pi * t)[:, None])
+
+
 @pytest.mark.parametrize(
     "Y",
     [
