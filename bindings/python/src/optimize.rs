@@ -11,12 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
 use rayon::prelude::*;
 
-use crate::convert::{float_array, positive};
+use crate::convert::{given, positive, positive_or_none, readonly};
+use crate::error::{core_err_as, opt_err};
 use crate::{Live, PyDiscrete};
-
-fn opt_err(e: opt::Error) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
 
 /// What a candidate copies from the starting primitive besides its parameters.
 struct Template {
@@ -59,8 +56,7 @@ impl Template {
             opts: self.opts.clone(),
             live: Some(crate::kinds::AnyLive::Discrete(live)),
             kind: dmpkit_core::Kind::Discrete,
-            ct_buf: Vec::with_capacity(d),
-            meas_buf: (Vec::with_capacity(d), Vec::with_capacity(d)),
+            bufs: crate::StepBufs::new(d),
             learner: None,
             dof_names: Vec::new(),
             final_velocity: false,
@@ -122,7 +118,7 @@ fn params_arg(
             .collect::<PyResult<_>>()?
     };
     let mut p = opt::ParamSet::from_names(&names).map_err(opt_err)?;
-    if let Some(d) = dofs.filter(|d| !d.is_none()) {
+    if let Some(d) = given(dofs) {
         let v: Vec<i64> = d.extract().map_err(|_| {
             PyTypeError::new_err("dofs must be a sequence of DOF indexes (int), or None for all")
         })?;
@@ -144,7 +140,7 @@ fn params_arg(
 /// `sigma=`: None (scaled to the primitive), a number (every group), a dict by group
 /// or one value per parameter.
 fn sigma_arg(sigma: Option<&Bound<'_, PyAny>>, params: &opt::ParamSet) -> PyResult<opt::Sigma> {
-    let Some(s) = sigma.filter(|s| !s.is_none()) else {
+    let Some(s) = given(sigma) else {
         return Ok(opt::Sigma::Auto);
     };
     if s.is_instance_of::<PyBool>() {
@@ -195,10 +191,7 @@ fn sigma_arg(sigma: Option<&Bound<'_, PyAny>>, params: &opt::ParamSet) -> PyResu
     if let Ok(x) = s.extract::<f64>() {
         return Ok(opt::Sigma::uniform(x));
     }
-    let a = float_array(s, "sigma")?;
-    let ro = a
-        .try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("sigma: {e}")))?;
+    let ro = readonly(s, "sigma")?;
     if ro.ndim() != 1 {
         return Err(PyValueError::new_err(
             "sigma must be a number, a dict by group or a 1-D array (one value per parameter)",
@@ -208,6 +201,9 @@ fn sigma_arg(sigma: Option<&Bound<'_, PyAny>>, params: &opt::ParamSet) -> PyResu
         ro.as_array().iter().copied().collect(),
     ))
 }
+
+/// Candidates per update when `n_samples` is not given.
+const DEFAULT_SAMPLES: usize = 10;
 
 /// `n_samples=`: an int of at least 2.
 fn samples_arg(n: &Bound<'_, PyAny>) -> PyResult<usize> {
@@ -228,10 +224,7 @@ fn samples_arg(n: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// Costs as given to `tell`: float64 values, one per candidate (NaN checked by the
 /// optimiser, which names it).
 fn costs_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let a = float_array(obj, "costs")?;
-    let ro = a
-        .try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("costs: {e}")))?;
+    let ro = readonly(obj, "costs")?;
     if ro.ndim() != 1 {
         return Err(PyValueError::new_err(format!(
             "costs must be a 1-D sequence (one cost per candidate), got {} dimensions",
@@ -243,20 +236,27 @@ fn costs_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
 
 #[allow(clippy::too_many_arguments)]
 fn build(
+    py: Python<'_>,
     dmp: &PyDiscrete,
     method: &str,
-    params: &Bound<'_, PyAny>,
+    params: Option<&Bound<'_, PyAny>>,
     sigma: Option<&Bound<'_, PyAny>>,
-    n_samples: &Bound<'_, PyAny>,
+    n_samples: Option<&Bound<'_, PyAny>>,
     seed: u64,
     dofs: Option<&Bound<'_, PyAny>>,
     (h, covariance, floor, decay): (f64, &str, f64, f64),
 ) -> PyResult<(Template, opt::Optimizer)> {
     let (template, model, rollout) = Template::of(dmp)?;
-    let params = params_arg(params, dofs)?;
+    let params = match params {
+        Some(p) => params_arg(p, dofs)?,
+        None => params_arg(PyString::new(py, "weights").as_any(), dofs)?,
+    };
     let options = opt::Options {
         method: method_arg(method, h, covariance, floor, decay)?,
-        n_samples: samples_arg(n_samples)?,
+        n_samples: match n_samples {
+            Some(n) => samples_arg(n)?,
+            None => DEFAULT_SAMPLES,
+        },
         seed,
         sigma: sigma_arg(sigma, &params)?,
         params,
@@ -301,14 +301,13 @@ impl PyOptimizer {
         floor: f64,
         decay: f64,
     ) -> PyResult<Self> {
-        let default_params = PyString::new(py, "weights").into_any();
-        let default_n = 10usize.into_pyobject(py)?.into_any();
         let (template, inner) = build(
+            py,
             &dmp,
             method,
-            params.unwrap_or(&default_params),
+            params,
             sigma,
-            n_samples.unwrap_or(&default_n),
+            n_samples,
             seed,
             dofs,
             (h, covariance, floor, decay),
@@ -450,7 +449,7 @@ fn roll_many(
     let (mut y, mut yd, mut ydd) = (Vec::new(), Vec::new(), Vec::new());
     let mut p = 0;
     for (k, r) in out.into_iter().enumerate() {
-        let tr = r.map_err(|e| PyValueError::new_err(format!("rollout {k}: {e}")))?;
+        let tr = r.map_err(|e| core_err_as(&e, format!("rollout {k}: {e}")))?;
         if k == 0 {
             p = tr.len();
             t = tr.t.clone();
@@ -563,13 +562,7 @@ pub fn rollout_batch<'py>(
     let mut runs = Vec::with_capacity(items.len());
     let mut dims = None;
     for (k, it) in items.iter().enumerate() {
-        let d = it.cast::<PyDiscrete>().map_err(|_| {
-            PyTypeError::new_err(format!(
-                "dmps[{k}] must be a DiscreteDMP, got {}",
-                it.get_type()
-            ))
-        })?;
-        let d = d.borrow();
+        let d = crate::sequence::dmp_item(it, k)?;
         let live = d
             .live()?
             .world_discrete(&format!("dmps[{k}]: rollout_batch"))?;
@@ -698,12 +691,9 @@ pub fn optimize<'py>(
     floor: f64,
     decay: f64,
 ) -> PyResult<(Py<PyDiscrete>, Bound<'py, PyArray1<f64>>)> {
-    let f = match (
-        cost.filter(|c| !c.is_none()),
-        batch_cost.filter(|c| !c.is_none()),
-    ) {
+    let f = match (given(cost), given(batch_cost)) {
         (Some(c), None) => CostFn::Each(c),
-        (None, Some(b)) => CostFn::Batch(b, duration.map(|d| positive("duration", d)).transpose()?),
+        (None, Some(b)) => CostFn::Batch(b, positive_or_none("duration", duration)?),
         (None, None) => {
             return Err(PyTypeError::new_err(
                 "optimize needs cost(dmp) -> float or batch_cost(T, Y, YD, YDD) -> costs",
@@ -714,7 +704,7 @@ pub fn optimize<'py>(
         }
     };
     for (name, c) in [("cost", cost), ("batch_cost", batch_cost)] {
-        if let Some(c) = c.filter(|c| !c.is_none()) {
+        if let Some(c) = given(c) {
             if !c.is_callable() {
                 return Err(PyTypeError::new_err(format!("{name} must be callable")));
             }
@@ -725,14 +715,13 @@ pub fn optimize<'py>(
             "n_updates must be between 0 and 10^6, got {n_updates}"
         )));
     }
-    let default_params = PyString::new(py, "weights").into_any();
-    let default_n = 10usize.into_pyobject(py)?.into_any();
     let (t, mut o) = build(
+        py,
         &dmp,
         method,
-        params.unwrap_or(&default_params),
+        params,
         sigma,
-        n_samples.unwrap_or(&default_n),
+        n_samples,
         seed,
         dofs,
         (h, covariance, floor, decay),
