@@ -15,17 +15,16 @@
 //! Discrete demo: minimum jerk 0 → 1 plus a Gaussian dip `−0.3·exp(−(s−0.5)²/(2·0.08²))`
 //! in normalized time `s = t / T`; DOF i of D is scaled by `linspace(0.5, 2.0, D)[i]`.
 //! Rhythmic demo: `sin(2πt) + 0.25 cos(4πt + 0.77) + 0.1 sin(6πt + 3)`.
-//! Pose demo (W6): the position is the minimum-jerk reach of three DOFs scaled 0.3, 0.2,
-//! −0.4; the orientation `R0 ∗ exp(r(s)/2)` with the non-planar rotation vector
+//! Pose demo (W6): `dmpkit::demos::pose_reach`, a minimum-jerk reach with a sideways bump and
+//! the orientation `R0 ∗ exp(r(s)/2)` with the non-planar rotation vector
 //! `r = (0.9 m + 0.25 b, −0.5 m + 0.3 b, 1.3 m − 0.1 b)`, `m` minimum jerk, `b = sin(π s)`.
-//! Wipe demo: a circle of radius 0.1 and a periodic rotation vector of 0.1–0.3 rad.
-
-use std::f64::consts::PI;
+//! Wipe demo: `dmpkit::demos::wipe`, a circle of radius 0.1 and a periodic rotation vector
+//! of 0.1–0.3 rad.
 
 use divan::{black_box, Bencher};
 use dmpkit::{
-    CartesianDmp, Coupling, DiscreteDmp, Integrator, LearnOptions, PoseState, Quaternion,
-    RhythmicCartesianDmp, RhythmicDmp, RolloutOptions, Trajectory,
+    CartesianDmp, Coupling, DiscreteDmp, Integrator, LearnOptions, PoseState, RhythmicCartesianDmp,
+    RhythmicDmp, RolloutOptions, Trajectory,
 };
 
 fn main() {
@@ -292,48 +291,14 @@ mod pose {
     use super::*;
     use dmpkit::CanonicalSystem;
 
-    fn pose_names(tr: &mut Trajectory) {
-        tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-            .map(String::from)
-            .to_vec();
-    }
-
     /// The discrete pose demonstration (1 s at 1 kHz).
     fn pose_demo() -> Trajectory {
-        let r0 = Quaternion::from_axis_angle([0.2, 1.0, -0.3], 0.7).expect("axis");
-        let mut tr = Trajectory::from_fn(7, DT, 1.0, |t, y| {
-            let (m, b) = (dmpkit::demos::min_jerk(t), (PI * t).sin());
-            for (v, k) in y.iter_mut().zip([0.3, 0.2, -0.4]) {
-                *v = k * m;
-            }
-            let r = [0.9 * m + 0.25 * b, -0.5 * m + 0.3 * b, 1.3 * m - 0.1 * b];
-            let q = (r0 * Quaternion::from_rotation_vector(r)).to_array();
-            y[3..7].copy_from_slice(&q);
-        })
-        .expect("valid pose demo");
-        pose_names(&mut tr);
-        tr
+        dmpkit::demos::pose_reach(DT, 1.0).expect("valid pose demo")
     }
 
     /// The rhythmic pose demonstration (two periods of 1 s at 1 kHz).
     fn wipe_demo() -> Trajectory {
-        let w = 2.0 * PI;
-        let r0 = Quaternion::from_axis_angle([0.0, 1.0, 0.0], 0.4).expect("axis");
-        let mut tr = Trajectory::from_fn(7, DT, 2.0, |t, y| {
-            y[0] = 0.5 + 0.1 * (w * t).cos();
-            y[1] = 0.1 * (w * t).sin() + 0.02 * (2.0 * w * t).sin();
-            y[2] = 0.2;
-            let r = [
-                0.3 * (w * t).sin(),
-                0.2 * (w * t + 0.5).cos(),
-                0.1 * (2.0 * w * t).sin(),
-            ];
-            let q = (r0 * Quaternion::from_rotation_vector(r)).to_array();
-            y[3..7].copy_from_slice(&q);
-        })
-        .expect("valid wipe demo");
-        pose_names(&mut tr);
-        tr
+        dmpkit::demos::wipe(DT, 2.0).expect("valid wipe demo")
     }
 
     fn bench_pose_step<C, B>(bencher: Bencher, dmp: &dmpkit::PoseDmp<C, B>, until: f64)

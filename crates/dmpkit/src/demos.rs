@@ -6,6 +6,7 @@
 use core::f64::consts::PI;
 
 use crate::error::Result;
+use crate::quaternion::Quaternion;
 use crate::trajectory::Trajectory;
 
 /// The minimum-jerk profile `p(s) = s³ (10 − 15 s + 6 s²)`: 0 at `s = 0`, 1 at `s = 1`,
@@ -104,6 +105,74 @@ pub fn bumped_reach(amp: [f64; 2], bump: [f64; 2], c: f64, dt: f64) -> Result<Tr
             *y1 = amp[1] * mj + bump[1] * e * (t - c) * 10.0;
         }
     })
+}
+
+/// Names the seven columns of a pose demonstration `x, y, z, qw, qx, qy, qz`.
+fn pose_names(mut tr: Trajectory) -> Trajectory {
+    tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
+        .map(alloc::string::String::from)
+        .to_vec();
+    tr
+}
+
+/// The turn by `angle` (rad) about the non-zero `axis` ([`Quaternion::from_axis_angle`]).
+fn turn(axis: [f64; 3], angle: f64) -> Quaternion {
+    let n = crate::quaternion::norm3(axis);
+    let k = angle / n;
+    Quaternion::from_rotation_vector([axis[0] * k, axis[1] * k, axis[2] * k])
+}
+
+/// The orientation of [`pose_reach`] at time `t` of a movement of `duration` s:
+/// `R0 ∗ exp(r/2)`, `R0` 0.7 rad about `(0.2, 1, −0.3)`, with the non-planar rotation vector
+/// `r = (0.9 m + 0.25 b, −0.5 m + 0.3 b, 1.3 m − 0.1 b)`, `m` minimum jerk, `b = sin(π t/duration)`.
+pub fn pose_reach_orientation(t: f64, duration: f64) -> Quaternion {
+    let m = min_jerk(t / duration);
+    let b = libm::sin(PI * t / duration);
+    let r = [0.9 * m + 0.25 * b, -0.5 * m + 0.3 * b, 1.3 * m - 0.1 * b];
+    turn([0.2, 1.0, -0.3], 0.7) * Quaternion::from_rotation_vector(r)
+}
+
+/// A pose reach with a turn (columns `x, y, z, qw, qx, qy, qz`) of `duration` s at step `dt`:
+/// the position `(0.3 + 0.4 m, −0.2 + 0.1 m + 0.15 b, 0.5 − 0.3 m)` and the orientation
+/// [`pose_reach_orientation`] (`m`, `b` as there).
+pub fn pose_reach(dt: f64, duration: f64) -> Result<Trajectory> {
+    let tr = Trajectory::from_fn(7, dt, duration, |t, y| {
+        let m = min_jerk(t / duration);
+        let b = libm::sin(PI * t / duration);
+        let q = pose_reach_orientation(t, duration).to_array();
+        if let [x, yy, z, rest @ ..] = y {
+            (*x, *yy, *z) = (0.3 + 0.4 * m, -0.2 + 0.1 * m + 0.15 * b, 0.5 - 0.3 * m);
+            rest.copy_from_slice(&q);
+        }
+    })?;
+    Ok(pose_names(tr))
+}
+
+/// A rhythmic wiping pose (columns `x, y, z, qw, qx, qy, qz`), one period a second, over
+/// `periods` s at step `dt`: the position `(0.5 + 0.1 cos ωt, 0.1 sin ωt + 0.02 sin 2ωt, 0.2)`,
+/// `ω = 2π`, and the orientation `R0 ∗ exp(r/2)`, `R0` 0.4 rad about y, with
+/// `r = (0.3 sin ωt, 0.2 cos(ωt + 0.5), 0.1 sin 2ωt)`.
+pub fn wipe(dt: f64, periods: f64) -> Result<Trajectory> {
+    let w = 2.0 * PI;
+    let r0 = turn([0.0, 1.0, 0.0], 0.4);
+    let tr = Trajectory::from_fn(7, dt, periods, |t, y| {
+        let (a, b) = (w * t, 2.0 * w * t);
+        let r = [
+            0.3 * libm::sin(a),
+            0.2 * libm::cos(a + 0.5),
+            0.1 * libm::sin(b),
+        ];
+        let q = (r0 * Quaternion::from_rotation_vector(r)).to_array();
+        if let [x, yy, z, rest @ ..] = y {
+            (*x, *yy, *z) = (
+                0.5 + 0.1 * libm::cos(a),
+                0.1 * libm::sin(a) + 0.02 * libm::sin(b),
+                0.2,
+            );
+            rest.copy_from_slice(&q);
+        }
+    })?;
+    Ok(pose_names(tr))
 }
 
 #[cfg(test)]

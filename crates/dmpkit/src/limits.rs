@@ -35,6 +35,13 @@ pub const PLAN_MARGIN: f64 = 0.8;
 /// change of `q̈` over the step (the prediction is first order in `dt`).
 pub const STEP_MARGIN: f64 = 0.98;
 
+/// Resolution of a rate relative to its DOF's magnitude per step (eq. 11.4): velocities below
+/// `RESOLUTION · Y / dt` and accelerations below `RESOLUTION · Y / dt²` (`Y` the largest
+/// `|y|` of the DOF along the movement) are rounding, not path, and differ between the
+/// unlimited run the plan is made on and the limited run. [`Dmp::start_limited`] raises
+/// lower limits to these values.
+pub const RESOLUTION: f64 = 4096.0 * f64::EPSILON;
+
 /// Per-DOF velocity and acceleration limits as a coupling term (eq. 3.11's `τ` factor
 /// `1/r`, docs/MODEL.md §11). Use it alone or with other terms in
 /// [`Dmp::step_coupled`]; it works for discrete and rhythmic DMPs alike.
@@ -44,11 +51,16 @@ pub const STEP_MARGIN: f64 = 0.98;
 /// DOF, and not above `√(PATH_SHARE · a_max / |q̈|)` nor the plan's ratio at the nominal time
 /// reached ([`Limits::plan`], eq. 11.3); when no `r` satisfies the accelerations, the
 /// velocities are kept and the largest relative acceleration excess is minimised.
-/// [`Dmp::rollout_limited`] plans and runs it.
+/// [`Dmp::rollout_limited`] plans and runs it, with limits below the rate resolution raised
+/// to it (eq. 11.4, [`RESOLUTION`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limits {
     max_velocity: Vec<f64>,
     max_acceleration: Vec<f64>,
+    /// The limits applied: the given ones, raised to the rate resolution by [`Dmp::start_limited`]
+    /// (eq. 11.4).
+    v_lim: Vec<f64>,
+    a_lim: Vec<f64>,
     dt: f64,
     r: f64,
     started: bool,
@@ -88,6 +100,8 @@ impl Limits {
         check_limits("max acceleration (one per DOF)", &max_acceleration, dims)?;
         positive("dt", dt)?;
         Ok(Limits {
+            v_lim: max_velocity.clone(),
+            a_lim: max_acceleration.clone(),
             max_velocity,
             max_acceleration,
             dt,
@@ -106,6 +120,16 @@ impl Limits {
     /// The acceleration limits (empty: none).
     pub fn max_acceleration(&self) -> &[f64] {
         &self.max_acceleration
+    }
+    /// The velocity limits applied: [`Limits::max_velocity`] raised to the rate resolution
+    /// by [`Dmp::start_limited`] (eq. 11.4).
+    pub fn applied_velocity(&self) -> &[f64] {
+        &self.v_lim
+    }
+    /// The acceleration limits applied: [`Limits::max_acceleration`] raised to the rate
+    /// resolution by [`Dmp::start_limited`] (eq. 11.4).
+    pub fn applied_acceleration(&self) -> &[f64] {
+        &self.a_lim
     }
     /// The speed ratio `r = τ0/τ` of the last step (1: nominal speed).
     pub fn ratio(&self) -> f64 {
@@ -175,12 +199,12 @@ impl Limits {
     /// `min(1, v_j/|q̇_j|, √(PATH_SHARE a_j/|q̈_j|))` at one nominal sample.
     fn static_cap(&self, qd: &[f64], qdd: &[f64]) -> f64 {
         let mut r: f64 = 1.0;
-        for (&m, &q) in self.max_velocity.iter().zip(qd) {
+        for (&m, &q) in self.v_lim.iter().zip(qd) {
             if q != 0.0 {
                 r = r.min(m / libm::fabs(q));
             }
         }
-        for (&m, &q) in self.max_acceleration.iter().zip(qdd) {
+        for (&m, &q) in self.a_lim.iter().zip(qdd) {
             if q != 0.0 {
                 r = r.min(libm::sqrt(PATH_SHARE * m / libm::fabs(q)));
             }
@@ -190,7 +214,7 @@ impl Limits {
     /// The rate `|ṙ|` the acceleration budget left by [`PATH_SHARE`] allows at velocity `q̇`.
     fn brake_rate(&self, qd: &[f64]) -> f64 {
         let mut b = f64::INFINITY;
-        for (&m, &q) in self.max_acceleration.iter().zip(qd) {
+        for (&m, &q) in self.a_lim.iter().zip(qd) {
             if q != 0.0 {
                 b = b.min((1.0 - PATH_SHARE) * m / libm::fabs(q));
             }
@@ -214,7 +238,7 @@ impl Limits {
     fn velocity_cap(&self, cx: &Context<'_>, r0: f64) -> f64 {
         let mut hi: f64 = 1.0;
         let ydd = cx.ydd.iter().copied().chain(core::iter::repeat(0.0));
-        for ((&v, &yd), a) in self.max_velocity.iter().zip(cx.yd).zip(ydd) {
+        for ((&v, &yd), a) in self.v_lim.iter().zip(cx.yd).zip(ydd) {
             let (qd, qdd) = (yd / r0, a / (r0 * r0));
             // the velocity at the end of the step, extrapolated over its nominal advance
             let q = libm::fabs(qd).max(libm::fabs(qd + qdd * r0 * self.dt));
@@ -227,7 +251,7 @@ impl Limits {
     /// The largest relative excess `|c r − b|/a − 1` over the DOFs at ratio `r`.
     fn excess(&self, cx: &Context<'_>, r0: f64, r: f64) -> f64 {
         let mut worst = f64::NEG_INFINITY;
-        for ((&a, &yd), &ydd) in self.max_acceleration.iter().zip(cx.yd).zip(cx.ydd) {
+        for ((&a, &yd), &ydd) in self.a_lim.iter().zip(cx.yd).zip(cx.ydd) {
             let a = a * STEP_MARGIN;
             let (c, b) = self.linear(yd, ydd, (r0, r));
             worst = worst.max(libm::fabs(c * r - b) / a - 1.0);
@@ -250,7 +274,7 @@ impl Limits {
     fn choose_near(&self, cx: &Context<'_>, r0: f64, rq: f64) -> f64 {
         let hi_v = self.velocity_cap(cx, r0).max(MIN_RATIO);
         let (mut lo, mut hi, mut cap) = (MIN_RATIO, hi_v, self.planned(self.p));
-        for ((&a, &yd), &ydd) in self.max_acceleration.iter().zip(cx.yd).zip(cx.ydd) {
+        for ((&a, &yd), &ydd) in self.a_lim.iter().zip(cx.yd).zip(cx.ydd) {
             let a = a * STEP_MARGIN;
             let (c, b) = self.linear(yd, ydd, (r0, rq));
             if c != 0.0 {
@@ -285,18 +309,32 @@ impl Limits {
 }
 
 impl Limits {
+    /// The applied limits: the given ones raised to the rate resolution of DOFs of magnitude
+    /// `scale` (one a DOF) stepped with `dt` (eq. 11.4).
+    fn floor_limits(&mut self, scale: &[f64], dt: f64) {
+        let floor = |given: &[f64], per: f64| -> Vec<f64> {
+            given
+                .iter()
+                .zip(scale)
+                .map(|(&m, &y)| m.max(RESOLUTION * y / per))
+                .collect()
+        };
+        self.v_lim = floor(&self.max_velocity, dt);
+        self.a_lim = floor(&self.max_acceleration, dt * dt);
+    }
+
     /// Makes the plan of a limited run from the unlimited rollout `free` (every `dt`, nominal
-    /// duration `nominal`) and starts at the planned ratio; returns it and the time the path
-    /// needs at `ṙ = 0` ([`time_needed`]). An error when that does not fit in `max_rows`
-    /// samples.
+    /// duration `nominal`, DOF magnitudes `scale`) and starts at the planned ratio; returns it
+    /// and the time the path needs at `ṙ = 0` ([`time_needed`]). An error when that does not
+    /// fit in `max_rows` samples.
     fn arm(
         &mut self,
         free: &Trajectory,
-        dt: f64,
-        nominal: f64,
-        max_rows: usize,
+        (dt, nominal, max_rows): (f64, f64, usize),
+        scale: &[f64],
     ) -> Result<(f64, f64)> {
         let d = free.dims();
+        self.floor_limits(scale, dt);
         let (fyd, fydd) = (
             free.yd.as_deref().unwrap_or_default(),
             free.ydd.as_deref().unwrap_or_default(),
@@ -326,7 +364,7 @@ impl CouplingTerm for Limits {
             // acceleration (at ṙ = 0) fit
             self.started = true;
             let mut r = self.velocity_cap(cx, 1.0);
-            for (&a, &ydd) in self.max_acceleration.iter().zip(cx.ydd) {
+            for (&a, &ydd) in self.a_lim.iter().zip(cx.ydd) {
                 let q = libm::fabs(ydd);
                 if q > 0.0 {
                     r = r.min(libm::sqrt(a / q));
@@ -402,7 +440,13 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             dt: Some(dt),
             ..o.clone()
         })?;
-        let (r0, need) = limits.arm(&free, dt, nominal, max_rows)?;
+        let mut scale = alloc::vec![0.0_f64; d];
+        for row in free.y.chunks_exact(d.max(1)) {
+            for (m, &v) in scale.iter_mut().zip(row) {
+                *m = m.max(libm::fabs(v));
+            }
+        }
+        let (r0, need) = limits.arm(&free, (dt, nominal, max_rows), &scale)?;
         // a start in motion starts at the planned speed ratio: ẏ = q̇ r, ÿ = q̈ r²
         st.yd.iter_mut().for_each(|v| *v *= r0);
         st.ydd.iter_mut().for_each(|v| *v *= r0 * r0);
@@ -521,10 +565,10 @@ fn time_needed(limits: &Limits, yd: &[f64], ydd: &[f64], d: usize, dt: f64) -> f
     for (v, a) in yd.chunks_exact(d.max(1)).zip(ydd.chunks_exact(d.max(1))) {
         let mut s: f64 = 1.0;
         for (j, (&qd, &qdd)) in v.iter().zip(a).enumerate() {
-            if let Some(m) = limits.max_velocity.get(j) {
+            if let Some(m) = limits.v_lim.get(j) {
                 s = s.max(libm::fabs(qd) / m);
             }
-            if let Some(m) = limits.max_acceleration.get(j) {
+            if let Some(m) = limits.a_lim.get(j) {
                 s = s.max(libm::sqrt(libm::fabs(qdd) / m));
             }
         }
@@ -674,7 +718,16 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
             ));
         }
         let max_rows = MAX_ROLLOUT_VALUES / 20;
-        let (r0, need) = limits.arm(&six, dt, nominal, max_rows)?;
+        // the magnitudes: the largest |position| per axis, and π for the orientation (a unit
+        // quaternion's rounding, whatever the angle)
+        let pi = core::f64::consts::PI;
+        let mut scale = [0.0, 0.0, 0.0, pi, pi, pi];
+        for row in free.position.chunks_exact(3) {
+            for (m, &v) in scale.iter_mut().zip(row) {
+                *m = m.max(libm::fabs(v));
+            }
+        }
+        let (r0, need) = limits.arm(&six, (dt, nominal, max_rows), &scale)?;
         st.state.yd.iter_mut().for_each(|v| *v *= r0);
         st.state.ydd.iter_mut().for_each(|v| *v *= r0 * r0);
         self.refresh_outputs(&mut st);

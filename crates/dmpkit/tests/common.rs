@@ -1,7 +1,6 @@
 #![allow(dead_code)]
 //! Demonstrations shared by the tests: `dmpkit::demos` and the pose demonstrations.
 use dmpkit::{Quaternion, Trajectory};
-use std::f64::consts::PI;
 
 #[allow(unused_imports)]
 pub use dmpkit::demos::{figure1 as fig1, figure3 as fig3, min_jerk};
@@ -32,50 +31,32 @@ pub fn q(axis: [f64; 3], angle: f64) -> Quaternion {
     Quaternion::from_axis_angle(axis, angle).unwrap()
 }
 
-/// The demonstration's orientation at time `t` of a movement of duration `d`.
+/// The orientation of [`pose_demo`] at time `t` of a movement of duration `d`.
 pub fn demo_orientation(t: f64, d: f64) -> Quaternion {
-    let s = min_jerk(t / d);
-    let b = (PI * t / d).sin();
-    let r = [0.9 * s + 0.25 * b, -0.5 * s + 0.3 * b, 1.3 * s - 0.1 * b];
-    q([0.2, 1.0, -0.3], 0.7) * Quaternion::from_rotation_vector(r)
+    dmpkit::demos::pose_reach_orientation(t, d)
 }
 
 /// A smooth pose movement of `d` seconds: a reach with a bump and a turn about a moving axis.
 pub fn pose_demo(dt: f64, d: f64) -> Trajectory {
-    let mut tr = Trajectory::from_fn(7, dt, d, |t, y| {
-        let s = min_jerk(t / d);
-        let b = (PI * t / d).sin();
-        y[0] = 0.3 + 0.4 * s;
-        y[1] = -0.2 + 0.1 * s + 0.15 * b;
-        y[2] = 0.5 - 0.3 * s;
-        let qq = demo_orientation(t, d).to_array();
-        y[3..7].copy_from_slice(&qq);
-    })
-    .unwrap();
-    tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-        .map(String::from)
-        .to_vec();
-    tr
+    dmpkit::demos::pose_reach(dt, d).unwrap()
 }
 
 /// A wiping pose: a circle with a turning wrist, one period per second.
 pub fn wipe(dt: f64, periods: f64) -> Trajectory {
-    let w = 2.0 * PI;
-    let mut tr = Trajectory::from_fn(7, dt, periods, |t, y| {
-        y[0] = 0.5 + 0.1 * (w * t).cos();
-        y[1] = 0.1 * (w * t).sin() + 0.02 * (2.0 * w * t).sin();
-        y[2] = 0.2;
-        let r = [
-            0.3 * (w * t).sin(),
-            0.2 * (w * t + 0.5).cos(),
-            0.1 * (2.0 * w * t).sin(),
-        ];
-        let qq = (q([0.0, 1.0, 0.0], 0.4) * Quaternion::from_rotation_vector(r)).to_array();
-        y[3..7].copy_from_slice(&qq);
-    })
-    .unwrap();
-    tr.names = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-        .map(String::from)
-        .to_vec();
-    tr
+    dmpkit::demos::wipe(dt, periods).unwrap()
+}
+
+/// `demo` with every value times `1 + δ u`, `u` uniform in [−1, 1] from `seed` (splitmix64).
+pub fn perturbed(demo: &Trajectory, delta: f64, seed: u64) -> Trajectory {
+    let mut s = seed;
+    let mut next = || {
+        s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        (z ^ (z >> 31)) as f64 / u64::MAX as f64 * 2.0 - 1.0
+    };
+    let mut out = demo.clone();
+    out.y.iter_mut().for_each(|v| *v *= 1.0 + delta * next());
+    out
 }

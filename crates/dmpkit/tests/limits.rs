@@ -259,13 +259,22 @@ fn hostile_limits_are_errors() {
     let mut lim = Limits::new(3, vec![1.0; 3], vec![], DT).unwrap();
     assert!(dmp.rollout_limited(&opts(1.0), &mut lim, &mut []).is_err());
     // so low that the movement cannot finish: an error before any memory is spent
-    for (v, a) in [(vec![1e-9, 1.0], vec![]), (vec![], vec![1e-12, 1e-12])] {
+    for (v, a) in [(vec![1e-9, 1.0], vec![]), (vec![1e-9; 2], vec![1e-12; 2])] {
         let mut lim = Limits::new(2, v, a, DT).unwrap();
         let e = dmp
             .rollout_limited(&opts(1.0), &mut lim, &mut [])
             .unwrap_err();
         assert!(e.to_string().contains("too low"), "{e}");
     }
+    // limits below the rate resolution are raised to it (eq. 11.4): 1e-12 m/s² to
+    // RESOLUTION · Y / dt² ≈ 2e-7 × the largest |y|, the movement ~10⁴× slower
+    let mut lim = Limits::new(2, vec![], vec![1e-12; 2], DT).unwrap();
+    dmp.start_limited(&opts(1.0), &mut lim).unwrap();
+    let free = dmp.rollout(&opts(1.0)).unwrap();
+    for (a, y) in lim.applied_acceleration().iter().zip(peaks(&free.y, 2)) {
+        assert_eq!(*a, dmpkit::limits::RESOLUTION * y / (DT * DT));
+    }
+    assert_eq!(lim.max_acceleration(), [1e-12; 2]);
 }
 
 /// Stepping from [`dmpkit::Dmp::start_limited`] with `step_coupled` reproduces
@@ -331,4 +340,59 @@ fn stepping_is_the_limited_rollout() {
     let run = r.rollout_limited(&o, &mut lim, &mut []).unwrap();
     let (y, _) = stepped(&r, &o, &mut lim, None);
     assert_eq!(y, run.trajectory.y, "rhythmic, bit for bit");
+}
+
+/// Worst velocity and acceleration ratios of a rhythmic 2-DOF rollout under limits at half
+/// and 0.4 × the unlimited peaks: the Figure 3 signal and a DOF standing still at 0.2 (its
+/// peaks rounding), the limits checked against the applied ones (eq. 11.4).
+fn rhythmic_with_a_still_dof(demo: &Trajectory) -> (f64, f64) {
+    let r = RhythmicDmp::learn(std::slice::from_ref(demo), &LearnOptions::with_basis(30)).unwrap();
+    let o = RolloutOptions {
+        dt: Some(DT),
+        ..Default::default()
+    };
+    let free = r.rollout(&o).unwrap();
+    let (v, a) = limits_for(&free, [0.5, 0.5], [0.4, 0.4]);
+    let mut lim = Limits::new(2, v.clone(), a.clone(), DT).unwrap();
+    let run = r.rollout_limited(&o, &mut lim, &mut []).unwrap();
+    // the still DOF's limits are raised to RESOLUTION · Y / dt (and / dt²), the others kept
+    let scale = peaks(&free.y, 2);
+    let floor = |m: &[f64], per: f64| -> Vec<f64> {
+        m.iter()
+            .zip(&scale)
+            .map(|(&m, &y)| m.max(dmpkit::limits::RESOLUTION * y / per))
+            .collect()
+    };
+    let (v, a) = (floor(&v, DT), floor(&a, DT * DT));
+    assert_eq!(lim.applied_velocity(), v);
+    assert_eq!(lim.applied_acceleration(), a);
+    assert_eq!(&v[..1], &lim.max_velocity()[..1]);
+    assert!(run.trajectory.duration() > 1.5 * free.duration());
+    worst_ratios(&run.trajectory, &v, &a)
+}
+
+#[test]
+fn rhythmic_limits_hold_under_rounding() {
+    // demonstrations that differ by rounding (16 draws at 1 ulp, 4 at 1e-14 and 4 at 1e-12
+    // relative) keep the limits: the still DOF's rounding does not steer the speed ratio
+    // (without the floor of eq. 11.4, 5 of the 16 at 1 ulp broke them, up to 9.6× the
+    // acceleration and 1.11× the velocity limit)
+    let base = Trajectory::from_fn(2, DT, 2.0, |t, y| {
+        y[0] = dmpkit::demos::figure3(t).0;
+        y[1] = 0.2;
+    })
+    .unwrap();
+    let (mut wv, mut wa) = (0.0_f64, 0.0_f64);
+    for (delta, draws) in [(f64::EPSILON, 16), (1e-14, 4), (1e-12, 4)] {
+        for seed in 0..draws {
+            let (v, a) = rhythmic_with_a_still_dof(&common::perturbed(&base, delta, seed));
+            assert!(v <= 1.0 + VEL_TOL, "δ {delta:e}, seed {seed}: velocity {v}");
+            assert!(
+                a <= 1.0 + ACC_TOL,
+                "δ {delta:e}, seed {seed}: acceleration {a}"
+            );
+            (wv, wa) = (wv.max(v), wa.max(a));
+        }
+    }
+    eprintln!("24 perturbed rhythmic demos: worst |v| {wv:.4}, |a| {wa:.4} of the limits");
 }

@@ -7,7 +7,7 @@ use dmpkit::pose::{PoseRolloutOptions, PoseTrajectory};
 use dmpkit::*;
 
 mod common;
-use common::{pose_demo, wipe};
+use common::{perturbed, pose_demo, wipe};
 
 const DT: f64 = 0.002;
 
@@ -77,7 +77,23 @@ fn same_points(free: &PoseTrajectory, lim: &dmpkit::limits::LimitedPoseRollout) 
     (dp, dq)
 }
 
-fn check(model: &PoseModel, fv: f64, fa: f64, duration: f64) {
+/// The limits the rollout applies (docs/MODEL.md eq. 11.4): `given` raised to
+/// `RESOLUTION · Y / per`, `Y` the largest |position| per axis of `free` and π for the
+/// orientation.
+fn applied(free: &PoseTrajectory, given: &[f64], per: f64) -> Vec<f64> {
+    let mut scale = peaks(&free.position).to_vec();
+    scale.extend([std::f64::consts::PI; 3]);
+    given
+        .iter()
+        .zip(&scale)
+        .map(|(&m, &y)| m.max(dmpkit::limits::RESOLUTION * y / per))
+        .collect()
+}
+
+/// The rollout under limits at `fv`, `fa` of the unlimited peaks per axis holds the applied
+/// limits to [`VEL_TOL`], [`ACC_TOL`], keeps the path and reaches the goal; returns the
+/// worst ratios `(|v|, |a|)` over the six axes.
+fn check(model: &PoseModel, fv: f64, fa: f64, duration: f64) -> (f64, f64) {
     let o = opts_for(duration);
     let free = model.rollout(&o).unwrap();
     let (pv, pa) = (peaks(&free.velocity), peaks(&free.acceleration));
@@ -89,6 +105,11 @@ fn check(model: &PoseModel, fv: f64, fa: f64, duration: f64) {
     let amax: Vec<f64> = pa.iter().chain(&pwd).map(|v| fa * v).collect();
     let mut limits = Limits::new(6, vmax.clone(), amax.clone(), DT).unwrap();
     let lim = model.rollout_limited(&o, &mut limits, &mut []).unwrap();
+    // limits below the rate resolution are raised to it (the wipe's z stands still: its
+    // peaks are rounding, ~3e-14 m/s), the others are the given ones
+    let (vmax, amax) = (applied(&free, &vmax, DT), applied(&free, &amax, DT * DT));
+    assert_eq!(limits.applied_velocity(), vmax);
+    assert_eq!(limits.applied_acceleration(), amax);
     let tr = &lim.trajectory;
     let (lv, la) = worst(&tr.velocity, &vmax[..3], &amax[..3]);
     let (wv, wa) = worst(&tr.angular_velocity, &vmax[3..], &amax[3..]);
@@ -130,6 +151,28 @@ fn check(model: &PoseModel, fv: f64, fa: f64, duration: f64) {
     for k in 0..tr.len() {
         assert!((tr.quaternion(k).norm() - 1.0).abs() < 1e-12);
     }
+    (lv.max(wv), la.max(wa))
+}
+
+#[test]
+fn rhythmic_pose_limits_hold_under_rounding() {
+    // the limiter does not hang on the last bits of its input: demonstrations that differ
+    // by rounding (16 draws at 1 ulp, 4 at 1e-14 and 4 at 1e-12 relative) keep the limits
+    // (without the resolution floor of eq. 11.4, 2 of the 16 at 1 ulp broke the limits, as
+    // did the wipe of std's sin and cos against libm's: 2.3× the angular acceleration limit)
+    let demo = wipe(DT, 2.0);
+    let (mut wv, mut wa) = (0.0_f64, 0.0_f64);
+    for (delta, draws) in [(f64::EPSILON, 16), (1e-14, 4), (1e-12, 4)] {
+        for seed in 0..draws {
+            let tr = perturbed(&demo, delta, seed);
+            let m = PoseModel::Rhythmic(
+                RhythmicCartesianDmp::learn(&[tr], &LearnOptions::with_basis(30)).unwrap(),
+            );
+            let (v, a) = check(&m, 0.6, 0.5, 2.0);
+            (wv, wa) = (wv.max(v), wa.max(a));
+        }
+    }
+    eprintln!("24 perturbed wipes: worst |v| {wv:.4}, |a| {wa:.4} of the limits");
 }
 
 #[test]
