@@ -216,6 +216,31 @@ mod tests {
     }
 
     #[test]
+    fn pose_demos_are_unit_and_end_where_they_say() {
+        let r = pose_reach(0.01, 2.0).unwrap();
+        assert_eq!(r.names, ["x", "y", "z", "qw", "qx", "qy", "qz"]);
+        let last = r.len() - 1;
+        let end = r.position(last);
+        for (v, e) in end.iter().zip([0.7, -0.1, 0.2]) {
+            assert!((v - e).abs() < 1e-12, "{v} {e}");
+        }
+        assert_eq!(&r.position(0)[..3], &[0.3, -0.2, 0.5]);
+        let w = wipe(0.01, 2.0).unwrap();
+        for k in 0..w.len() {
+            for tr in [&r, &w] {
+                if let Some(q) = tr.y.get(k * 7 + 3..k * 7 + 7) {
+                    let n: f64 = q.iter().map(|v| v * v).sum();
+                    assert!((n - 1.0).abs() < 1e-14, "{n}");
+                }
+            }
+        }
+        // one period a second
+        for j in 0..7 {
+            assert!((w.position(0)[j] - w.position(100)[j]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
     fn reach_goes_from_start_to_goal() {
         let tr = reach(&[1.0, -2.0], &[3.0, 0.0], 0.01, 2.0).unwrap();
         assert_eq!(tr.position(0), &[1.0, -2.0]);
