@@ -11,16 +11,15 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use dmpkit::coupling::{CouplingTerm, Obstacle, ObstacleAvoidance};
+use dmpkit::coupling::CouplingTerm;
 use dmpkit::model::{Kind, PoseModel};
-use dmpkit::pose::{Pose, PoseRolloutOptions, PoseTrajectory, ANGULAR_COLUMNS};
+use dmpkit::pose::{PoseRolloutOptions, PoseTrajectory, ANGULAR_COLUMNS};
 use dmpkit::{Limits, Trajectory};
 
-use dmpkit_serve::api::{pose_amplitude, pose_demo, pose_option};
+use dmpkit_serve::api::{pose_amplitude, pose_demo, pose_option, PoseEvents};
 
 use crate::{
-    coupling_terms, fmt_num, goal_filter_gain, write_rollout, CanonicalArg, CliResult, HeldPlant,
-    KindArg, LearnArgs, RolloutArgs, Values,
+    fmt_num, write_rollout, CanonicalArg, CliResult, KindArg, LearnArgs, RolloutArgs, Values,
 };
 
 /// Prints a line on stdout; a closed stdout is not an error.
@@ -147,40 +146,15 @@ pub fn rollout(a: &RolloutArgs, model: &PoseModel) -> CliResult<()> {
         amplitude,
         integrator: a.integrator.map(Into::into),
     };
-    let mut switches = Vec::new();
-    for g in &a.goal_at {
-        let p = Pose::from_slice(&g.goal, "goal")
-            .map_err(|e| format!("--goal-at {}: {e} (a pose is x,y,z,qw,qx,qy,qz)", g.t))?;
-        switches.push((g.t, p));
-    }
-    switches.sort_by(|x, y| x.0.total_cmp(&y.0));
-    let mut obstacles = Vec::new();
-    for Values(v) in &a.obstacle {
-        if !(v.len() == 3 || v.len() == 4) {
-            return Err(format!(
-                "--obstacle: expected x,y,z and an optional radius (it acts on the position), \
-                 got {} values",
-                v.len()
-            ));
-        }
-        let center = [v.first(), v.get(1), v.get(2)].map(|c| c.copied().unwrap_or(0.0));
-        let radius = v.get(3).copied().unwrap_or(0.0);
-        if radius < 0.0 {
-            return Err(format!("--obstacle: radius {radius} must be ≥ 0"));
-        }
-        obstacles.push(Obstacle { center, radius });
-    }
-    let mut avoid = if obstacles.is_empty() {
-        None
-    } else {
-        Some(ObstacleAvoidance::new(3, obstacles).map_err(|e| e.to_string())?)
-    };
-    let (start_pose, _) = model.poses();
-    let start = opts.start.unwrap_or(start_pose);
-    let mut plant = a
-        .hold
-        .map(|(t0, t1)| HeldPlant::new(&start.position, t0, t1));
-    let alpha_g = goal_filter_gain(a);
+    let lists: Vec<&[f64]> = a.obstacle.iter().map(|Values(v)| v.as_slice()).collect();
+    let mut events = PoseEvents::new(
+        model,
+        &opts,
+        a.goal_at.iter().map(|g| (g.t, g.goal.as_slice())),
+        &lists,
+        a.goal_filter,
+        a.hold,
+    )?;
     let dt_run = opts.dt.unwrap_or(model.dt());
     if limited {
         let six =
@@ -204,7 +178,7 @@ pub fn rollout(a: &RolloutArgs, model: &PoseModel) -> CliResult<()> {
         )
         .map_err(|e| format!("--max-velocity/--max-acceleration: {e}"))?;
         let mut others: Vec<&mut dyn CouplingTerm> = Vec::new();
-        if let Some(av) = avoid.as_mut() {
+        if let Some(av) = events.avoid.as_mut() {
             others.push(av);
         }
         let run = model
@@ -216,32 +190,9 @@ pub fn rollout(a: &RolloutArgs, model: &PoseModel) -> CliResult<()> {
         say(&rollout_summary(model, &tr, &a.out));
         return Ok(());
     }
-    let mut terms = coupling_terms(&mut avoid, &mut plant);
-    let mut next = 0;
-    let tr = model
-        .rollout_with(&opts, &mut terms, |k, st| {
-            if k == 0 {
-                st.state.alpha_g = alpha_g;
-            }
-            let t = k as f64 * dt_run;
-            while let Some((_, p)) = switches.get(next).filter(|s| s.0 <= t + 1e-12) {
-                if let Some(g) = st.state.goal_target.get_mut(..3) {
-                    g.copy_from_slice(&p.position);
-                }
-                st.goal_orientation_target = p.orientation;
-                if alpha_g.is_none() {
-                    if let Some(g) = st.state.goal.get_mut(..3) {
-                        g.copy_from_slice(&p.position);
-                    }
-                    st.goal_orientation = p.orientation;
-                }
-                next += 1;
-            }
-        })
-        .map_err(|e| e.to_string())?;
-    drop(terms);
+    let tr = events.rollout(model, &opts)?;
     let names = model.position_names().to_vec();
-    write_rollout(&a.out, &tr.to_trajectory(), plant.as_ref(), &names)?;
+    write_rollout(&a.out, &tr.to_trajectory(), events.plant.as_ref(), &names)?;
     say(&rollout_summary(model, &tr, &a.out));
     Ok(())
 }

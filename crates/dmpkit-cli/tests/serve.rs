@@ -264,23 +264,47 @@ fn a_served_pose_model_and_rollout_csv_are_what_the_command_line_writes() {
             "{}",
             learned["rollout"]["names"]
         );
+        // a turn of 0.8 rad about z
+        let turn = [0.921_060_994_002_885, 0.0, 0.0, 0.389_418_342_308_650_5];
+        let pose = |p: [f64; 3]| json!([p[0], p[1], p[2], turn[0], turn[1], turn[2], turn[3]]);
         let cases = if periodic {
             vec![
                 json!({}),
                 json!({ "amplitude": [0.5], "tau": 0.2, "integrator": "rk4" }),
+                json!({ "obstacle": [[0.505, 0.095, 0.2, 0.02]], "hold": [0.3, 0.6] }),
+                json!({ "goal_at": [{ "t": 0.5, "goal": pose([0.6, 0.05, 0.25]) }],
+                        "goal_filter": 6, "duration": 2.5 }),
             ]
         } else {
             vec![
                 json!({}),
                 json!({ "goal": [0.7, 0.2, 0.1, 0.8, 0.6, 0, 0], "tau": 1.2, "dt": 0.002,
                         "start": [0.1, 0.1, 0.3, 1, 0, 0, 0] }),
+                json!({ "obstacle": [[0.4, 0.05, 0.2, 0.03], [0.5, 0.08, 0.15]],
+                        "duration": 1.2 }),
+                json!({ "goal_at": [{ "t": 0.3, "goal": pose([0.5, -0.1, 0.2]) }],
+                        "duration": 1.5 }),
+                json!({ "goal_at": [{ "t": 0.6, "goal": pose([0.5, -0.1, 0.2]) },
+                                    { "t": 0.2, "goal": pose([0.3, 0.2, 0.3]) }],
+                        "goal_filter": 0, "hold": [0.25, 0.5], "duration": 1.6,
+                        "integrator": "euler" }),
+                json!({ "hold": [0.2, 0.45], "obstacle": [[0.4, 0.05, 0.2]], "goal_filter": 4,
+                        "duration": 1.4 }),
             ]
         };
         for opts in cases {
             let (written, shown) = served_rollout(&server, &dir, &learned["model"], &opts);
             let header: Vec<&str> = written.lines().next().unwrap().split(',').collect();
-            assert_eq!(header.len(), 20);
-            assert_eq!(&header[1..], shown["names"].as_array().unwrap());
+            let held = opts.get("hold").is_some();
+            // `--hold` appends the point mass's position and command for x, y, z
+            assert_eq!(header.len(), if held { 26 } else { 20 }, "{opts}");
+            assert_eq!(&header[1..20], shown["names"].as_array().unwrap());
+            if held {
+                assert_eq!(
+                    &header[20..],
+                    ["px_a", "py_a", "pz_a", "px_cmd", "py_cmd", "pz_cmd"]
+                );
+            }
         }
     }
 }
@@ -307,6 +331,12 @@ fn bad_requests_carry_the_command_lines_messages() {
     fs::write(dir.join("bad.csv"), bad_csv).unwrap();
     let still = "t,x\n0,0\n0.5,0\n1,0\n";
     fs::write(dir.join("still.csv"), still).unwrap();
+    let pose = server.json(
+        "/api/learn",
+        &json!({ "csv": pose_csv(false), "kind": "cartesian" }),
+    );
+    let pose = pose["model"].as_str().unwrap();
+    fs::write(dir.join("pose.json"), pose).unwrap();
     // (API request, the equivalent command line)
     let cases: Vec<(&str, Value, &str)> = vec![
         (
@@ -373,6 +403,38 @@ fn bad_requests_carry_the_command_lines_messages() {
             "/api/rollout",
             json!({ "model": model.replace("\"version\": 2", "\"version\": 7"), "model_file": "old.json" }),
             "dmp rollout old.json -o o.csv",
+        ),
+        (
+            "/api/rollout",
+            json!({ "model": pose, "model_file": "pose.json", "obstacle": [[0.5, 0.5]] }),
+            "dmp rollout pose.json -o o.csv --obstacle 0.5,0.5",
+        ),
+        (
+            "/api/rollout",
+            json!({ "model": pose, "model_file": "pose.json", "obstacle": [[0.5, 0.5, 0.5, -1]] }),
+            "dmp rollout pose.json -o o.csv --obstacle 0.5,0.5,0.5,-1",
+        ),
+        (
+            "/api/rollout",
+            json!({ "model": pose, "model_file": "pose.json",
+                    "goal_at": [{ "t": 0.5, "goal": [1, 2, 3] }] }),
+            "dmp rollout pose.json -o o.csv --goal-at 0.5:1,2,3",
+        ),
+        (
+            "/api/rollout",
+            json!({ "model": pose, "model_file": "pose.json",
+                    "goal_at": [{ "t": 0.5, "goal": [1, 2, 3, 0, 0, 0, 0] }] }),
+            "dmp rollout pose.json -o o.csv --goal-at 0.5:1,2,3,0,0,0,0",
+        ),
+        (
+            "/api/rollout",
+            json!({ "model": pose, "model_file": "pose.json", "start_velocity": [1, 2, 3] }),
+            "dmp rollout pose.json -o o.csv --start-velocity 1,2,3",
+        ),
+        (
+            "/api/rollout",
+            json!({ "model": pose, "model_file": "pose.json", "hold": [0.5, 0.2] }),
+            "dmp rollout pose.json -o o.csv --hold 0.5:0.2",
         ),
         (
             "/api/learn",

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 
 use dmpkit::coupling::{CouplingTerm, Holding, Obstacle, ObstacleAvoidance, PointMass};
 use dmpkit::model::{Kind, PoseModel};
-use dmpkit::pose::{Pose, PoseRolloutOptions};
+use dmpkit::pose::{Pose, PoseRolloutOptions, PoseState, PoseTrajectory};
 use dmpkit::{
     Basis, CanonicalSystem, Dmp, Error, Integrator, LearnOptions, Model, Primitive, RolloutOptions,
     State, Trajectory,
@@ -1050,23 +1050,150 @@ pub fn pose_amplitude(v: Option<&[f64]>) -> Result<Option<f64>, String> {
     }
 }
 
-/// The options of `dmp rollout` that this server does not run on a Cartesian pose model,
-/// and the first of them `a` gives.
-fn pose_refused(a: &RolloutFields) -> Option<&'static str> {
-    [
-        ("--obstacle", !a.obstacle.is_empty()),
-        ("--goal-at", !a.goal_at.is_empty()),
-        ("--goal-filter", a.goal_filter.is_some()),
-        ("--hold", a.hold.is_some()),
-    ]
-    .into_iter()
-    .find_map(|(flag, given)| given.then_some(flag))
+/// The obstacle-avoidance term (eqs. 3.2–3.4) of a Cartesian pose model: `--obstacle`
+/// lists of `x,y,z` and an optional radius, acting on the position; `None` without
+/// obstacles. The command line's and the API's checks and messages.
+pub fn pose_obstacle_term(lists: &[&[f64]]) -> Result<Option<ObstacleAvoidance>, String> {
+    let mut obstacles = Vec::new();
+    for v in lists {
+        if !(v.len() == 3 || v.len() == 4) {
+            return Err(format!(
+                "--obstacle: expected x,y,z and an optional radius (it acts on the position), \
+                 got {} values",
+                v.len()
+            ));
+        }
+        let center = [v.first(), v.get(1), v.get(2)].map(|c| c.copied().unwrap_or(0.0));
+        let radius = v.get(3).copied().unwrap_or(0.0);
+        if radius < 0.0 {
+            return Err(format!("--obstacle: radius {radius} must be ≥ 0"));
+        }
+        obstacles.push(Obstacle { center, radius });
+    }
+    if obstacles.is_empty() {
+        return Ok(None);
+    }
+    ObstacleAvoidance::new(3, obstacles)
+        .map(Some)
+        .map_err(|e| e.to_string())
+}
+
+/// The `--goal-at T:x,y,z,qw,qx,qy,qz` switches of a pose rollout in time order, applied
+/// as its time passes them: the targets of the position goal filter (eq. 2.15) and of the
+/// goal orientation's slerp move, or the goals themselves when the filter is off.
+pub struct PoseGoalSwitches {
+    switches: Vec<(f64, Pose)>,
+    next: usize,
+    alpha_g: Option<f64>,
+}
+
+impl PoseGoalSwitches {
+    /// Switches `(T, pose)` in any order (7 values each), with the goal filter gain
+    /// `alpha_g`; the command line's message for a bad pose.
+    pub fn new<'a>(
+        switches: impl IntoIterator<Item = (f64, &'a [f64])>,
+        alpha_g: Option<f64>,
+    ) -> Result<Self, String> {
+        let mut parsed = Vec::new();
+        for (t, goal) in switches {
+            let p = Pose::from_slice(goal, "goal")
+                .map_err(|e| format!("--goal-at {t}: {e} (a pose is x,y,z,qw,qx,qy,qz)"))?;
+            parsed.push((t, p));
+        }
+        parsed.sort_by(|x, y| x.0.total_cmp(&y.0));
+        Ok(PoseGoalSwitches {
+            switches: parsed,
+            next: 0,
+            alpha_g,
+        })
+    }
+    /// Before step `k` at time `t`: sets the filter gain (step 0) and applies the
+    /// switches due by `t`.
+    pub fn apply(&mut self, k: usize, t: f64, st: &mut PoseState) {
+        if k == 0 {
+            st.state.alpha_g = self.alpha_g;
+        }
+        while let Some((_, p)) = self.switches.get(self.next).filter(|s| s.0 <= t + 1e-12) {
+            if let Some(g) = st.state.goal_target.get_mut(..3) {
+                g.copy_from_slice(&p.position);
+            }
+            st.goal_orientation_target = p.orientation;
+            if self.alpha_g.is_none() {
+                if let Some(g) = st.state.goal.get_mut(..3) {
+                    g.copy_from_slice(&p.position);
+                }
+                st.goal_orientation = p.orientation;
+            }
+            self.next += 1;
+        }
+    }
+}
+
+/// The events and coupling terms of `dmp rollout` on a Cartesian pose model
+/// (docs/MODEL.md §14): obstacles and the held point mass act on the position (eqs.
+/// 3.2–3.4, 3.8–3.11), goal switches move the goal pose through the goal filter (eq.
+/// 2.15). The command line's and the API's pose rollouts are [`PoseEvents::rollout`].
+pub struct PoseEvents {
+    /// Obstacle avoidance on the position.
+    pub avoid: Option<ObstacleAvoidance>,
+    /// The held point mass (`--hold`), 3 DOFs.
+    pub plant: Option<HeldPlant>,
+    switches: PoseGoalSwitches,
+}
+
+impl PoseEvents {
+    /// Checks and builds the events of a rollout with options `opts`: `goal_at` switches
+    /// `(T, 7 values)`, `obstacles` (`x,y,z[,r]`), `goal_filter` (α_g of `--goal-filter`)
+    /// and `hold` `(t0, t1)`; the command line's messages.
+    pub fn new<'a>(
+        model: &PoseModel,
+        opts: &PoseRolloutOptions,
+        goal_at: impl IntoIterator<Item = (f64, &'a [f64])>,
+        obstacles: &[&[f64]],
+        goal_filter: Option<f64>,
+        hold: Option<(f64, f64)>,
+    ) -> Result<Self, String> {
+        let goal_at: Vec<(f64, &[f64])> = goal_at.into_iter().collect();
+        let alpha_g = goal_filter_gain(goal_filter, !goal_at.is_empty());
+        let switches = PoseGoalSwitches::new(goal_at, alpha_g)?;
+        let avoid = pose_obstacle_term(obstacles)?;
+        let start = opts.start.unwrap_or(model.poses().0);
+        let plant = hold.map(|(t0, t1)| HeldPlant::new(&start.position, t0, t1));
+        Ok(PoseEvents {
+            avoid,
+            plant,
+            switches,
+        })
+    }
+
+    /// The rollout with these events (stepped, [`PoseModel::rollout_with`]).
+    pub fn rollout(
+        &mut self,
+        model: &PoseModel,
+        opts: &PoseRolloutOptions,
+    ) -> Result<PoseTrajectory, String> {
+        let dt_run = opts.dt.unwrap_or(model.dt());
+        let mut terms: Vec<&mut dyn CouplingTerm> = Vec::new();
+        if let Some(o) = self.avoid.as_mut() {
+            terms.push(o);
+        }
+        if let Some(p) = self.plant.as_mut() {
+            terms.push(p);
+        }
+        let switches = &mut self.switches;
+        model
+            .rollout_with(opts, &mut terms, |k, st| {
+                switches.apply(k, k as f64 * dt_run, st)
+            })
+            .map_err(|e| e.to_string())
+    }
 }
 
 /// The rollout of a Cartesian pose model (docs/MODEL.md §14): start and goal are 7-vectors
 /// `x,y,z,qw,qx,qy,qz`; the columns are those `dmp rollout` writes
-/// ([`dmpkit::PoseTrajectory::columns`]), the rollout is the command line's (stepped, no
-/// coupling terms).
+/// ([`dmpkit::PoseTrajectory::columns`]) and the rollout is the command line's
+/// ([`PoseEvents::rollout`]), with `--hold`'s columns `<name>_a`, `<name>_cmd` for the
+/// position.
 fn run_pose_rollout(
     model: &PoseModel,
     name: &str,
@@ -1080,12 +1207,6 @@ fn run_pose_rollout(
             "--start-velocity does not apply to Cartesian pose models",
         ));
     }
-    if let Some(flag) = pose_refused(a) {
-        return Err(ApiError::bad(format!(
-            "{flag}: this server does not run it on a Cartesian pose model (dmp rollout does); \
-             a pose rollout here takes start, goal, tau, dt, duration, amplitude and integrator"
-        )));
-    }
     let mut opts = PoseRolloutOptions {
         dt: a.dt,
         duration: a.duration,
@@ -1095,7 +1216,18 @@ fn run_pose_rollout(
         amplitude: pose_amplitude(a.amplitude.as_deref()).map_err(ApiError::bad)?,
         integrator: integ,
     };
+    let lists: Vec<&[f64]> = a.obstacle.iter().map(Vec::as_slice).collect();
+    let mut events = PoseEvents::new(
+        model,
+        &opts,
+        a.goal_at.iter().map(|g| (g.t, g.goal.as_slice())),
+        &lists,
+        a.goal_filter,
+        a.hold.map(|[t0, t1]| (t0, t1)),
+    )
+    .map_err(ApiError::bad)?;
     let names = model.columns();
+    let position = model.position_names().to_vec();
     let dt_run = opts.dt.unwrap_or(model.dt());
     let Plan {
         full_duration,
@@ -1108,17 +1240,30 @@ fn run_pose_rollout(
         &mut opts.duration,
         limits,
     )?;
-    let tr = model
-        .rollout_with(&opts, &mut [], |_, _| {})
-        .map_err(|e| ApiError::bad(e.to_string()))?
+    let tr = events
+        .rollout(model, &opts)
+        .map_err(ApiError::bad)?
         .to_trajectory();
     if mode == Mode::Csv {
-        tr.validate()
-            .map_err(|e| ApiError::bad(format!("rollout.csv: not written: {e}")))?;
-        return Ok(Value::String(dmpkit::io::to_csv(&tr)));
+        let text = match &events.plant {
+            None => {
+                tr.validate()
+                    .map_err(|e| ApiError::bad(format!("rollout.csv: not written: {e}")))?;
+                dmpkit::io::to_csv(&tr)
+            }
+            Some(p) => held_csv(&tr, p, &position),
+        };
+        return Ok(Value::String(text));
     }
     let from = frame.map_or(0, |(f, _)| f.min(tr.len()));
     let mut out = rollout_answer(&names, model.kind_name(), dt_run, full_duration, &tr, from);
+    if let Some(p) = &events.plant {
+        put(
+            &mut out,
+            "actual",
+            json!(held_columns(p, 3, from, tr.len())),
+        );
+    }
     match frame {
         Some((_, done)) => put(&mut out, "done", json!(done)),
         None => {
@@ -1138,6 +1283,26 @@ fn run_pose_rollout(
         }
     }
     Ok(out)
+}
+
+/// The held point mass's position at samples `from .. samples` as `d` columns (the CSV's
+/// `<name>_a` columns): sample `k` is the mass before step `k`, the last one after the
+/// last step.
+fn held_columns(p: &HeldPlant, d: usize, from: usize, samples: usize) -> Vec<Vec<f64>> {
+    (0..d)
+        .map(|j| {
+            (from..samples)
+                .map(|k| {
+                    p.log
+                        .get(k)
+                        .and_then(|r| r.get(j))
+                        .or(p.mass.y.get(j))
+                        .copied()
+                        .unwrap_or(f64::NAN)
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// The rollout of a joint-space model: `dmp rollout` with every option.
@@ -1239,23 +1404,11 @@ fn run_rollout(
     let from = frame.map_or(0, |(f, _)| f.min(tr.len()));
     let mut out = rollout_answer(&names, model.kind_name(), dt_run, full_duration, &tr, from);
     if let Some(p) = &plant {
-        // the held point mass at each sample (the CSV's `<name>_a` columns)
-        let actual: Vec<Vec<f64>> = (0..d)
-            .map(|j| {
-                (from..tr.len())
-                    .map(|k| {
-                        // sample k: the mass before step k; the last one: after the last step
-                        p.log
-                            .get(k)
-                            .and_then(|r| r.get(j))
-                            .or(p.mass.y.get(j))
-                            .copied()
-                            .unwrap_or(f64::NAN)
-                    })
-                    .collect()
-            })
-            .collect();
-        put(&mut out, "actual", json!(actual));
+        put(
+            &mut out,
+            "actual",
+            json!(held_columns(p, d, from, tr.len())),
+        );
     }
     match frame {
         Some((_, done)) => {

@@ -14,7 +14,10 @@
 //!
 //! Any model file loads as a [`dmpkit::Primitive`]: a Cartesian pose model is learned
 //! (`kind` `cartesian`, `cartesian-rhythmic`) and rolled out with 7-value `start`/`goal`
-//! (`x,y,z,qw,qx,qy,qz`), answering the columns `dmp rollout` writes by name.
+//! (`x,y,z,qw,qx,qy,qz`), `obstacle` (`x,y,z` and a radius, on the position), `goal_at`
+//! (7-value poses), `goal_filter` and `hold` as `dmp rollout` runs them
+//! ([`api::PoseEvents`], which the command line calls too), answering the columns
+//! `dmp rollout` writes by name.
 //!
 //! Errors answer `{"error": "<one line>"}` with status 400 (bad input; the message is the
 //! command line's), 413 (over a size limit), 404 or 405.

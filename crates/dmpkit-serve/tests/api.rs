@@ -486,16 +486,33 @@ async fn a_pose_model_rolls_out_to_its_new_goal_pose() {
 }
 
 #[tokio::test]
-async fn joint_space_options_on_a_pose_model_are_refused_by_name() {
+async fn options_that_do_not_apply_to_a_pose_model_are_refused_by_name() {
     let model = pose_model();
     let cases = [
-        (json!({ "obstacle": [[0.5, 0.0, 0.3]] }), "--obstacle"),
-        (json!({ "hold": [0.2, 0.4] }), "--hold"),
         (
-            json!({ "goal_at": [{ "t": 0.3, "goal": [0.5, 0.1, 0.2, 1, 0, 0, 0] }] }),
-            "--goal-at",
+            json!({ "obstacle": [[0.5, 0.0]] }),
+            "--obstacle: expected x,y,z",
         ),
-        (json!({ "goal_filter": 10 }), "--goal-filter"),
+        (
+            json!({ "obstacle": [[0.5, 0.0, 0.3, -0.1]] }),
+            "--obstacle: radius -0.1",
+        ),
+        (
+            json!({ "hold": [0.4, 0.2] }),
+            "invalid value '0.4:0.2' for '--hold",
+        ),
+        (
+            json!({ "goal_at": [{ "t": 0.3, "goal": [0.5, 0.1, 0.2] }] }),
+            "--goal-at 0.3: ",
+        ),
+        (
+            json!({ "goal_at": [{ "t": 0.3, "goal": [0.5, 0.1, 0.2, 0, 0, 0, 0] }] }),
+            "--goal-at 0.3: ",
+        ),
+        (
+            json!({ "goal_filter": -1 }),
+            "invalid value '-1' for '--goal-filter",
+        ),
         (json!({ "start_velocity": [0, 0, 0] }), "--start-velocity"),
         (json!({ "amplitude": [1, 2] }), "--amplitude"),
         (json!({ "goal": [0.5, 0.1, 0.2] }), "--goal"),
@@ -543,6 +560,314 @@ async fn joint_space_options_on_a_pose_model_are_refused_by_name() {
     .await;
     assert_eq!(s, 400, "{v}");
     assert!(error_of(&v).starts_with("pose.json: "), "{v}");
+}
+
+/// The numbers of a JSON column.
+fn nums(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// Position and orientation of sample `k` of a pose rollout answer.
+fn pose_at(v: &Value, k: usize) -> ([f64; 3], Quaternion) {
+    let c = |n: &str| column(v, n)[k].as_f64().unwrap();
+    (
+        [c("x"), c("y"), c("z")],
+        Quaternion::new(c("qw"), c("qx"), c("qy"), c("qz")),
+    )
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a.iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// A periodic wipe with a rocking orientation, 2 s sampled at 500 Hz (period 1 s).
+fn wipe_model() -> String {
+    let mut wipe = Trajectory::from_fn(7, 0.002, 2.0, |t, y| {
+        let w = 2.0 * std::f64::consts::PI * t;
+        y[0] = 0.5 + 0.1 * w.cos();
+        y[1] = 0.1 * w.sin();
+        y[2] = 0.2;
+        let q = Quaternion::from_rotation_vector([0.3 * w.sin(), 0.2 * (w + 0.5).cos(), 0.1]);
+        y[3..7].copy_from_slice(&q.to_array());
+    })
+    .unwrap();
+    wipe.names = pose_demo().names;
+    PoseModel::Rhythmic(RhythmicCartesianDmp::learn(&[wipe], &LearnOptions::default()).unwrap())
+        .to_json()
+}
+
+#[tokio::test]
+async fn an_obstacle_keeps_the_pose_path_away_and_leaves_the_orientation() {
+    let model = pose_model();
+    let (s, plain) = post("/api/rollout", &json!({ "model": model, "duration": 1.5 })).await;
+    assert_eq!(s, 200, "{plain}");
+    // an obstacle of radius 3 cm just off the path half way
+    let (p, _) = pose_at(&plain, 500);
+    let centre = [p[0] + 0.005, p[1] - 0.005, p[2]];
+    let obstacle = [centre[0], centre[1], centre[2], 0.03];
+    let (s, v) = post(
+        "/api/rollout",
+        &json!({ "model": model, "duration": 1.5, "obstacle": [obstacle] }),
+    )
+    .await;
+    assert_eq!(s, 200, "{v}");
+    let n = v["samples"].as_u64().unwrap() as usize;
+    let closest = |r: &Value| {
+        (0..n)
+            .map(|k| dist(pose_at(r, k).0, centre))
+            .fold(f64::INFINITY, f64::min)
+    };
+    assert!(closest(&plain) < 0.01, "{}", closest(&plain));
+    assert!(closest(&v) > 0.02, "closest approach {}", closest(&v));
+    // the goal pose is still reached; the orientation does not see the obstacle
+    let (end, q_end) = pose_at(&v, n - 1);
+    let (goal, q_goal) = pose_at(&plain, n - 1);
+    assert!(dist(end, goal) < 2e-3, "{end:?} vs {goal:?}");
+    assert!(q_end.angle_to(q_goal) < 1e-9);
+    for name in ["qw", "qx", "qy", "qz"] {
+        let (a, b) = (nums(column(&v, name)), nums(column(&plain, name)));
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-12, "{name}: {worst}");
+    }
+    assert!(v["command"].as_str().unwrap().ends_with(&format!(
+        "--obstacle {}",
+        obstacle.map(|c| c.to_string()).join(",")
+    )));
+    // a rhythmic pose model takes obstacles too (on the position)
+    let wipe = wipe_model();
+    let (s, r) = post(
+        "/api/rollout",
+        &json!({ "model": wipe, "obstacle": [[0.505, 0.095, 0.2, 0.02]] }),
+    )
+    .await;
+    assert_eq!(s, 200, "{r}");
+    let n = r["samples"].as_u64().unwrap() as usize;
+    let closest = (0..n)
+        .map(|k| dist(pose_at(&r, k).0, [0.505, 0.095, 0.2]))
+        .fold(f64::INFINITY, f64::min);
+    assert!(closest > 0.01, "rhythmic: closest approach {closest}");
+}
+
+#[tokio::test]
+async fn a_goal_switch_takes_the_pose_to_the_new_goal_pose() {
+    let model = pose_model();
+    let turn = Quaternion::from_rotation_vector([0.4, 0.9, -0.6]);
+    let new_goal = [0.45, 0.15, 0.35, turn.w, turn.x, turn.y, turn.z];
+    let base = json!({ "model": model, "duration": 2.0 });
+    let (s, plain) = post("/api/rollout", &base).await;
+    assert_eq!(s, 200, "{plain}");
+    let mut filtered = None;
+    for goal_filter in [None, Some(0.0)] {
+        let mut req = base.clone();
+        req["goal_at"] = json!([{ "t": 0.3, "goal": new_goal }]);
+        if let Some(a) = goal_filter {
+            req["goal_filter"] = json!(a);
+        }
+        let (s, v) = post("/api/rollout", &req).await;
+        assert_eq!(s, 200, "{v}");
+        let n = v["samples"].as_u64().unwrap() as usize;
+        // the same movement up to the switch, then to the new goal pose
+        for k in [0, 150, 300] {
+            assert_eq!(pose_at(&v, k), pose_at(&plain, k), "sample {k}");
+        }
+        assert_ne!(pose_at(&v, 320), pose_at(&plain, 320));
+        let (end, q) = pose_at(&v, n - 1);
+        assert!(dist(end, [0.45, 0.15, 0.35]) < 2e-3, "{end:?}");
+        assert!(q.angle_to(turn) < 2e-3, "{} rad", q.angle_to(turn));
+        let worst = (0..n)
+            .map(|k| (pose_at(&v, k).1.norm() - 1.0).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-9, "norm error {worst}");
+        // the largest acceleration after the switch
+        let peak = ["x_dd", "y_dd", "z_dd"]
+            .iter()
+            .flat_map(|c| nums(column(&v, c)).into_iter().skip(301))
+            .fold(0.0, |m: f64, a| m.max(a.abs()));
+        let peak_w = ["wx_d", "wy_d", "wz_d"]
+            .iter()
+            .flat_map(|c| nums(column(&v, c)).into_iter().skip(301))
+            .fold(0.0, |m: f64, a| m.max(a.abs()));
+        match filtered {
+            None => filtered = Some((peak, peak_w)),
+            Some((p, pw)) => {
+                // without the filter (0 = off) the goal jumps: a harder pull
+                assert!(peak > 2.0 * p, "unfiltered {peak} vs filtered {p}");
+                assert!(peak_w > 2.0 * pw, "unfiltered {peak_w} vs filtered {pw}");
+                assert!(v["command"].as_str().unwrap().ends_with("--goal-filter 0"));
+            }
+        }
+    }
+    // on a rhythmic pose model a switch moves the anchor: the last period is centred
+    // on the new one
+    let wipe = wipe_model();
+    let anchor = [0.6, 0.05, 0.25, 1.0, 0.0, 0.0, 0.0];
+    let (s, r) = post(
+        "/api/rollout",
+        &json!({ "model": wipe, "duration": 4.0, "goal_at": [{ "t": 0.5, "goal": anchor }] }),
+    )
+    .await;
+    assert_eq!(s, 200, "{r}");
+    let n = r["samples"].as_u64().unwrap() as usize;
+    // samples of one period (1 s)
+    let period = (1.0 / r["dt"].as_f64().unwrap()).round() as usize;
+    for (j, c) in ["x", "y", "z"].iter().enumerate() {
+        let col = nums(column(&r, c));
+        let mean = col[n - 1 - period..n - 1].iter().sum::<f64>() / period as f64;
+        let old = [0.5, 0.0, 0.2][j];
+        let want = anchor[j];
+        assert!(
+            (mean - want).abs() < 0.2 * (want - old).abs().max(0.01),
+            "{c}: mean {mean}, anchor {want} (was {old})"
+        );
+    }
+}
+
+#[tokio::test]
+async fn a_hold_stops_the_pose_movement_while_it_lasts() {
+    for (model, duration) in [(pose_model(), 2.0), (wipe_model(), 3.0)] {
+        let base = json!({ "model": model, "duration": duration });
+        let (s, plain) = post("/api/rollout", &base).await;
+        assert_eq!(s, 200, "{plain}");
+        let mut req = base.clone();
+        req["hold"] = json!([0.3, 0.8]);
+        let (s, v) = post("/api/rollout", &req).await;
+        assert_eq!(s, 200, "{v}");
+        let kind = v["kind"].as_str().unwrap().to_string();
+        // the held point mass: three columns (the position), standing still while held
+        let actual = v["actual"].as_array().unwrap();
+        assert_eq!(actual.len(), 3, "{kind}");
+        let t = nums(&v["t"]);
+        let k0 = t.iter().position(|&x| x >= 0.3).unwrap() + 1;
+        let k1 = t.iter().position(|&x| x >= 0.8).unwrap() - 1;
+        for a in actual {
+            let a = nums(a);
+            assert_eq!(a.len(), t.len());
+            assert_eq!(a[k0], a[k1], "{kind}: the held robot moved");
+        }
+        // the DMP waits for it: its position and orientation change much less over the
+        // hold than over the same time unheld
+        let moved = |r: &Value| {
+            let (p0, q0) = pose_at(r, k0 + 100);
+            let (p1, q1) = pose_at(r, k1);
+            (dist(p0, p1), q0.angle_to(q1))
+        };
+        let (dp, dq) = moved(&v);
+        let (free_p, free_q) = moved(&plain);
+        assert!(dp < 0.1 * free_p, "{kind}: moved {dp} held vs {free_p}");
+        // (the orientation is not held: it follows the slowed phase)
+        assert!(
+            dq < 0.5 * free_q,
+            "{kind}: turned {dq} rad held vs {free_q}"
+        );
+        // the CSV has the point mass's columns for the position
+        let (s, csv) = call("POST", "/api/rollout/csv", req.to_string()).await;
+        assert_eq!(s, 200, "{csv}");
+        let header = csv.lines().next().unwrap();
+        assert!(
+            header.ends_with(",wz_d,x_a,y_a,z_a,x_cmd,y_cmd,z_cmd"),
+            "{kind}: {header}"
+        );
+        assert_eq!(csv.lines().count(), t.len() + 1);
+    }
+    // after the hold a discrete pose movement still ends at its goal
+    let model = pose_model();
+    let (_, plain) = post("/api/rollout", &json!({ "model": model, "duration": 3.5 })).await;
+    let (_, v) = post(
+        "/api/rollout",
+        &json!({ "model": model, "duration": 3.5, "hold": [0.3, 0.8] }),
+    )
+    .await;
+    let n = v["samples"].as_u64().unwrap() as usize;
+    let ((end, q), (goal, qg)) = (pose_at(&v, n - 1), pose_at(&plain, n - 1));
+    assert!(dist(end, goal) < 2e-3 && q.angle_to(qg) < 2e-3, "{end:?}");
+}
+
+/// A pose movement played with a goal switch and a hold, as the page asks for it: the
+/// frames put together are the rollout of the final request.
+#[tokio::test]
+async fn pose_animation_frames_make_up_the_final_rollout() {
+    let model = pose_model();
+    let names = pose_rollout_names();
+    let mut t: Vec<f64> = Vec::new();
+    let mut y: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut actual: Vec<Vec<f64>> = vec![Vec::new(); 3];
+    let mut goal_at: Vec<Value> = Vec::new();
+    let mut hold: Option<[f64; 2]> = None;
+    let mut until = 0.0;
+    let mut frames = 0;
+    loop {
+        until += 0.041;
+        let last_t = t.last().copied().unwrap_or(0.0);
+        let mut from = t.len();
+        if frames == 4 {
+            goal_at.push(json!({ "t": last_t, "goal": [0.6, 0.0, 0.3, 0.8, 0.0, 0.6, 0.0] }));
+        }
+        if frames == 9 {
+            hold = Some([last_t, 1e9]);
+            from = 0;
+        }
+        if frames == 15 {
+            hold = Some([hold.unwrap()[0], last_t]);
+        }
+        let mut req = json!({ "model": model, "duration": 2.2, "goal_at": goal_at,
+                              "from": from, "until": until });
+        if let Some(h) = hold {
+            req["hold"] = json!(h);
+        }
+        let (s, v) = post("/api/animate", &req).await;
+        assert_eq!(s, 200, "{v}");
+        t.truncate(from);
+        t.extend(nums(&v["t"]));
+        for (j, col) in y.iter_mut().enumerate() {
+            col.truncate(from);
+            col.extend(nums(&v["y"][j]));
+        }
+        if hold.is_some() {
+            for (j, col) in actual.iter_mut().enumerate() {
+                col.truncate(from);
+                col.extend(nums(&v["actual"][j]));
+            }
+        }
+        frames += 1;
+        if v["done"] == true {
+            break;
+        }
+        assert!(frames < 200);
+    }
+    let (s, full) = post(
+        "/api/rollout",
+        &json!({ "model": model, "duration": 2.2, "goal_at": goal_at, "hold": hold.unwrap() }),
+    )
+    .await;
+    assert_eq!(s, 200, "{full}");
+    assert_eq!(t, nums(&full["t"]));
+    for (j, col) in y.iter().enumerate() {
+        assert_eq!(col, &nums(&full["y"][j]), "column {}", names[j]);
+    }
+    for (j, col) in actual.iter().enumerate() {
+        assert_eq!(col, &nums(&full["actual"][j]));
+    }
+    let cmd = full["command"].as_str().unwrap();
+    assert!(
+        cmd.contains("--goal-at ") && cmd.contains("--hold "),
+        "{cmd}"
+    );
+}
+
+fn pose_rollout_names() -> Vec<String> {
+    PoseModel::from_json(&pose_model()).unwrap().columns()
 }
 
 #[tokio::test]
