@@ -15,6 +15,7 @@ const S = {
   demo: null, // the demonstration learned last: {names, t, y: [columns]}
   demoCsv: null,
   demoFile: "stroke.csv",
+  drawnStroke: null, // the stroke drawn last, {t, y} (relearned as the kind chosen)
   learnCommand: "",
   model: null, // the model file's text
   modelFile: "model.json",
@@ -22,7 +23,7 @@ const S = {
   start: null, // dragged start (null: the model's)
   goal: null, // dragged goal (null: the model's)
   tauScale: 0, // log2 of τ over the model's τ (0: the model's)
-  obstacles: [], // [[x, y, r], ...]
+  obstacles: [], // [[x, y, r], ...]; a pose model's: [[x, y, r, z], ...]
   rollout: null, // the last rollout answer
   run: null, // the options of what the CSV download gives (the static rollout or the last play)
   play: null, // the movement being played
@@ -32,6 +33,7 @@ const S = {
   latencies: [], // ms from the end of a stroke to the drawn rollout
   error: "",
   requests: 0,
+  drawn: null, // what the last draw showed (for tests): {pose, path, triads, series}
 };
 window.dmpState = S;
 
@@ -89,8 +91,69 @@ function rolloutOptions() {
   if (S.goal) o.goal = S.goal.slice();
   const tau = tauValue();
   if (tau !== null) o.tau = tau;
-  if (S.obstacles.length) o.obstacle = S.obstacles.map((v) => v.slice());
+  if (S.obstacles.length) o.obstacle = obstacleOptions(isPose(S.info));
   return o;
+}
+
+// The `obstacle` option: [x, y, r] in the plane, or [x, y, z, r] for a pose model (its
+// position; the path canvas is its top view).
+function obstacleOptions(pose) {
+  return S.obstacles.map(([x, y, r, z]) => (pose ? [x, y, z || 0, r] : [x, y, r]));
+}
+
+// A Cartesian pose model or rollout (kind "cartesian pose", "cartesian pose (rhythmic)").
+function isPose(r) {
+  return !!(r && r.kind && r.kind.startsWith("cartesian"));
+}
+
+const QUAT = ["qw", "qx", "qy", "qz"];
+const OMEGA = ["wx", "wy", "wz"];
+
+// The columns of a pose rollout answer (or of a played run: {names, y}) by role: the
+// position (its three names first), quaternion, angular velocity and acceleration.
+function poseParts(names, y) {
+  const col = (n) => y[names.indexOf(n)] || [];
+  const pos = names.slice(0, 3);
+  return {
+    names: pos,
+    y: pos.map(col),
+    yd: pos.map((n) => col(`${n}_d`)),
+    ydd: pos.map((n) => col(`${n}_dd`)),
+    q: QUAT.map(col),
+    w: OMEGA.map(col),
+    wd: OMEGA.map((n) => col(`${n}_d`)),
+  };
+}
+
+// A pose demonstration's columns in the rollout's order: position, then qw, qx, qy, qz.
+function poseDemo(d) {
+  if (!d) return d;
+  const pos = d.names.filter((n) => !QUAT.includes(n));
+  const order = pos.concat(QUAT).map((n) => d.names.indexOf(n));
+  if (order.some((j) => j < 0)) return d;
+  return { names: order.map((j) => d.names[j]), t: d.t, y: order.map((j) => d.y[j]) };
+}
+
+// A drawn stroke as a pose demonstration: z = 0 and the orientation turning about z with
+// the stroke's direction (over ±3 samples, unwrapped).
+function strokePose(st) {
+  const n = st.y.length;
+  let prev = null;
+  const y = st.y.map(([x, yy], k) => {
+    const a = st.y[Math.max(0, k - 3)];
+    const b = st.y[Math.min(n - 1, k + 3)];
+    let h = Math.atan2(b[1] - a[1], b[0] - a[0]);
+    if (prev !== null) h = prev + Math.atan2(Math.sin(h - prev), Math.cos(h - prev));
+    prev = h;
+    return [x, yy, 0, Math.cos(h / 2), 0, 0, Math.sin(h / 2)];
+  });
+  return { t: st.t, y, names: ["x", "y", "z"].concat(QUAT) };
+}
+
+// "position (x, y, z) + orientation" or "2 DOF (x, y)".
+function describe(r) {
+  if (isPose(r)) return `position (${r.names.slice(0, 3).join(", ")}) + orientation (qw, qx, qy, qz)`;
+  return `${r.names.length} DOF (${r.names.join(", ")})`;
 }
 
 async function learn(body, file) {
@@ -98,7 +161,7 @@ async function learn(body, file) {
   showError("");
   S.inFlight = true;
   try {
-    const obstacle = S.obstacles.length ? S.obstacles.map((v) => v.slice()) : undefined;
+    const obstacle = S.obstacles.length ? obstacleOptions(learnOptions().kind.startsWith("cartesian")) : undefined;
     const r = await api("/api/learn", {
       ...body,
       file,
@@ -108,7 +171,7 @@ async function learn(body, file) {
     S.model = r.model;
     S.modelFile = "model.json";
     S.info = { kind: r.kind, names: r.names, tau: r.tau, start: r.start, goal: r.goal, dt: r.dt, period: r.period };
-    S.demo = r.demo;
+    S.demo = isPose(r) ? poseDemo(r.demo) : r.demo;
     S.demoCsv = r.demo_csv;
     S.demoFile = file;
     S.learnCommand = r.command;
@@ -122,8 +185,13 @@ async function learn(body, file) {
     const ms = performance.now() - t0;
     S.timing = { server: r.compute_ms, request: t1 - t0, draw: ms - (t1 - t0) };
     S.latencies.push(ms);
-    const fit = r.fit ? ` position error ${(100 * Math.max(...r.fit.position)).toExponential(2)} % of range.` : "";
-    status(`Learned ${r.kind} model: ${r.names.length} DOF (${r.names.join(", ")}), ${r.basis} kernels, τ = ${r.tau.toFixed(3)} s${r.period ? `, period ${r.period.toFixed(3)} s` : ""}.${fit}`);
+    let fit = "";
+    if (r.fit && isPose(r)) {
+      fit = ` Reproduction: position RMSE ${r.fit.position.toExponential(2)}, orientation RMSE ${r.fit.orientation.toExponential(2)} rad.`;
+    } else if (r.fit) {
+      fit = ` position error ${(100 * Math.max(...r.fit.position)).toExponential(2)} % of range.`;
+    }
+    status(`Learned ${r.kind} model: ${describe(r)}, ${r.basis} kernels, τ = ${r.tau.toFixed(3)} s${r.period ? `, period ${r.period.toFixed(3)} s` : ""}.${fit}`);
     if (r.fit && r.fit.warning) status($("status").textContent + " " + r.fit.warning);
     $("latency").textContent = `learn + rollout: ${ms.toFixed(1)} ms in the page (server ${r.compute_ms.toFixed(2)} ms)`;
     return true;
@@ -300,13 +368,64 @@ function draw() {
       dot(ctx, x, y, 3, "#c04020");
     }
   }
+  const drawn = { pose: isPose(S.info), path: S.rollout ? S.rollout.t.length : 0, triads: 0, series: [] };
+  if (!S.stroke && drawn.pose && S.rollout) drawn.triads = drawTriads(ctx);
+  S.drawn = drawn;
   if (!S.stroke) {
     const s = startPoint();
     const g = goalPoint();
     if (s) handle(ctx, s, "#208040", "start");
-    if (g) handle(ctx, g, "#c04020", S.info && S.info.kind.startsWith("rhythmic") ? "anchor" : "goal");
+    if (g) handle(ctx, g, "#c04020", S.info && /rhythmic/.test(S.info.kind) ? "anchor" : "goal");
   }
   drawPlots();
+}
+
+// A unit quaternion [w, x, y, z] as the columns of its rotation matrix (the body axes).
+function axesOf([w, x, y, z]) {
+  return [
+    [1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)],
+    [2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)],
+    [2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)],
+  ];
+}
+
+const AXIS_COLORS = ["#d03030", "#30a030", "#3060d0"];
+
+// The orientation frame (x red, y green, z blue) at world point p seen from above: each
+// body axis's (x, y) components, `len` pixels for a unit axis.
+function triad(ctx, p, q, len) {
+  const [px, py] = toPx(p[0], p[1]);
+  axesOf(q).forEach((a, i) => {
+    ctx.strokeStyle = AXIS_COLORS[i];
+    ctx.lineWidth = 2;
+    ctx.beginPath();
+    ctx.moveTo(px, py);
+    ctx.lineTo(px + len * a[0], py - len * a[1]);
+    ctx.stroke();
+  });
+}
+
+// Orientation frames at 9 samples of the pose rollout (of the run while one plays) and
+// at the start and goal poses; answers the number drawn.
+function drawTriads(ctx) {
+  const r = S.play && S.play.t.length ? { names: S.rollout.names, t: S.play.t, y: S.play.y } : S.rollout;
+  const P = poseParts(r.names, r.y);
+  const n = r.t.length;
+  let count = 0;
+  for (let i = 0; i <= 8 && n > 1; i++) {
+    const k = Math.round((i * (n - 1)) / 8);
+    triad(ctx, [P.y[0][k], P.y[1][k]], P.q.map((c) => c[k]), 26);
+    count += 1;
+  }
+  const s = S.start || (S.info && S.info.start);
+  const g = (S.play && S.play.goalNow) || S.goal || (S.info && S.info.goal);
+  for (const pose of [s, g]) {
+    if (pose && pose.length === 7) {
+      triad(ctx, pose, pose.slice(3), 20);
+      count += 1;
+    }
+  }
+  return count;
 }
 
 function drawGrid(ctx, W, H) {
@@ -336,7 +455,9 @@ function drawGrid(ctx, W, H) {
   if (S.info) {
     ctx.fillStyle = "#5b6678";
     const n = S.info.names;
-    ctx.fillText(is1d() ? `t [s] →   ${n[0]} ↑` : `${n[0]} →   ${n[1]} ↑`, W - 90, 14);
+    const axes = is1d() ? `t [s] →   ${n[0]} ↑` : `${n[0]} →   ${n[1]} ↑`;
+    const label = isPose(S.info) ? `top view: ${axes}   frames: x, y, z` : axes;
+    ctx.fillText(label, W - Math.max(90, ctx.measureText(label).width + 8), 14);
   }
 }
 
@@ -372,16 +493,28 @@ function handle(ctx, p, color, label) {
 }
 
 // ------------------------------------------------------------------------------------
-// plots: kernels and forcing term, y / ẏ / ÿ per DOF
+// plots: kernels and forcing term, y / ẏ / ÿ per DOF (a pose model: orientation over
+// time, then position, velocity, acceleration per axis)
 
 function drawPlots() {
   const r = S.rollout;
   for (const c of [forcingCanvas, statesCanvas]) c.getContext("2d").clearRect(0, 0, c.width, c.height);
   if (!r) return;
-  const d = Math.min(r.names.length, 3);
+  const p = S.play && S.play.t.length ? S.play : null;
+  const pose = isPose(r);
+  // the static rollout and the run played, as {names, y, yd, ydd} per DOF (position)
+  const P = pose ? poseParts(r.names, r.y) : null;
+  const PP = pose && p ? poseParts(r.names, p.y) : null;
+  const st = pose ? P : r;
+  const played = p ? (pose ? PP : p) : null;
+  const d = Math.min(st.names.length, 3);
   const W = forcingCanvas.width / d;
+  const tmax = Math.max(r.t[r.t.length - 1], p ? p.t[p.t.length - 1] : 0);
   const fctx = forcingCanvas.getContext("2d");
-  if (r.forcing) {
+  const series = S.drawn ? S.drawn.series : [];
+  if (pose) {
+    drawOrientation(fctx, r, P, p, PP, tmax, series);
+  } else if (r.forcing) {
     for (let j = 0; j < d; j++) {
       const box = { x: j * W + 40, y: 18, w: W - 52, h: forcingCanvas.height - 40 };
       const t = r.forcing.t;
@@ -396,24 +529,68 @@ function drawPlots() {
   }
   const sctx = statesCanvas.getContext("2d");
   const rows = [
-    ["y", r.y],
-    ["ẏ", r.yd],
-    ["ÿ", r.ydd],
+    ["y", st.y, played && played.y],
+    ["ẏ", st.yd, played && played.yd],
+    ["ÿ", st.ydd, played && played.ydd],
   ];
   const H = statesCanvas.height / 3;
-  const p = S.play;
-  rows.forEach(([label, data], i) => {
+  rows.forEach(([label, data, pd], i) => {
+    if (!data) return;
     for (let j = 0; j < d; j++) {
-      if (!data) continue;
       const box = { x: j * W + 52, y: i * H + 16, w: W - 64, h: H - 34 };
-      const tmax = Math.max(r.t[r.t.length - 1], p && p.t.length ? p.t[p.t.length - 1] : 0);
-      frame(sctx, box, `${label} ${r.names[j]}`, 0, tmax);
-      const pd = p && p.t.length ? (i === 0 ? p.y : i === 1 ? p.yd : p.ydd) : null;
-      const rg = range(pd ? data[j].concat(pd[j]) : data[j]);
-      curve(sctx, box, r.t, data[j], rg, pd ? "rgba(32, 96, 192, 0.35)" : COLORS[j], 1.8, true, [0, tmax]);
-      if (pd) curve(sctx, box, p.t, pd[j], rg, "#7030a0", 1.8, false, [0, tmax]);
+      frame(sctx, box, `${label} ${st.names[j]}`, 0, tmax);
+      const has = pd && pd[j] && pd[j].length;
+      const rg = range(has ? data[j].concat(pd[j]) : data[j]);
+      curve(sctx, box, r.t, data[j], rg, has ? "rgba(32, 96, 192, 0.35)" : COLORS[j], 1.8, true, [0, tmax]);
+      if (has) curve(sctx, box, p.t, pd[j], rg, "#7030a0", 1.8, false, [0, tmax]);
+      series.push(`${label} ${st.names[j]}`);
     }
   });
+}
+
+// A pose rollout's orientation over time: the quaternion's components, the angular
+// velocity ω and the angle to the goal orientation (2·acos |⟨q, q_g⟩|).
+function drawOrientation(ctx, r, P, p, PP, tmax, series) {
+  const W = forcingCanvas.width / 3;
+  const H = forcingCanvas.height;
+  const goal = (S.play && S.play.goalNow) || r.goal;
+  const angle = (Q) => {
+    const g = goal.slice(3);
+    return Q[0].map((_, k) => {
+      const dot = Math.abs(Q[0][k] * g[0] + Q[1][k] * g[1] + Q[2][k] * g[2] + Q[3][k] * g[3]);
+      return 2 * Math.acos(Math.min(1, dot));
+    });
+  };
+  const panels = [
+    ["quaternion qw, qx, qy, qz", P.q, PP && PP.q, QUAT, [-1, 1]],
+    ["angular velocity ω (wx, wy, wz) [rad/s]", P.w, PP && PP.w, OMEGA, null],
+    ["angle to the goal orientation [rad]", [angle(P.q)], PP && [angle(PP.q)], ["angle"], null],
+  ];
+  panels.forEach(([title, cols, pcols, names, fixed], i) => {
+    const box = { x: i * W + 44, y: 18, w: W - 56, h: H - 40 };
+    frame(ctx, box, title, 0, tmax);
+    const all = cols.concat(pcols || []).flat();
+    const rg = fixed || range(all);
+    cols.forEach((c, j) => {
+      const color = cols.length > 1 ? COLORS[j] : COLORS[3];
+      curve(ctx, box, r.t, c, rg, pcols ? fadeOf(color) : color, 1.8, j === 0, [0, tmax]);
+      if (pcols && pcols[j].length) curve(ctx, box, p.t, pcols[j], rg, color, 2.2, false, [0, tmax]);
+      series.push(names[j]);
+    });
+    if (cols.length > 1) {
+      ctx.font = "10px sans-serif";
+      names.forEach((n, j) => {
+        ctx.fillStyle = COLORS[j];
+        ctx.fillText(n, box.x + box.w - 24 * (names.length - j), box.y + 11);
+      });
+    }
+  });
+}
+
+// A colour of COLORS faded (the static rollout under a run played).
+function fadeOf(hex) {
+  const v = parseInt(hex.slice(1), 16);
+  return `rgba(${v >> 16}, ${(v >> 8) & 255}, ${v & 255}, 0.35)`;
 }
 
 function range(v) {
@@ -558,7 +735,8 @@ function endDrag() {
       draw();
       return;
     }
-    learn({ demo: { t: s.t, y: s.y, names: ["x", "y"] } }, "stroke.csv");
+    S.drawnStroke = { t: s.t, y: s.y };
+    learn({ demo: strokeDemo(S.drawnStroke) }, "stroke.csv");
   }
 }
 pathCanvas.addEventListener("pointerup", endDrag);
@@ -658,8 +836,9 @@ async function frameTick() {
       p.t.length = Math.min(p.t.length, r.from);
       p.t.push(...r.t);
       put(p.y, r.y);
-      put(p.yd, r.yd);
-      put(p.ydd, r.ydd);
+      // (a pose rollout has its rates among the columns y)
+      if (r.yd) put(p.yd, r.yd);
+      if (r.ydd) put(p.ydd, r.ydd);
       if (r.actual) {
         if (!p.actual) p.actual = r.actual.map(() => []);
         put(p.actual, r.actual);
@@ -738,16 +917,27 @@ function updateButtons() {
   $("save-model").disabled = !S.model;
   $("save-rollout").disabled = !S.model;
   $("save-demo").disabled = !S.demoCsv;
-  $("add-obstacle").disabled = !(S.info && S.info.kind.startsWith("discrete") && S.info.names.length === 2);
+  $("add-obstacle").disabled = !(S.info && ((S.info.kind.startsWith("discrete") && S.info.names.length === 2) || isPose(S.info)));
   const tau = tauValue() ?? (S.info ? S.info.tau : null);
   $("tau-value").textContent = tau === null ? "–" : `${tau.toFixed(3)} s (×${Math.pow(2, S.tauScale).toFixed(2)})`;
   $("overlap-value").textContent = $("overlap").value;
 }
 
-function relearn() {
-  if (S.demoCsv) learn({ csv: S.demoCsv }, S.demoFile);
+// A drawn stroke as the demonstration of the kind chosen.
+function strokeDemo(st) {
+  return learnOptions().kind.startsWith("cartesian") ? strokePose(st) : { t: st.t, y: st.y, names: ["x", "y"] };
 }
-for (const id of ["kind", "basis", "overlap", "regression"]) $(id).addEventListener("change", relearn);
+
+function relearn() {
+  if (S.drawnStroke) learn({ demo: strokeDemo(S.drawnStroke) }, "stroke.csv");
+  else if (S.demoCsv) learn({ csv: S.demoCsv }, S.demoFile);
+}
+for (const id of ["basis", "overlap", "regression"]) $(id).addEventListener("change", relearn);
+$("kind").addEventListener("change", () => {
+  // obstacles are planar for joint-space models, spheres for pose models
+  if (S.info && isPose(S.info) !== $("kind").value.startsWith("cartesian")) S.obstacles = [];
+  relearn();
+});
 $("overlap").addEventListener("input", updateButtons);
 $("tau").addEventListener("input", () => {
   S.tauScale = Number($("tau").value);
@@ -759,7 +949,10 @@ $("add-obstacle").addEventListener("click", () => {
   if (!r) return;
   const k = Math.floor(r.t.length / 2);
   const size = S.view.x1 - S.view.x0;
-  S.obstacles.push([r.y[0][k] + 0.01 * size, r.y[1][k] - 0.01 * size, 0.04 * size]);
+  const o = [r.y[0][k] + 0.01 * size, r.y[1][k] - 0.01 * size, 0.04 * size];
+  // a pose model's obstacle is a sphere at the path's height there (drawn from above)
+  if (isPose(r)) o.push(r.y[2][k]);
+  S.obstacles.push(o);
   rollout();
 });
 $("clear-obstacles").addEventListener("click", () => {
@@ -799,6 +992,7 @@ function readFile(input) {
 $("load-demo").addEventListener("change", async (e) => {
   const f = await readFile(e.target);
   S.obstacles = [];
+  S.drawnStroke = null;
   if (await learn({ csv: f.text }, f.name)) {
     fitView();
     draw();
@@ -820,12 +1014,13 @@ $("load-model").addEventListener("change", async (e) => {
     S.obstacles = [];
     S.demo = null;
     S.demoCsv = null;
+    S.drawnStroke = null;
     S.learnCommand = "";
     S.play = null;
     setRollout(r, {});
     fitView();
     draw();
-    status(`Loaded ${f.name}: ${r.kind} model, ${r.names.length} DOF (${r.names.join(", ")}), τ = ${r.tau.toFixed(3)} s.`);
+    status(`Loaded ${f.name}: ${r.kind} model, ${describe(r)}, τ = ${r.tau.toFixed(3)} s.`);
   } catch (err) {
     showError(err.message);
   }

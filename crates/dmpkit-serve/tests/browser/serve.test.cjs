@@ -1,7 +1,8 @@
 // The page of `dmp serve` in headless Chromium (playwright-core driving Debian's
 // chromium): draw a stroke with the mouse, drag the goal, add an obstacle, play with a
 // goal switch and a hold, download the files and reproduce them with `dmp rollout`, load
-// a model, see the messages of bad input, measure learning + rollout latency.
+// a model, see the messages of bad input, measure learning + rollout latency; load, learn,
+// draw and play a Cartesian pose model.
 //
 // Run by scripts/test-browser (which installs what it needs):
 //   DMP_BIN=target/release/dmp PLAYWRIGHT_DIR=target/browser-test node --test <this file>
@@ -26,6 +27,7 @@ let server;
 let url;
 let browser;
 let page;
+const consoleErrors = [];
 
 before(async () => {
   server = spawn(BIN, ["serve", "--port", "0"], { stdio: ["ignore", "pipe", "inherit"] });
@@ -56,6 +58,9 @@ before(async () => {
   page = await context.newPage();
   page.on("pageerror", (e) => {
     throw e;
+  });
+  page.on("console", (m) => {
+    if (m.type() === "error") consoleErrors.push(m.text());
   });
   await page.goto(url);
 });
@@ -363,6 +368,147 @@ test("a model file loads; bad input shows the command line's message", async () 
   await page.locator("#basis").fill("20");
   await page.locator("#basis").dispatchEvent("change");
   await page.waitForFunction(() => window.dmpState.error === "" && !window.dmpState.inFlight);
+});
+
+// Coloured (not white, not grey) pixels of a canvas region: curves and frames drawn.
+async function colouredPixels(id, x0, x1) {
+  return page.evaluate(
+    ([id, x0, x1]) => {
+      const c = document.getElementById(id);
+      const d = c.getContext("2d").getImageData(x0, 0, x1 - x0, c.height).data;
+      let n = 0;
+      for (let i = 0; i < d.length; i += 4) {
+        const [r, g, b, a] = [d[i], d[i + 1], d[i + 2], d[i + 3]];
+        if (a > 0 && Math.max(r, g, b) - Math.min(r, g, b) > 60) n += 1;
+      }
+      return n;
+    },
+    [id, x0, x1],
+  );
+}
+
+// A reach turning about a tilted axis: t, px, py, pz, qw, qx, qy, qz.
+function poseCsv() {
+  const n = [0.3, 0.2, 1].map((v) => v / Math.hypot(0.3, 0.2, 1));
+  let csv = "t,px,py,pz,qw,qx,qy,qz\n";
+  for (let k = 0; k <= 800; k++) {
+    const t = k / 1000;
+    const s = t / 0.8;
+    const m = s * s * s * (10 - 15 * s + 6 * s * s);
+    const a = 1.4 * m;
+    const [c, sn] = [Math.cos(a / 2), Math.sin(a / 2)];
+    csv += `${t},${0.2 + 0.5 * m},${0.3 + 0.3 * m + 0.1 * Math.sin(Math.PI * m)},${0.4 - 0.2 * m},${c},${n[0] * sn},${n[1] * sn},${n[2] * sn}\n`;
+  }
+  return csv;
+}
+
+test("a pose model: loaded, drawn from above with its frames and its orientation over time, played", async () => {
+  consoleErrors.length = 0;
+  fs.writeFileSync(path.join(work, "pose.csv"), poseCsv());
+  const learned = dmp(["learn", "pose.csv", "-o", "pose.json", "--kind", "cartesian"]);
+  assert.ok(learned.ok, learned.stderr);
+  await page.setInputFiles("#load-model", path.join(work, "pose.json"));
+  await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("Loaded pose.json"));
+  let s = await state(() => ({ S: window.dmpState, status: document.getElementById("status").textContent }));
+  assert.equal(s.S.error, "");
+  assert.equal(s.S.info.kind, "cartesian pose");
+  assert.match(s.status, /cartesian pose model, position \(px, py, pz\) \+ orientation \(qw, qx, qy, qz\)/);
+  assert.equal(s.S.rollout.names.length, 19);
+  assert.equal(s.S.rollout.command, "dmp rollout pose.json -o rollout.csv");
+  // drawn: the path from above with 9 frames along it and at the start and goal poses;
+  // the quaternion, ω and the angle to the goal over time; position, velocity and
+  // acceleration per axis
+  assert.ok(s.S.drawn.pose);
+  assert.equal(s.S.drawn.path, s.S.rollout.t.length);
+  assert.equal(s.S.drawn.triads, 11);
+  for (const name of ["qw", "qx", "qy", "qz", "wx", "wy", "wz", "angle", "y px", "y pz", "ẏ py", "ÿ pz"]) {
+    assert.ok(s.S.drawn.series.includes(name), `${name} drawn: ${s.S.drawn.series}`);
+  }
+  const third = 320;
+  for (const [x0, x1, what] of [
+    [0, third, "quaternion"],
+    [third, 2 * third, "angular velocity"],
+    [2 * third, 3 * third, "angle to the goal"],
+  ]) {
+    const n = await colouredPixels("forcing", x0, x1);
+    assert.ok(n > 300, `${what} curves drawn (${n} coloured pixels)`);
+  }
+  assert.ok((await colouredPixels("states", 0, 960)) > 1500, "position plots drawn");
+  assert.ok((await colouredPixels("path", 0, 640)) > 1500, "path and frames drawn");
+  // the rollout ends at the learned goal pose, the quaternion stays unit
+  const col = (r, n) => r.y[r.names.indexOf(n)];
+  const g = s.S.info.goal;
+  for (const [j, n] of ["px", "py", "pz", "qw", "qx", "qy", "qz"].entries()) close(lastOf(col(s.S.rollout, n)), g[j], 2e-3, `${n} end`);
+
+  // a spherical obstacle at the path's height half way: the path keeps off it
+  assert.equal(await page.locator("#add-obstacle").isDisabled(), false);
+  await page.click("#add-obstacle");
+  await settled();
+  s = await state(() => ({ r: window.dmpState.rollout, o: window.dmpState.obstacles, error: window.dmpState.error }));
+  assert.equal(s.error, "");
+  const [ox, oy, rad, oz] = s.o[0];
+  assert.match(s.r.command, new RegExp(`--obstacle ${ox},${oy},${oz},${rad}$`.replace(/\./g, "\\.")));
+  let nearest = Infinity;
+  for (let k = 0; k < s.r.t.length; k++) {
+    nearest = Math.min(nearest, Math.hypot(col(s.r, "px")[k] - ox, col(s.r, "py")[k] - oy, col(s.r, "pz")[k] - oz));
+  }
+  assert.ok(nearest > 0.5 * rad, `the path keeps off the obstacle (closest ${nearest}, radius ${rad})`);
+
+  // play with a goal switch and a hold; the CSV download is what dmp rollout writes (at
+  // twice τ: time to catch the moving point on a busy machine)
+  await page.locator("#tau").fill("1");
+  await settled();
+  await page.click("#play");
+  await page.waitForFunction(() => window.dmpState.play && window.dmpState.play.t.length > 150);
+  const goal = await state(() => (window.dmpState.goal || window.dmpState.info.goal).slice());
+  const [gx, gy] = await pixelOf(goal[0], goal[1]);
+  await page.mouse.move(gx, gy);
+  await page.mouse.down();
+  await page.mouse.move(gx - 50, gy + 40, { steps: 5 });
+  await page.mouse.up();
+  await page.waitForTimeout(100);
+  assert.ok(await grabPoint(300), "the moving point was caught");
+  await page.waitForFunction(() => window.dmpState.play && window.dmpState.play.done, null, { timeout: 15000 });
+  await page.waitForTimeout(200);
+  const run = await state(() => ({ play: window.dmpState.play, drawn: window.dmpState.drawn, error: window.dmpState.error, command: document.getElementById("command").textContent }));
+  assert.equal(run.error, "");
+  assert.ok(run.play.goal_at.length >= 1 && run.play.goal_at[0].goal.length === 7, "a 7-value goal switch");
+  assert.ok(run.play.hold, "a hold was recorded");
+  assert.equal(run.play.actual.length, 3, "the held point mass: the position");
+  assert.match(run.command, /--tau 1\.6 .*--obstacle .* --goal-at .* --hold /);
+  assert.equal(run.drawn.triads, 11);
+  const csv = await download("#save-rollout");
+  const out = path.join(work, "pose-cli.csv");
+  const words = run.command.split(/\s+/);
+  const r = dmp(words.slice(1).map((w) => (w === "rollout.csv" ? out : w)));
+  assert.ok(r.ok, r.stderr);
+  const a = fs.readFileSync(csv, "utf8");
+  assert.equal(a, fs.readFileSync(out, "utf8"), "the downloaded CSV is dmp rollout's");
+  assert.match(a.split("\n")[0], /,wz_d,px_a,py_a,pz_a,px_cmd,py_cmd,pz_cmd$/);
+  assert.equal(a.trim().split("\n").length - 1, run.play.t.length);
+
+  // learning a pose model on the page: the demo CSV, then a drawn stroke
+  await page.selectOption("#kind", "cartesian");
+  await page.setInputFiles("#load-demo", path.join(work, "pose.csv"));
+  await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("Learned cartesian pose"));
+  s = await state(() => ({ S: window.dmpState, cmd: document.getElementById("learn-command").textContent, status: document.getElementById("status").textContent }));
+  assert.equal(s.S.error, "");
+  assert.equal(s.cmd, "dmp learn pose.csv -o model.json --kind cartesian --basis 20 --regression least-squares --overlap 0.5");
+  assert.match(s.status, /orientation RMSE [0-9.e-]+ rad/);
+  assert.deepEqual(s.S.demo.names, ["px", "py", "pz", "qw", "qx", "qy", "qz"]);
+  assert.equal(s.S.drawn.triads, 11);
+  await drawStroke(reach, 30, 10);
+  s = await state(() => ({ S: window.dmpState, status: document.getElementById("status").textContent }));
+  assert.equal(s.S.error, "");
+  assert.match(s.status, /^Learned cartesian pose model: position \(x, y, z\) \+ orientation/);
+  assert.equal(s.S.drawn.triads, 11);
+  // the stroke's direction turns the orientation about z only
+  const q = s.S.rollout.y.slice(3, 7).map(lastOf);
+  close(Math.hypot(q[1], q[2]), 0, 1e-6, "a turn about z only");
+  close(lastOf(col(s.S.rollout, "x")), reach(1)[0], 0.01, "x end");
+  assert.deepEqual(consoleErrors, [], "no console errors");
+  await page.selectOption("#kind", "discrete");
+  await settled();
 });
 
 test("screenshot", async () => {
