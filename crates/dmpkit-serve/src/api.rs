@@ -1245,15 +1245,7 @@ fn run_pose_rollout(
         .map_err(ApiError::bad)?
         .to_trajectory();
     if mode == Mode::Csv {
-        let text = match &events.plant {
-            None => {
-                tr.validate()
-                    .map_err(|e| ApiError::bad(format!("rollout.csv: not written: {e}")))?;
-                dmpkit::io::to_csv(&tr)
-            }
-            Some(p) => held_csv(&tr, p, &position),
-        };
-        return Ok(Value::String(text));
+        return rollout_csv_text(&tr, events.plant.as_ref(), &position).map(Value::String);
     }
     let from = frame.map_or(0, |(f, _)| f.min(tr.len()));
     let mut out = rollout_answer(&names, model.kind_name(), dt_run, full_duration, &tr, from);
@@ -1283,6 +1275,23 @@ fn run_pose_rollout(
         }
     }
     Ok(out)
+}
+
+/// The rollout CSV `dmp rollout` writes: with a held plant, its columns for the DOFs
+/// `names` appended ([`held_csv`]).
+fn rollout_csv_text(
+    tr: &Trajectory,
+    plant: Option<&HeldPlant>,
+    names: &[String],
+) -> ApiResult<String> {
+    match plant {
+        None => {
+            tr.validate()
+                .map_err(|e| ApiError::bad(format!("rollout.csv: not written: {e}")))?;
+            Ok(dmpkit::io::to_csv(tr))
+        }
+        Some(p) => Ok(held_csv(tr, p, names)),
+    }
 }
 
 /// The held point mass's position at samples `from .. samples` as `d` columns (the CSV's
@@ -1390,15 +1399,7 @@ fn run_rollout(
     drop(probe);
 
     if mode == Mode::Csv {
-        let text = match &plant {
-            None => {
-                tr.validate()
-                    .map_err(|e| ApiError::bad(format!("rollout.csv: not written: {e}")))?;
-                dmpkit::io::to_csv(&tr)
-            }
-            Some(p) => held_csv(&tr, p, &names),
-        };
-        return Ok(Value::String(text));
+        return rollout_csv_text(&tr, plant.as_ref(), &names).map(Value::String);
     }
 
     let from = frame.map_or(0, |(f, _)| f.min(tr.len()));

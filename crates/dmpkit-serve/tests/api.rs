@@ -253,6 +253,84 @@ async fn rollout_csv_is_the_core_rollout_as_csv() {
     assert!(csv.starts_with("t,x,y,x_d,y_d,x_dd,y_dd\n"));
 }
 
+/// A run played as the page plays it, put together from its frames.
+struct Played {
+    t: Vec<f64>,
+    /// Per column of the answer's `y`.
+    y: Vec<Vec<f64>>,
+    /// The held point mass per DOF.
+    actual: Vec<Vec<f64>>,
+    goal_at: Vec<Value>,
+    hold: Option<[f64; 2]>,
+}
+
+/// Plays `model` for `duration` s in frames `step` s apart: at frame `events[0]` the goal
+/// switches to `goal`, from frame `events[1]` to `events[2]` the moving point is held, at
+/// the time of the last sample received, as the page sets them.
+async fn play(model: &str, duration: f64, step: f64, events: [usize; 3], goal: Value) -> Played {
+    let mut p = Played {
+        t: Vec::new(),
+        y: Vec::new(),
+        actual: Vec::new(),
+        goal_at: Vec::new(),
+        hold: None,
+    };
+    let mut until = 0.0;
+    let mut frames = 0;
+    loop {
+        until += step;
+        let last_t = p.t.last().copied().unwrap_or(0.0);
+        let mut from = p.t.len();
+        if frames == events[0] {
+            p.goal_at.push(json!({ "t": last_t, "goal": goal }));
+        }
+        if frames == events[1] {
+            p.hold = Some([last_t, 1e9]);
+            from = 0;
+        }
+        if frames == events[2] {
+            p.hold = p.hold.map(|[h0, _]| [h0, last_t]);
+        }
+        let mut req = json!({ "model": model, "duration": duration, "goal_at": p.goal_at,
+                              "from": from, "until": until });
+        if let Some(h) = p.hold {
+            req["hold"] = json!(h);
+        }
+        let (s, v) = post("/api/animate", &req).await;
+        assert_eq!(s, 200, "{v}");
+        assert_eq!(v["from"], from);
+        p.t.truncate(from);
+        p.t.extend(nums(&v["t"]));
+        let put = |cols: &mut Vec<Vec<f64>>, new: &Value| {
+            let new = new.as_array().unwrap();
+            cols.resize(new.len(), Vec::new());
+            for (c, n) in cols.iter_mut().zip(new) {
+                c.truncate(from);
+                c.extend(nums(n));
+            }
+        };
+        put(&mut p.y, &v["y"]);
+        if p.hold.is_some() {
+            put(&mut p.actual, &v["actual"]);
+        }
+        frames += 1;
+        if v["done"] == true {
+            break;
+        }
+        assert!(frames < 200);
+    }
+    p
+}
+
+/// The numbers of a JSON column.
+fn nums(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
 /// Frames of a run with a goal switch and a hold, requested as the page does, put together
 /// equal the rollout of the final request: playing is deterministic and reproducible. A
 /// goal switch changes only what follows it; a hold brings in the held robot (a point mass
@@ -261,60 +339,14 @@ async fn rollout_csv_is_the_core_rollout_as_csv() {
 #[tokio::test]
 async fn animation_frames_make_up_the_final_rollout() {
     let model = learned_model().await;
-    let mut t: Vec<f64> = Vec::new();
-    let mut y: Vec<Vec<f64>> = vec![Vec::new(), Vec::new()];
-    let mut actual: Vec<Vec<f64>> = vec![Vec::new(), Vec::new()];
-    let mut goal_at: Vec<Value> = Vec::new();
-    let mut hold: Option<[f64; 2]> = None;
     let duration = 2.5;
-    let mut until = 0.0;
-    let mut frames = 0;
-    let nums = |v: &Value| -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect()
-    };
-    loop {
-        until += 0.037;
-        let last_t = t.last().copied().unwrap_or(0.0);
-        let mut from = t.len();
-        // events at the time of the last sample received, as the page sets them
-        if frames == 5 {
-            goal_at.push(json!({ "t": last_t, "goal": [0.6, 0.8] }));
-        }
-        if frames == 8 {
-            hold = Some([last_t, 1e9]);
-            from = 0;
-        }
-        if frames == 14 {
-            hold = Some([hold.unwrap()[0], last_t]);
-        }
-        let mut req = json!({ "model": model, "duration": duration, "goal_at": goal_at,
-                              "from": from, "until": until });
-        if let Some(h) = hold {
-            req["hold"] = json!(h);
-        }
-        let (s, v) = post("/api/animate", &req).await;
-        assert_eq!(s, 200, "{v}");
-        assert_eq!(v["from"], from);
-        t.truncate(from);
-        t.extend(nums(&v["t"]));
-        for j in 0..2 {
-            y[j].truncate(from);
-            y[j].extend(nums(&v["y"][j]));
-            if hold.is_some() {
-                actual[j].truncate(from);
-                actual[j].extend(nums(&v["actual"][j]));
-            }
-        }
-        frames += 1;
-        if v["done"] == true {
-            break;
-        }
-        assert!(frames < 200);
-    }
+    let Played {
+        t,
+        y,
+        actual,
+        goal_at,
+        hold,
+    } = play(&model, duration, 0.037, [5, 8, 14], json!([0.6, 0.8])).await;
     let (s, full) = post(
         "/api/rollout",
         &json!({ "model": model, "duration": duration, "goal_at": goal_at, "hold": hold.unwrap() }),
@@ -455,20 +487,9 @@ async fn a_pose_model_rolls_out_to_its_new_goal_pose() {
     assert_eq!(lines.next().unwrap(), format!("t,{}", names.join(",")));
     assert_eq!(lines.count(), 1001);
     // a rhythmic pose model takes one amplitude and rolls out two periods by default
-    let mut wipe = Trajectory::from_fn(7, 0.002, 2.0, |t, y| {
-        let w = 2.0 * std::f64::consts::PI * t;
-        y[0] = 0.5 + 0.1 * w.cos();
-        y[1] = 0.1 * w.sin();
-        y[2] = 0.2;
-        let q = Quaternion::from_rotation_vector([0.3 * w.sin(), 0.2 * (w + 0.5).cos(), 0.1]);
-        y[3..7].copy_from_slice(&q.to_array());
-    })
-    .unwrap();
-    wipe.names = pose_demo().names;
-    let r = RhythmicCartesianDmp::learn(&[wipe], &LearnOptions::default()).unwrap();
     let (s, v) = post(
         "/api/rollout",
-        &json!({ "model": PoseModel::Rhythmic(r).to_json(), "amplitude": [0.5] }),
+        &json!({ "model": wipe_model(), "amplitude": [0.5] }),
     )
     .await;
     assert_eq!(s, 200, "{v}");
@@ -560,15 +581,6 @@ async fn options_that_do_not_apply_to_a_pose_model_are_refused_by_name() {
     .await;
     assert_eq!(s, 400, "{v}");
     assert!(error_of(&v).starts_with("pose.json: "), "{v}");
-}
-
-/// The numbers of a JSON column.
-fn nums(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 /// Position and orientation of sample `k` of a pose rollout answer.
@@ -800,52 +812,16 @@ async fn a_hold_stops_the_pose_movement_while_it_lasts() {
 async fn pose_animation_frames_make_up_the_final_rollout() {
     let model = pose_model();
     let names = pose_rollout_names();
-    let mut t: Vec<f64> = Vec::new();
-    let mut y: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    let mut actual: Vec<Vec<f64>> = vec![Vec::new(); 3];
-    let mut goal_at: Vec<Value> = Vec::new();
-    let mut hold: Option<[f64; 2]> = None;
-    let mut until = 0.0;
-    let mut frames = 0;
-    loop {
-        until += 0.041;
-        let last_t = t.last().copied().unwrap_or(0.0);
-        let mut from = t.len();
-        if frames == 4 {
-            goal_at.push(json!({ "t": last_t, "goal": [0.6, 0.0, 0.3, 0.8, 0.0, 0.6, 0.0] }));
-        }
-        if frames == 9 {
-            hold = Some([last_t, 1e9]);
-            from = 0;
-        }
-        if frames == 15 {
-            hold = Some([hold.unwrap()[0], last_t]);
-        }
-        let mut req = json!({ "model": model, "duration": 2.2, "goal_at": goal_at,
-                              "from": from, "until": until });
-        if let Some(h) = hold {
-            req["hold"] = json!(h);
-        }
-        let (s, v) = post("/api/animate", &req).await;
-        assert_eq!(s, 200, "{v}");
-        t.truncate(from);
-        t.extend(nums(&v["t"]));
-        for (j, col) in y.iter_mut().enumerate() {
-            col.truncate(from);
-            col.extend(nums(&v["y"][j]));
-        }
-        if hold.is_some() {
-            for (j, col) in actual.iter_mut().enumerate() {
-                col.truncate(from);
-                col.extend(nums(&v["actual"][j]));
-            }
-        }
-        frames += 1;
-        if v["done"] == true {
-            break;
-        }
-        assert!(frames < 200);
-    }
+    let goal = json!([0.6, 0.0, 0.3, 0.8, 0.0, 0.6, 0.0]);
+    let Played {
+        t,
+        y,
+        actual,
+        goal_at,
+        hold,
+    } = play(&model, 2.2, 0.041, [4, 9, 15], goal).await;
+    assert_eq!(y.len(), names.len());
+    assert_eq!(actual.len(), 3, "the held point mass: the position");
     let (s, full) = post(
         "/api/rollout",
         &json!({ "model": model, "duration": 2.2, "goal_at": goal_at, "hold": hold.unwrap() }),

@@ -127,6 +127,18 @@ async function grabPoint(ms) {
   return false;
 }
 
+// Presses Play and, 150 samples in, drags the goal handle by (dx, dy) pixels.
+async function playAndSwitchGoal(dx, dy) {
+  await page.click("#play");
+  await page.waitForFunction(() => window.dmpState.play && window.dmpState.play.t.length > 150);
+  const g = await state(() => (window.dmpState.goal || window.dmpState.info.goal).slice());
+  const [gx, gy] = await pixelOf(g[0], g[1]);
+  await page.mouse.move(gx, gy);
+  await page.mouse.down();
+  await page.mouse.move(gx + dx, gy + dy, { steps: 5 });
+  await page.mouse.up();
+}
+
 const lastOf = (col) => col[col.length - 1];
 const close = (a, b, tol, what) => assert.ok(Math.abs(a - b) <= tol, `${what}: ${a} vs ${b} (±${tol})`);
 
@@ -233,15 +245,8 @@ test("τ slider and an obstacle change the rollout", async () => {
 });
 
 test("play with a goal switch and a hold; the CSV download is what dmp rollout writes", async () => {
-  await page.click("#play");
-  await page.waitForFunction(() => window.dmpState.play && window.dmpState.play.t.length > 150);
   // switch the goal while it runs: drag the goal handle
-  const g = await state(() => (window.dmpState.goal || window.dmpState.info.goal).slice());
-  const [gx, gy] = await pixelOf(g[0], g[1]);
-  await page.mouse.move(gx, gy);
-  await page.mouse.down();
-  await page.mouse.move(gx - 70, gy - 40, { steps: 5 });
-  await page.mouse.up();
+  await playAndSwitchGoal(-70, -40);
   // hold the moving point for a while
   await page.waitForTimeout(120);
   assert.ok(await grabPoint(350), "the moving point was caught");
@@ -458,14 +463,7 @@ test("a pose model: loaded, drawn from above with its frames and its orientation
   // twice τ: time to catch the moving point on a busy machine)
   await page.locator("#tau").fill("1");
   await settled();
-  await page.click("#play");
-  await page.waitForFunction(() => window.dmpState.play && window.dmpState.play.t.length > 150);
-  const goal = await state(() => (window.dmpState.goal || window.dmpState.info.goal).slice());
-  const [gx, gy] = await pixelOf(goal[0], goal[1]);
-  await page.mouse.move(gx, gy);
-  await page.mouse.down();
-  await page.mouse.move(gx - 50, gy + 40, { steps: 5 });
-  await page.mouse.up();
+  await playAndSwitchGoal(-50, 40);
   await page.waitForTimeout(100);
   assert.ok(await grabPoint(300), "the moving point was caught");
   await page.waitForFunction(() => window.dmpState.play && window.dmpState.play.done, null, { timeout: 15000 });
