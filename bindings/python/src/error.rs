@@ -25,6 +25,7 @@ pub(crate) fn core_err_as(e: &Error, msg: String) -> PyErr {
         | Error::NotApplicable { .. }
         | Error::Singular
         | Error::ForeignState
+        | Error::Overflow { .. }
         | Error::Model(_)
         | Error::Data(_) => PyValueError::new_err(msg),
         // `Error` is non-exhaustive: a cause added to the core is a bad value too until

@@ -1176,20 +1176,11 @@ where
                     .map(|r| r.trajectory)
             }
         })
-        .map_err(core_err)?;
-    // Dmp::rollout (unlike Model::rollout) does not refuse an overflowing rollout; the
-    // arrays returned must be finite.
-    let derived = [tr.yd.as_ref(), tr.ydd.as_ref()].map(|v| v.filter(|_| derivatives));
-    let bad = [Some(&tr.y), derived[0], derived[1]]
-        .into_iter()
-        .flatten()
-        .filter(|v| !dmpkit_core::simd::all_finite(v))
-        .filter_map(|v| v.iter().position(|x| !x.is_finite()))
-        .min();
-    if let Some(k) = bad {
-        let t = tr.t.get(k / tr.dims().max(1)).copied().unwrap_or(0.0);
-        return Err(overflow("rollout", t, hint));
-    }
+        // every core rollout ends with one finiteness check (Error::Overflow)
+        .map_err(|e| match e {
+            dmpkit_core::Error::Overflow { t, .. } => overflow("rollout", t, hint),
+            e => core_err(e),
+        })?;
     trajectory_tuple(py, tr, derivatives)
 }
 

@@ -496,20 +496,16 @@ impl<C: CanonicalSystem, B: Basis> Dmp<C, B> {
             now = limits.p;
             k += 1;
         }
-        if !crate::simd::all_finite(&y) || !crate::simd::all_finite(&yd) {
-            return Err(Error::Data(
-                "the limited rollout diverged to a non-finite value".into(),
-            ));
-        }
         let ydd = differences(&yd, d, dt);
+        let trajectory = Trajectory {
+            names: self.names.clone(),
+            t,
+            y,
+            yd: Some(yd),
+            ydd: Some(ydd),
+        };
         Ok(LimitedRollout {
-            trajectory: Trajectory {
-                names: self.names.clone(),
-                t,
-                y,
-                yd: Some(yd),
-                ydd: Some(ydd),
-            },
+            trajectory: crate::trajectory::finite(trajectory, "limited rollout")?,
             nominal_time: p,
         })
     }
@@ -778,23 +774,8 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
         }
         out.acceleration = differences(&out.velocity, 3, dt);
         out.angular_acceleration = differences(&out.angular_velocity, 3, dt);
-        let finite = [
-            &out.position,
-            &out.velocity,
-            &out.acceleration,
-            &out.orientation,
-            &out.angular_velocity,
-            &out.angular_acceleration,
-        ]
-        .iter()
-        .all(|v| crate::simd::all_finite(v));
-        if !finite {
-            return Err(Error::Data(
-                "the limited rollout diverged to a non-finite value".into(),
-            ));
-        }
         Ok(LimitedPoseRollout {
-            trajectory: out,
+            trajectory: crate::trajectory::finite(out, "limited pose rollout")?,
             nominal_time,
         })
     }
