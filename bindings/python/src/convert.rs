@@ -343,13 +343,20 @@ pub fn fixed<const N: usize>(v: &[f64]) -> [f64; N] {
     out
 }
 
-/// Row-major values as a float64 array of shape `(rows, cols)`.
+/// Row-major values as a float64 array of shape `(rows, cols)`: small ones copied into
+/// numpy's memory, large ones handed over without a copy (the owner object numpy then
+/// keeps costs more than copying a few thousand values: the `weights` getter, 7 × 50,
+/// measured 0.6 µs copied, 0.9–1.5 µs handed over).
 pub fn matrix<'py>(
     py: Python<'py>,
     v: Vec<f64>,
     [rows, cols]: [usize; 2],
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    PyArray1::from_vec(py, v).reshape([rows, cols])
+    if v.len() <= 4096 {
+        PyArray1::from_slice(py, &v).reshape([rows, cols])
+    } else {
+        PyArray1::from_vec(py, v).reshape([rows, cols])
+    }
 }
 
 // ---------------------------------------------------------------------------------------
