@@ -94,6 +94,22 @@ def test_reproduces_the_demonstrated_pose_path(cdmp):
     assert np.abs(np.linalg.norm(Q2, axis=1) - 1).max() < 1e-12
 
 
+def test_a_reach_without_a_turn_is_learned():
+    """A translation with a fixed tool orientation: zero orientation weights, the
+    orientation held to rounding, a new goal orientation reached."""
+    T, P, Q = demo()
+    q = Q[0] / np.linalg.norm(Q[0])
+    d = dmpkit.CartesianDMP(n_basis=50, dt=0.001)
+    d.imitate(T, np.concatenate([P, np.tile(q, (len(T), 1))], axis=1))
+    _, Y = d.open_loop()
+    assert angle(Y[:, 3:], q).max() < 1e-12
+    assert np.abs(Y[:, :3] - P).max() < 1e-3
+    g = qmul(qexp(np.array([0.0, 0.0, np.pi / 4])), q)
+    d.configure(goal_y=np.concatenate([P[-1], g]))
+    _, Y = d.open_loop(duration=1.5)
+    assert angle(Y[-1, 3:], g) < 1e-3
+
+
 def test_sign_flipped_quaternions_learn_the_same_model(cdmp):
     T, P, Q = demo()
     flipped = Q.copy()

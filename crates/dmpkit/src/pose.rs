@@ -355,12 +355,9 @@ impl Orientation {
         let start = start.unit("orientation start")?;
         let goal = goal.unit("orientation goal")?;
         let rotation = if rotation_scaled {
-            let dir = unit3(start_error).ok_or_else(|| {
-                Error::Model(
-                    "orientation: a goal-offset-scaled pose model needs a non-zero start_error"
-                        .into(),
-                )
-            })?;
+            // (a learned movement that does not turn: no direction, B = I; its orientation
+            // weights are zero)
+            let dir = unit3(start_error).unwrap_or(DIAGONAL);
             Some(rotation_between(dir, DIAGONAL))
         } else {
             None
@@ -848,16 +845,20 @@ fn coordinates(
     } else {
         1.0
     };
-    let errors: Vec<[f64; 3]> = qs
+    let mut errors: Vec<[f64; 3]> = qs
         .iter()
         .map(|&q| {
             let q = if flip < 0.0 { -q } else { q };
             (goal.conj() * q).to_rotation_vector()
         })
         .collect();
-    let e0 = errors.first().copied().unwrap_or([0.0; 3]);
     let range = errors.iter().map(|e| norm3(*e)).fold(0.0, f64::max);
-    if rotation_scaled && norm3(e0) <= ZERO_ERROR * (1.0 + range) {
+    if range <= ZERO_ERROR {
+        // an orientation that does not turn (to rounding): a constant DOF, zero weights
+        errors.iter_mut().for_each(|e| *e = [0.0; 3]);
+    }
+    let e0 = errors.first().copied().unwrap_or([0.0; 3]);
+    if rotation_scaled && range > ZERO_ERROR && norm3(e0) <= ZERO_ERROR * (1.0 + range) {
         return Err(Error::demo(
             index,
             alloc::format!(

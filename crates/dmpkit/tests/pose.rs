@@ -841,3 +841,42 @@ fn measured_pose_state() {
         assert_eq!(now, before);
     }
 }
+
+/// A reach that does not turn (a translation with a fixed tool orientation, the common
+/// case) is learned: the orientation DOFs get zero weights and hold the orientation to
+/// rounding, the position reproduces, and a new goal orientation is reached.
+#[test]
+fn a_reach_without_a_turn_is_learned() {
+    let q = Quaternion::new(0.9, 0.1, -0.3, 0.2).unit("q").unwrap();
+    let mut demo = dmpkit::demos::pose_reach(0.002, 1.0).unwrap();
+    for row in demo.y.chunks_exact_mut(7) {
+        row[3..].copy_from_slice(&q.to_array());
+    }
+    let dmp = CartesianDmp::learn(&[demo.clone()], &LearnOptions::with_basis(30)).unwrap();
+    let roll = dmp.rollout(&PoseRolloutOptions::default()).unwrap();
+    let worst = (0..roll.len())
+        .map(|k| roll.quaternion(k).angle_to(q))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-12, "the orientation drifts by {worst:e} rad");
+    let e = dmp.reproduction_error(&demo).unwrap();
+    assert!(e.position < 1e-3 && e.orientation < 1e-12, "{e:?}");
+    // a goal orientation a quarter turn away is reached
+    let g = Quaternion::new(0.7071067811865476, 0.0, 0.0, 0.7071067811865476) * q;
+    let learned_goal = demo.position(demo.len() - 1).to_vec();
+    let goal = Pose {
+        position: [learned_goal[0], learned_goal[1], learned_goal[2]],
+        orientation: g,
+    };
+    let o = PoseRolloutOptions {
+        goal: Some(goal),
+        duration: Some(1.5),
+        ..Default::default()
+    };
+    let r = dmp.rollout(&o).unwrap();
+    let end = r.quaternion(r.len() - 1).angle_to(g);
+    assert!(end < 1e-3, "ends {end:e} rad from the new goal orientation");
+    // its model file loads and replays the same
+    let model = PoseModel::Discrete(dmp);
+    let back = PoseModel::from_json(&model.to_json()).unwrap();
+    assert_eq!(back.rollout(&o).unwrap(), r);
+}
