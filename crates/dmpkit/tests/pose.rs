@@ -861,7 +861,8 @@ fn a_reach_without_a_turn_is_learned() {
     let e = dmp.reproduction_error(&demo).unwrap();
     assert!(e.position < 1e-3 && e.orientation < 1e-12, "{e:?}");
     // a goal orientation a quarter turn away is reached
-    let g = Quaternion::new(0.7071067811865476, 0.0, 0.0, 0.7071067811865476) * q;
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let g = Quaternion::new(h, 0.0, 0.0, h) * q;
     let learned_goal = demo.position(demo.len() - 1).to_vec();
     let goal = Pose {
         position: [learned_goal[0], learned_goal[1], learned_goal[2]],
