@@ -982,6 +982,21 @@ impl<C: CanonicalSystem, B: Basis> PoseDmp<C, B> {
                 "orientation: the start→goal rotation frame belongs to goal-offset scaling".into(),
             ));
         }
+        // a zero start error is a movement that does not turn: its orientation coordinates
+        // start at 0 (learned so, docs/MODEL.md §14); any other start contradicts it
+        let turns = dmp
+            .y0()
+            .get(3..)
+            .unwrap_or(&[])
+            .iter()
+            .any(|v| v.abs() > ZERO_ERROR);
+        if orientation.rotation_scaled() && norm3(orientation.start_error) == 0.0 && turns {
+            return Err(Error::Model(
+                "orientation: a goal-offset-scaled pose model needs a non-zero start_error \
+                 (its orientation coordinates do not start at 0: the movement turns)"
+                    .into(),
+            ));
+        }
         if dmp.scale() == ForcingScale::NormalizedGoalOffset {
             return Err(Error::Model(
                 "a pose model scales by the goal offset or the amplitude".into(),

@@ -106,18 +106,21 @@ async function settled() {
 }
 
 // Presses on the moving point (some tries: it moves on between the look and the press)
-// and holds it for `ms`.
+// and holds it for `ms`; false when the run ends first (a press after the end starts a
+// stroke, and the run is gone).
 async function grabPoint(ms) {
   for (let i = 0; i < 25; i++) {
     const p = await state(() => {
       const P = window.dmpState.play;
+      if (!P || P.done) return null;
       const k = P.t.length - 1;
       return [P.y[0][k], P.y[1][k]];
     });
+    if (!p) return false;
     const [px, py] = await pixelOf(...p);
     await page.mouse.move(px, py);
     await page.mouse.down();
-    if (await state(() => window.dmpState.play.holding)) {
+    if (await state(() => Boolean(window.dmpState.play && window.dmpState.play.holding))) {
       await page.waitForTimeout(ms);
       await page.mouse.up();
       return true;
@@ -137,6 +140,23 @@ async function playAndSwitchGoal(dx, dy) {
   await page.mouse.down();
   await page.mouse.move(gx + dx, gy + dy, { steps: 5 });
   await page.mouse.up();
+}
+
+// A run with a goal switch (drag by dx, dy) and a hold of `ms`, `pause` ms after the
+// switch; played again (up to three times) when a busy machine lets the run end before
+// the moving point is caught.
+async function playSwitchAndHold(dx, dy, ms, pause) {
+  for (let attempt = 0; attempt < 3; attempt++) {
+    await playAndSwitchGoal(dx, dy);
+    await page.waitForTimeout(pause);
+    if (await grabPoint(ms)) return true;
+    await page.waitForFunction(() => !window.dmpState.play || window.dmpState.play.done, null, { timeout: 15000 });
+    // (a press that came just after the end drew a one-sample stroke, refused with an
+    // error; a fresh rollout clears it)
+    await state(() => document.getElementById("tau").dispatchEvent(new Event("input")));
+    await settled();
+  }
+  return false;
 }
 
 const lastOf = (col) => col[col.length - 1];
@@ -246,10 +266,8 @@ test("τ slider and an obstacle change the rollout", async () => {
 
 test("play with a goal switch and a hold; the CSV download is what dmp rollout writes", async () => {
   // switch the goal while it runs: drag the goal handle
-  await playAndSwitchGoal(-70, -40);
-  // hold the moving point for a while
-  await page.waitForTimeout(120);
-  assert.ok(await grabPoint(350), "the moving point was caught");
+  // and hold the moving point for a while
+  assert.ok(await playSwitchAndHold(-70, -40, 350, 120), "the moving point was caught");
   await page.waitForFunction(() => window.dmpState.play && window.dmpState.play.done, null, { timeout: 15000 });
   await page.waitForTimeout(200); // the command line of the run
   const run = await state(() => ({ run: window.dmpState.run, play: window.dmpState.play, command: document.getElementById("command").textContent }));
@@ -463,9 +481,7 @@ test("a pose model: loaded, drawn from above with its frames and its orientation
   // twice τ: time to catch the moving point on a busy machine)
   await page.locator("#tau").fill("1");
   await settled();
-  await playAndSwitchGoal(-50, 40);
-  await page.waitForTimeout(100);
-  assert.ok(await grabPoint(300), "the moving point was caught");
+  assert.ok(await playSwitchAndHold(-50, 40, 300, 100), "the moving point was caught");
   await page.waitForFunction(() => window.dmpState.play && window.dmpState.play.done, null, { timeout: 15000 });
   await page.waitForTimeout(200);
   const run = await state(() => ({ play: window.dmpState.play, drawn: window.dmpState.drawn, error: window.dmpState.error, command: document.getElementById("command").textContent }));
