@@ -6,7 +6,8 @@
 //
 // Run by scripts/test-browser (which installs what it needs):
 //   DMP_BIN=target/release/dmp PLAYWRIGHT_DIR=target/browser-test node --test <this file>
-// Environment: SCREENSHOT=path (default target/browser-test/serve.png).
+// Environment: SCREENSHOT=path (default target/browser-test/serve.png), SCREENSHOT_POSE=path
+// (the page with a pose model; default target/browser-test/serve-pose.png).
 "use strict";
 
 const { test, before, after } = require("node:test");
@@ -20,6 +21,7 @@ const root = path.resolve(__dirname, "../../../..");
 const BIN = path.resolve(root, process.env.DMP_BIN || "target/release/dmp");
 const PW = path.resolve(root, process.env.PLAYWRIGHT_DIR || "target/browser-test");
 const SHOT = path.resolve(root, process.env.SCREENSHOT || "target/browser-test/serve.png");
+const SHOT_POSE = path.resolve(root, process.env.SCREENSHOT_POSE || "target/browser-test/serve-pose.png");
 const { chromium } = require(path.join(PW, "node_modules", "playwright-core"));
 
 const work = fs.mkdtempSync(path.join(os.tmpdir(), "dmp-browser-"));
@@ -530,8 +532,36 @@ test("screenshot", async () => {
   assert.ok(await grabPoint(300));
   await page.waitForFunction(() => window.dmpState.play.done, null, { timeout: 15000 });
   await page.waitForTimeout(250);
-  fs.mkdirSync(path.dirname(SHOT), { recursive: true });
-  await page.screenshot({ path: SHOT, fullPage: true });
-  assert.ok(fs.statSync(SHOT).size > 20000);
-  console.log(`screenshot: ${path.relative(root, SHOT)}`);
+  await writeScreenshot(SHOT);
+
+  // a pose model: the reach turning about a tilted axis, a spherical obstacle on its path,
+  // played (at twice τ) with a goal switch and a hold
+  fs.writeFileSync(path.join(work, "pose.csv"), poseCsv());
+  const learned = dmp(["learn", "pose.csv", "-o", "pose.json", "--kind", "cartesian"]);
+  assert.ok(learned.ok, learned.stderr);
+  await page.reload();
+  await page.setInputFiles("#load-model", path.join(work, "pose.json"));
+  await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("Loaded pose.json"));
+  await page.click("#add-obstacle");
+  await settled();
+  await page.locator("#tau").fill("1");
+  await settled();
+  await playAndSwitchGoal(-50, 40);
+  await page.waitForTimeout(100);
+  assert.ok(await grabPoint(300), "the moving point was caught");
+  await page.waitForFunction(() => window.dmpState.play.done, null, { timeout: 15000 });
+  await page.waitForTimeout(250);
+  const s = await state(() => ({ error: window.dmpState.error, drawn: window.dmpState.drawn, play: window.dmpState.play, o: window.dmpState.obstacles }));
+  assert.equal(s.error, "");
+  assert.equal(s.drawn.triads, 11);
+  assert.equal(s.o.length, 1);
+  assert.ok(s.play.goal_at.length >= 1 && s.play.hold, "a goal switch and a hold were played");
+  await writeScreenshot(SHOT_POSE);
 });
+
+async function writeScreenshot(file) {
+  fs.mkdirSync(path.dirname(file), { recursive: true });
+  await page.screenshot({ path: file, fullPage: true });
+  assert.ok(fs.statSync(file).size > 20000);
+  console.log(`screenshot: ${path.relative(root, file)}`);
+}
