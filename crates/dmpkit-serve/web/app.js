@@ -467,8 +467,13 @@ function niceStep(raw) {
   return (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10) * p;
 }
 
-function fmt(v) {
-  return Math.abs(v) < 1e-12 ? "0" : Number(v.toPrecision(3)).toString();
+// A label: three significant digits; 0 below a thousandth of `span` (a panel's range, so
+// that the rounding-level end of a range reads 0); tiny or huge values in exponent form.
+function fmt(v, span = 0) {
+  const a = Math.abs(v);
+  if (a < 1e-12 || a < 1e-3 * span) return "0";
+  if (a < 1e-3 || a >= 1e6) return v.toExponential(1);
+  return Number(v.toPrecision(3)).toString();
 }
 
 function dot(ctx, x, y, r, color) {
@@ -638,8 +643,8 @@ function curve(ctx, b, t, v, [lo, hi], color, width, labels, trange) {
   if (labels) {
     ctx.fillStyle = "#8a93a3";
     ctx.font = "10px sans-serif";
-    ctx.fillText(fmt(hi), b.x - 36, b.y + 8);
-    ctx.fillText(fmt(lo), b.x - 36, b.y + b.h);
+    ctx.fillText(fmt(hi, hi - lo), b.x - 36, b.y + 8);
+    ctx.fillText(fmt(lo, hi - lo), b.x - 36, b.y + b.h);
   }
 }
 
