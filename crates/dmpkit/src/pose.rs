@@ -638,17 +638,10 @@ impl crate::trajectory::Recording for PoseTrajectory {
     }
     fn first_non_finite(&self) -> Option<f64> {
         use crate::trajectory::first_bad_row;
-        [
-            (&self.position, 3),
-            (&self.velocity, 3),
-            (&self.acceleration, 3),
-            (&self.orientation, 4),
-            (&self.angular_velocity, 3),
-            (&self.angular_acceleration, 3),
-        ]
-        .into_iter()
-        .filter_map(|(v, w)| first_bad_row(&self.t, v, w))
-        .reduce(f64::min)
+        self.parts()
+            .into_iter()
+            .filter_map(|(v, w)| first_bad_row(&self.t, v, w))
+            .reduce(f64::min)
     }
 }
 
@@ -705,19 +698,23 @@ impl PoseTrajectory {
         c.extend(ANGULAR_COLUMNS.iter().map(|n| alloc::format!("{n}_d")));
         c
     }
-    /// All columns of [`PoseTrajectory::columns`] (19 besides `t`) as a [`Trajectory`] of
-    /// positions only (for writing CSV).
-    pub fn to_trajectory(&self) -> Trajectory {
-        let p = self.len();
-        let mut y = Vec::with_capacity(20 * p);
-        let parts = [
+    /// The sample-major arrays in the order of [`PoseTrajectory::columns`], with their widths.
+    fn parts(&self) -> [(&[f64], usize); 6] {
+        [
             (&self.position, 3),
             (&self.orientation, 4),
             (&self.velocity, 3),
             (&self.acceleration, 3),
             (&self.angular_velocity, 3),
             (&self.angular_acceleration, 3),
-        ];
+        ]
+    }
+    /// All columns of [`PoseTrajectory::columns`] (19 besides `t`) as a [`Trajectory`] of
+    /// positions only (for writing CSV).
+    pub fn to_trajectory(&self) -> Trajectory {
+        let p = self.len();
+        let mut y = Vec::with_capacity(20 * p);
+        let parts = self.parts();
         for k in 0..p {
             for (v, w) in parts {
                 match v.get(w * k..w * k + w) {
